@@ -1,0 +1,1 @@
+"""First-party rwsdk readers (each module one dataset format)."""

@@ -1,0 +1,57 @@
+"""rwsdk: cross-embodiment retargeting of human hand-object interaction.
+
+The small public vocabulary::
+
+    demo = rwsdk.load_demo("recording/")            # any installed reader
+    canon, frame = rwsdk.canonicalize(demo)         # world -> canonical action space A
+    rwsdk.save(canon, "demo.npz")                   # native, lossless, atomic
+    rwsdk.list_plugins("reader")                    # entry-point plugins
+
+``import rwsdk`` imports numpy and scipy's rotations only; solvers and simulators load when used.
+"""
+
+from rwsdk._version import __version__
+from rwsdk.canonical import build_canonical_frame, canonicalize, decanonicalize, lift_to_world
+from rwsdk.core import (
+    GESTURES,
+    BodyTrack,
+    Camera,
+    CanonicalFrame,
+    GraspAction,
+    HandTrack,
+    HOIDemo,
+    ObjectTrack,
+    RobotTrajectory,
+    Segment,
+)
+from rwsdk.io.native import SCHEMA_VERSION, load, load_trajectory, save
+from rwsdk.loading import find_reader, load_demo
+from rwsdk.plugins.registry import PluginRecord, Registry, get_plugin, list_plugins
+
+__all__ = [
+    "GESTURES",
+    "SCHEMA_VERSION",
+    "BodyTrack",
+    "Camera",
+    "CanonicalFrame",
+    "GraspAction",
+    "HOIDemo",
+    "HandTrack",
+    "ObjectTrack",
+    "PluginRecord",
+    "Registry",
+    "RobotTrajectory",
+    "Segment",
+    "__version__",
+    "build_canonical_frame",
+    "canonicalize",
+    "decanonicalize",
+    "find_reader",
+    "get_plugin",
+    "lift_to_world",
+    "list_plugins",
+    "load",
+    "load_demo",
+    "load_trajectory",
+    "save",
+]

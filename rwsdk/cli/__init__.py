@@ -1,0 +1,1 @@
+"""The ``rwsdk`` command line."""

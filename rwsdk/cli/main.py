@@ -1,0 +1,48 @@
+"""``rwsdk`` entry point: argument parsing and one-line error reporting."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from rwsdk._version import __version__
+from rwsdk.errors import RwsdkError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from rwsdk.cli import commands
+
+    parser = argparse.ArgumentParser(prog="rwsdk", description="Cross-embodiment retargeting of human hand-object interaction.")
+    parser.add_argument("--version", action="version", version=f"rwsdk {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show the full traceback on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    commands.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except KeyboardInterrupt:
+        print("rwsdk: interrupted", file=sys.stderr)
+        return 130
+    except (RwsdkError, OSError) as exc:
+        if args.debug:
+            raise
+        print(f"rwsdk {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # an unexpected failure still gets one line, never a bare traceback
+        if args.debug:
+            raise
+        print(f"rwsdk {args.command}: internal error: {type(exc).__name__}: {exc} (rerun with --debug for the traceback)", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,92 @@
+"""Robot joint trajectories with their operational-space labels and quality flags."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.core.validation import as_array, check_finite, check_length, check_poses, check_timestamps
+from rwsdk.errors import ValidationError
+
+
+@dataclass(frozen=True, eq=False)
+class RobotTrajectory:
+    """A retargeted trajectory of one embodiment.
+
+    Attributes:
+        embodiment: embodiment plugin name, e.g. ``"ur5e"``.
+        joint_names: n actuated joint names, in the order of the columns of ``q``.
+        timestamps: (T,) [s].
+        q: (T, n) joint positions [rad or m], always finite.
+        qd: optional (T, n) joint velocities.
+        ee_poses: optional (T, 4, 4) end-effector (TCP) poses reached, in the canonical frame.
+        gripper: optional (T,) gripper command in [0, 1] (0 open).
+        pos_residual: (T,) [m] target-vs-reached TCP position error (NaN where no target).
+        rot_residual: (T,) [rad] orientation error (NaN where no target).
+        converged: (T,) bool, the solver met its tolerance on this frame.
+        limit_violation: (T,) bool, some joint outside its limits.
+        self_collision: (T,) bool, some collision pair in contact.
+        metadata: backend, solver settings, source demo, and anything else worth keeping.
+    """
+
+    embodiment: str
+    joint_names: tuple[str, ...]
+    timestamps: NDArray[np.float64]
+    q: NDArray[np.float64]
+    qd: NDArray[np.float64] | None = None
+    ee_poses: NDArray[np.float64] | None = None
+    gripper: NDArray[np.float64] | None = None
+    pos_residual: NDArray[np.float64] | None = None
+    rot_residual: NDArray[np.float64] | None = None
+    converged: NDArray[np.bool_] | None = None
+    limit_violation: NDArray[np.bool_] | None = None
+    self_collision: NDArray[np.bool_] | None = None
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        f = f"RobotTrajectory({self.embodiment}).%s"
+        names = tuple(str(n) for n in self.joint_names)
+        if len(set(names)) != len(names):
+            raise ValidationError(f % "joint_names", "unique names", repr(names))
+        t = as_array(f % "timestamps", self.timestamps, (None,))
+        check_timestamps(f % "timestamps", t)
+        n = len(t)
+        q = as_array(f % "q", self.q, (None, len(names)))
+        check_length(f % "q", q, n)
+        check_finite(f % "q", q)
+        object.__setattr__(self, "joint_names", names)
+        object.__setattr__(self, "timestamps", t)
+        object.__setattr__(self, "q", q)
+        if self.qd is not None:
+            qd = as_array(f % "qd", self.qd, (None, len(names)))
+            check_length(f % "qd", qd, n)
+            check_finite(f % "qd", qd)
+            object.__setattr__(self, "qd", qd)
+        if self.ee_poses is not None:
+            ee = as_array(f % "ee_poses", self.ee_poses, (None, 4, 4))
+            check_length(f % "ee_poses", ee, n)
+            check_poses(f % "ee_poses", ee)
+            object.__setattr__(self, "ee_poses", ee)
+        for name in ("gripper", "pos_residual", "rot_residual"):
+            val = getattr(self, name)
+            default = np.full(n, np.nan) if name != "gripper" else None
+            if val is None and default is None:
+                continue
+            arr = as_array(f % name, default if val is None else val, (None,))
+            check_length(f % name, arr, n)
+            object.__setattr__(self, name, arr)
+        if self.gripper is not None:
+            check_finite(f % "gripper", self.gripper)
+        for name, default in (("converged", True), ("limit_violation", False), ("self_collision", False)):
+            val = getattr(self, name)
+            arr = as_array(f % name, np.full(n, default) if val is None else val, (None,), bool)
+            check_length(f % name, arr, n)
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "metadata", dict(self.metadata))
+
+    @property
+    def num_frames(self) -> int:
+        return len(self.timestamps)

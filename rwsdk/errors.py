@@ -1,0 +1,178 @@
+"""One exception family for the whole SDK.
+
+Every error raised on purpose by rwsdk derives from :class:`RwsdkError`, carries the data needed
+to debug it as attributes, and has a one-line message that says what was expected and what
+arrived. The CLI prints ``str(error)`` on one line and exits non-zero.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+
+class RwsdkError(Exception):
+    """Base class of every error rwsdk raises on purpose."""
+
+
+# --- validation of data at construction -------------------------------------------------------
+
+
+class ValidationError(RwsdkError, ValueError):
+    """A field of a core type is not what the conventions require.
+
+    Attributes:
+        field: dotted name of the offending field, e.g. ``"HandTrack(right).keypoints"``.
+        expected: what the field should be.
+        got: what arrived.
+        frame_index: first offending frame (time index) when the problem is per frame.
+    """
+
+    def __init__(self, field: str, expected: str, got: str, frame_index: int | None = None):
+        self.field = field
+        self.expected = expected
+        self.got = got
+        self.frame_index = frame_index
+        where = f" at frame {frame_index}" if frame_index is not None else ""
+        super().__init__(f"{field}: expected {expected}, got {got}{where}")
+
+
+class ShapeError(ValidationError):
+    """An array has the wrong shape or dtype."""
+
+
+class NonFiniteError(ValidationError):
+    """An array holds NaN or inf where finite values are required."""
+
+
+class RotationError(ValidationError):
+    """A rotation matrix is not proper (orthonormal with det +1) or a pose has a bad last row."""
+
+
+class QuaternionError(ValidationError):
+    """A quaternion is not of unit norm (within tolerance)."""
+
+
+class TimestampError(ValidationError):
+    """Timestamps are not strictly increasing or not finite."""
+
+
+class LengthMismatchError(ValidationError):
+    """Two per-frame arrays that must share a length do not."""
+
+
+# --- canonical frame ----------------------------------------------------------------------------
+
+
+class CanonicalFrameError(RwsdkError):
+    """The canonical frame cannot be built for this demo (and no fallback applies)."""
+
+
+class FrameMismatchError(RwsdkError):
+    """An operation received a demo in a different frame than it requires."""
+
+    def __init__(self, expected: str, got: str, operation: str):
+        self.expected = expected
+        self.got = got
+        self.operation = operation
+        super().__init__(f"{operation} needs a demo in frame {expected!r}, got frame {got!r}")
+
+
+# --- files ----------------------------------------------------------------------------------------
+
+
+class FileFormatError(RwsdkError):
+    """A file is missing, truncated or does not follow the format it claims.
+
+    Attributes:
+        path: the file.
+        detail: what is wrong, with a line / row number when known.
+    """
+
+    def __init__(self, path: object, detail: str):
+        self.path = str(path)
+        self.detail = detail
+        super().__init__(f"{self.path}: {detail}")
+
+
+class SchemaVersionError(FileFormatError):
+    """A native file was written by a newer schema version than this rwsdk reads."""
+
+    def __init__(self, path: object, found: int, supported: int):
+        self.found = found
+        self.supported = supported
+        super().__init__(
+            path,
+            f"schema version {found} is newer than the newest this rwsdk reads ({supported}); "
+            "upgrade rwsdk",
+        )
+
+
+# --- plugins --------------------------------------------------------------------------------------
+
+
+class PluginError(RwsdkError):
+    """Base class for plugin discovery and loading problems."""
+
+
+class PluginNotFoundError(PluginError, LookupError):
+    """No plugin of this kind has this name."""
+
+    def __init__(self, kind: str, name: str, available: Iterable[str]):
+        self.kind = kind
+        self.name = name
+        self.available = sorted(available)
+        shown = ", ".join(self.available) or "none installed"
+        super().__init__(f"no {kind} plugin named {name!r} (available: {shown})")
+
+
+class PluginLoadError(PluginError):
+    """A plugin was found but failed to import or to validate against its protocol."""
+
+    def __init__(self, kind: str, name: str, distribution: str | None, reason: str):
+        self.kind = kind
+        self.name = name
+        self.distribution = distribution
+        self.reason = reason
+        dist = f" (from {distribution})" if distribution else ""
+        super().__init__(f"{kind} plugin {name!r}{dist} is broken: {reason}")
+
+
+class DuplicatePluginError(PluginError):
+    """Two distributions register the same plugin name in the same group."""
+
+    def __init__(self, kind: str, name: str, distributions: Sequence[str]):
+        self.kind = kind
+        self.name = name
+        self.distributions = list(distributions)
+        super().__init__(
+            f"{kind} plugin name {name!r} is claimed by several distributions: "
+            + ", ".join(self.distributions)
+        )
+
+
+class ReaderNotFoundError(PluginError):
+    """No installed reader recognises a path."""
+
+    def __init__(self, path: object, tried: Iterable[str]):
+        self.path = str(path)
+        self.tried = sorted(tried)
+        super().__init__(
+            f"{self.path}: no installed reader recognises this input "
+            f"(tried: {', '.join(self.tried) or 'none'}); pass --reader NAME"
+        )
+
+    def with_detail(self, detail: str) -> ReaderNotFoundError:
+        """The same error with the reason replaced (e.g. several readers matched)."""
+        self.args = (f"{self.path}: {detail}; pass --reader NAME",)
+        return self
+
+
+class MissingDependencyError(RwsdkError, ImportError):
+    """An optional dependency is not installed; the message names the pip extra."""
+
+    def __init__(self, module: str, extra: str, distribution: str = "rwsdk"):
+        self.module = module
+        self.extra = extra
+        super().__init__(
+            f"{module} is required for this feature: pip install '{distribution}[{extra}]'"
+        )
