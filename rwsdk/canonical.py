@@ -52,7 +52,9 @@ def lift_to_world(demo: HOIDemo, T_world_camera: NDArray[np.float64] | None = No
         raise FrameMismatchError("camera", demo.frame, "lift_to_world")
     T = T_world_camera if T_world_camera is not None else (demo.camera.T_world_camera if demo.camera else None)
     if T is None:
-        raise CanonicalFrameError("the demo is in the camera frame and no camera-to-world transform is known; pass T_world_camera")
+        raise CanonicalFrameError(
+            "the demo is in the camera frame and no camera-to-world transform is known; pass T_world_camera"
+        )
     T = np.asarray(T, dtype=float)
     if T.ndim == 3 and len(T) != demo.num_frames:
         raise ValidationError("T_world_camera", f"(4, 4) or ({demo.num_frames}, 4, 4)", f"shape {T.shape}")
@@ -147,7 +149,7 @@ def build_canonical_frame(
                     origin, frame0, hand, obj = np.array([pelvis[0], pelvis[1], floor]), f0, None, None
                 return CanonicalFrame(_frame_from_y(y, origin), "body", frame0, hand, obj, y)
     if sal is not None:
-        h, o, s, d = sal
+        h, o, s, _ = sal
         t = demo.timestamps
         phase = np.flatnonzero((t >= t[s] - approach_window) & (t <= t[s]) & h.valid & o.valid)
         v = o.positions[phase] - h.keypoints[phase, WRIST]

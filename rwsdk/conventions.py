@@ -17,7 +17,6 @@ from typing import Final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 QUATERNION_ORDER: Final = "wxyz"
 UP_AXIS: Final = np.array([0.0, 0.0, 1.0])
@@ -65,6 +64,8 @@ def quat_to_matrix(q_wxyz: ArrayLike) -> NDArray[np.float64]:
     The caller validates the norm first (:func:`rwsdk.core.validation.check_unit_quaternions`);
     this function does not renormalise silently beyond scipy's own float rounding.
     """
+    from scipy.spatial.transform import Rotation  # lazy: scipy.spatial costs ~0.3 s to import
+
     q = np.asarray(q_wxyz, dtype=float)
     flat = q.reshape(-1, 4)
     mats = Rotation.from_quat(flat, scalar_first=True).as_matrix()
@@ -73,6 +74,8 @@ def quat_to_matrix(q_wxyz: ArrayLike) -> NDArray[np.float64]:
 
 def matrix_to_quat(R: ArrayLike) -> NDArray[np.float64]:
     """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4), (w, x, y, z), w >= 0."""
+    from scipy.spatial.transform import Rotation
+
     R = np.asarray(R, dtype=float)
     flat = R.reshape(-1, 3, 3)
     q = Rotation.from_matrix(flat).as_quat(scalar_first=True, canonical=True)

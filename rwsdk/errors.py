@@ -102,8 +102,7 @@ class SchemaVersionError(FileFormatError):
         self.supported = supported
         super().__init__(
             path,
-            f"schema version {found} is newer than the newest this rwsdk reads ({supported}); "
-            "upgrade rwsdk",
+            f"schema version {found} is newer than the newest this rwsdk reads ({supported}); upgrade rwsdk",
         )
 
 
@@ -144,10 +143,7 @@ class DuplicatePluginError(PluginError):
         self.kind = kind
         self.name = name
         self.distributions = list(distributions)
-        super().__init__(
-            f"{kind} plugin name {name!r} is claimed by several distributions: "
-            + ", ".join(self.distributions)
-        )
+        super().__init__(f"{kind} plugin name {name!r} is claimed by several distributions: " + ", ".join(self.distributions))
 
 
 class ReaderNotFoundError(PluginError):
@@ -173,6 +169,67 @@ class MissingDependencyError(RwsdkError, ImportError):
     def __init__(self, module: str, extra: str, distribution: str = "rwsdk"):
         self.module = module
         self.extra = extra
+        super().__init__(f"{module} is required for this feature: pip install '{distribution}[{extra}]'")
+
+
+# --- kinematics and inverse kinematics ---------------------------------------------------------
+
+
+class KinematicsError(RwsdkError):
+    """A robot model cannot be built or used as asked (bad frame, joint, or chain)."""
+
+
+class FrameNotFoundError(KinematicsError, LookupError):
+    """A frame / body / link name is not in the robot model."""
+
+    def __init__(self, name: str, available: Iterable[str], path: object = None):
+        self.name = name
+        self.available = sorted(available)
+        self.path = None if path is None else str(path)
+        where = f" in {self.path}" if self.path else ""
+        shown = ", ".join(self.available[:40]) + (" ..." if len(self.available) > 40 else "")
+        super().__init__(f"no frame named {name!r}{where} (available: {shown})")
+
+
+class JointNotFoundError(KinematicsError, LookupError):
+    """A joint name is not in the robot model (or is not a 1-DoF joint)."""
+
+    def __init__(self, name: str, available: Iterable[str], path: object = None):
+        self.name = name
+        self.available = sorted(available)
+        self.path = None if path is None else str(path)
+        where = f" in {self.path}" if self.path else ""
+        super().__init__(f"no 1-DoF joint named {name!r}{where} (available: {', '.join(self.available)})")
+
+
+class UnsupportedJointError(KinematicsError):
+    """A controlled joint has a type the kinematics layer does not handle (e.g. a continuous joint)."""
+
+    def __init__(self, name: str, joint_type: str, detail: str = ""):
+        self.name = name
+        self.joint_type = joint_type
+        super().__init__(f"joint {name!r} has unsupported type {joint_type}" + (f": {detail}" if detail else ""))
+
+
+class BackendUnavailableError(RwsdkError):
+    """An IK backend is not installed or cannot handle this robot model; the message says why."""
+
+    def __init__(self, backend: str, reason: str, available: Iterable[str] = ()):
+        self.backend = backend
+        self.reason = reason
+        self.available = sorted(available)
+        shown = f" (available: {', '.join(self.available)})" if self.available else ""
+        super().__init__(f"IK backend {backend!r} cannot be used: {reason}{shown}")
+
+
+class IKCheckError(RwsdkError):
+    """An IK result's reported residuals disagree with an independent forward kinematics."""
+
+    def __init__(self, frame_index: int, field: str, reported: float, recomputed: float):
+        self.frame_index = frame_index
+        self.field = field
+        self.reported = reported
+        self.recomputed = recomputed
         super().__init__(
-            f"{module} is required for this feature: pip install '{distribution}[{extra}]'"
+            f"IK result frame {frame_index}: reported {field} {reported:.3g} but independent FK gives {recomputed:.3g}"
         )

@@ -17,10 +17,18 @@ def summarize(demo: HOIDemo) -> dict[str, Any]:
         "task": demo.task,
         "hands": [{"side": h.side, "valid_frames": h.num_valid, "has_wrist_pose": h.wrist_pose is not None} for h in demo.hands],
         "objects": [
-            {"name": o.name, "uid": o.uid, "valid_frames": int(o.valid.sum()), "mesh": o.mesh if isinstance(o.mesh, str) else (None if o.mesh is None else "embedded"), "tags": list(o.tags)}
+            {
+                "name": o.name,
+                "uid": o.uid,
+                "valid_frames": int(o.valid.sum()),
+                "mesh": o.mesh if isinstance(o.mesh, str) else (None if o.mesh is None else "embedded"),
+                "tags": list(o.tags),
+            }
             for o in demo.objects
         ],
-        "body": None if demo.body is None else {"joints": len(demo.body.joint_names), "skeleton": demo.body.skeleton, "valid_frames": int(demo.body.valid.sum())},
+        "body": None
+        if demo.body is None
+        else {"joints": len(demo.body.joint_names), "skeleton": demo.body.skeleton, "valid_frames": int(demo.body.valid.sum())},
         "segments": [vars(s) for s in demo.segments],
         "provenance": demo.provenance,
     }

@@ -67,6 +67,58 @@ def cmd_canonicalize(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_retarget(args: argparse.Namespace) -> int:
+    from rwsdk.loading import load_demo
+    from rwsdk.retarget import expand_embodiments, retarget_many, write_json
+
+    demo = load_demo(args.path, reader=args.reader)
+    names = expand_embodiments(args.embodiment)
+    options = {"hand": args.hand, "ik_backend": args.ik_backend}
+    outcomes = retarget_many(demo, names, args.out, **options)
+    reports = [o.report for o in outcomes]
+    doc = reports[0] if len(reports) == 1 else {"reports": reports}
+    if args.out is not None:
+        write_json(args.out / "report.json", doc)
+    if args.json:
+        _emit_json(doc)
+    else:
+        print_report_table(reports)
+    failed = [o for o in outcomes if o.error]
+    for o in failed:
+        print(f"rwsdk retarget: error: {o.name}: {o.error}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+REPORT_COLUMNS = (
+    ("embodiment", "EMBODIMENT", "{}"),
+    ("converged_frames", "CONVERGED", "{}"),
+    ("frames", "FRAMES", "{}"),
+    ("max_pos_err_m", "MAX_POS_ERR[mm]", "{:.3f}", 1e3),
+    ("max_rot_err_rad", "MAX_ROT_ERR[mrad]", "{:.3f}", 1e3),
+    ("limit_violations", "LIMIT_VIOL", "{}"),
+    ("self_collisions", "SELF_COLL", "{}"),
+    ("gripper_switches", "GRIP_SWITCH", "{}"),
+    ("ms_per_frame", "MS/FRAME", "{:.3f}"),
+)
+
+
+def print_report_table(reports: list[dict]) -> None:
+    """One row per embodiment; an embodiment that failed shows its error."""
+    rows = [[c[1] for c in REPORT_COLUMNS]]
+    for r in reports:
+        if "error" in r:
+            rows.append([r["embodiment"], "error: " + r["error"]] + [""] * (len(REPORT_COLUMNS) - 2))
+            continue
+        row = []
+        for key, _, fmt, *scale in REPORT_COLUMNS:
+            v = r.get(key)
+            row.append("-" if v is None else fmt.format(v * scale[0] if scale else v))
+        rows.append(row)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(REPORT_COLUMNS))]
+    for r in rows:
+        print("  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from rwsdk.demo import run_demo
 
@@ -94,6 +146,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--reader")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_canonicalize)
+
+    p = sub.add_parser("retarget", help="retarget a recording to one or more embodiments")
+    p.add_argument("path", type=Path)
+    p.add_argument(
+        "--embodiment",
+        "-e",
+        nargs="+",
+        required=True,
+        metavar="NAME",
+        help="embodiment names, or all-arms / all-hands / all-humanoids",
+    )
+    p.add_argument("--ik-backend", default="builtin", help="builtin (default), pink, mink or placo")
+    p.add_argument("--hand", choices=("right", "left"), default="right")
+    p.add_argument("--out", type=Path, help="output directory: NAME/trajectory.npz, NAME/report.json and report.json")
+    p.add_argument("--reader")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_retarget)
 
     p = sub.add_parser("demo", help="run the main job on the bundled sample data")
     p.add_argument("--out", type=Path, default=Path("rwsdk-demo-out"))

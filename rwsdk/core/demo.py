@@ -126,7 +126,11 @@ class HOIDemo:
             if s.object is not None and s.object not in names:
                 raise ValidationError("HOIDemo.segments", f"an object among {names}", f"{s.object!r}")
         if (self.frame == "canonical") != (self.T_canonical_world is not None):
-            raise ValidationError("HOIDemo.T_canonical_world", "set exactly when frame == 'canonical'", f"frame={self.frame!r}, T_canonical_world={'set' if self.T_canonical_world is not None else 'None'}")
+            raise ValidationError(
+                "HOIDemo.T_canonical_world",
+                "set exactly when frame == 'canonical'",
+                f"frame={self.frame!r}, T_canonical_world={'set' if self.T_canonical_world is not None else 'None'}",
+            )
         if self.T_canonical_world is not None:
             T = as_array("HOIDemo.T_canonical_world", self.T_canonical_world, (4, 4))
             check_poses("HOIDemo.T_canonical_world", T)

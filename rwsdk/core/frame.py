@@ -65,7 +65,9 @@ class CanonicalFrame:
         }
 
 
-def transform_demo(demo: HOIDemo, T_new_old: NDArray[np.float64], frame: str, T_canonical_world: NDArray[np.float64] | None) -> HOIDemo:
+def transform_demo(
+    demo: HOIDemo, T_new_old: NDArray[np.float64], frame: str, T_canonical_world: NDArray[np.float64] | None
+) -> HOIDemo:
     """Re-express every pose and point of ``demo`` through the rigid transform ``T_new_old``.
 
     NaN on invalid frames stays NaN. Meshes live in object frames and are untouched.

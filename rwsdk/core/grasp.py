@@ -57,7 +57,9 @@ class GraspAction:
         gesture = as_array(f % "gesture", np.zeros(n, int) if self.gesture is None else self.gesture, (None,), np.int64)
         check_length(f % "gesture", gesture, n)
         if ((gesture < 0) | (gesture >= len(GESTURES))).any():
-            raise ValidationError(f % "gesture", f"codes in [0, {len(GESTURES) - 1}] ({', '.join(GESTURES)})", repr(np.unique(gesture)))
+            raise ValidationError(
+                f % "gesture", f"codes in [0, {len(GESTURES) - 1}] ({', '.join(GESTURES)})", repr(np.unique(gesture))
+            )
         for s in self.segments:
             if s.end > n:
                 raise ValidationError(f % "segments", f"end <= {n}", repr(s))

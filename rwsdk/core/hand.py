@@ -58,7 +58,12 @@ class HandTrack:
         check_length(name % "keypoints", kp, n)
         valid = as_array(name % "valid", np.ones(n, bool) if self.valid is None else self.valid, (None,), bool)
         check_length(name % "valid", valid, n)
-        kv = as_array(name % "keypoint_valid", np.ones((n, NUM_HAND_KEYPOINTS), bool) if self.keypoint_valid is None else self.keypoint_valid, (None, NUM_HAND_KEYPOINTS), bool)
+        kv = as_array(
+            name % "keypoint_valid",
+            np.ones((n, NUM_HAND_KEYPOINTS), bool) if self.keypoint_valid is None else self.keypoint_valid,
+            (None, NUM_HAND_KEYPOINTS),
+            bool,
+        )
         check_length(name % "keypoint_valid", kv, n)
         check_finite(name % "keypoints", np.where((valid[:, None] & kv)[..., None], kp, 0.0))
         object.__setattr__(self, "keypoint_valid", kv)

@@ -23,6 +23,8 @@ class RobotTrajectory:
         q: (T, n) joint positions [rad or m], always finite.
         qd: optional (T, n) joint velocities.
         ee_poses: optional (T, 4, 4) end-effector (TCP) poses reached, in the canonical frame.
+        targets: optional (T, 4, 4) TCP poses asked for (NaN on frames without a target), so
+            the residuals can be re-checked with an independent FK.
         gripper: optional (T,) gripper command in [0, 1] (0 open).
         pos_residual: (T,) [m] target-vs-reached TCP position error (NaN where no target).
         rot_residual: (T,) [rad] orientation error (NaN where no target).
@@ -45,6 +47,7 @@ class RobotTrajectory:
     limit_violation: NDArray[np.bool_] | None = None
     self_collision: NDArray[np.bool_] | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+    targets: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         f = f"RobotTrajectory({self.embodiment}).%s"
@@ -70,6 +73,12 @@ class RobotTrajectory:
             check_length(f % "ee_poses", ee, n)
             check_poses(f % "ee_poses", ee)
             object.__setattr__(self, "ee_poses", ee)
+        if self.targets is not None:
+            tg = as_array(f % "targets", self.targets, (None, 4, 4))
+            check_length(f % "targets", tg, n)
+            has = np.isfinite(tg).all(axis=(1, 2))
+            check_poses(f % "targets", tg, has)
+            object.__setattr__(self, "targets", tg)
         for name in ("gripper", "pos_residual", "rot_residual"):
             val = getattr(self, name)
             default = np.full(n, np.nan) if name != "gripper" else None

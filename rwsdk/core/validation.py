@@ -78,7 +78,12 @@ def check_rotations(field: str, R: NDArray, valid: NDArray[np.bool_] | None = No
     if np.any(bad):
         idx = np.unravel_index(int(np.flatnonzero(np.ravel(bad))[0]), np.shape(bad))
         frame = int(idx[0]) if np.ndim(bad) else None
-        raise RotationError(field, "a proper rotation (R^T R = I, det R = +1)", f"|R^T R - I| = {float(ortho[idx]):.2e}, det = {float(det[idx]):.6f}", frame)
+        raise RotationError(
+            field,
+            "a proper rotation (R^T R = I, det R = +1)",
+            f"|R^T R - I| = {float(ortho[idx]):.2e}, det = {float(det[idx]):.6f}",
+            frame,
+        )
 
 
 def check_poses(field: str, T: NDArray, valid: NDArray[np.bool_] | None = None) -> None:
@@ -93,7 +98,9 @@ def check_poses(field: str, T: NDArray, valid: NDArray[np.bool_] | None = None) 
     check_rotations(field, T[..., :3, :3], valid)
 
 
-def check_unit_quaternions(field: str, q: NDArray, valid: NDArray[np.bool_] | None = None, tol: float = QUATERNION_NORM_TOL) -> None:
+def check_unit_quaternions(
+    field: str, q: NDArray, valid: NDArray[np.bool_] | None = None, tol: float = QUATERNION_NORM_TOL
+) -> None:
     """Quaternions (..., 4) of valid frames have unit norm."""
     check_finite(field, q, valid)
     norm = np.linalg.norm(q, axis=-1)
@@ -130,7 +137,9 @@ def check_range(field: str, arr: NDArray, lo: float, hi: float, valid: NDArray[n
         bad = bad & valid.reshape(valid.shape + (1,) * (arr.ndim - 1))
     if bad.any():
         frame = first_bad_frame(bad)
-        raise ShapeError(field, f"values in [{lo}, {hi}]", f"{arr[np.unravel_index(np.flatnonzero(bad.ravel())[0], bad.shape)]!r}", frame)
+        raise ShapeError(
+            field, f"values in [{lo}, {hi}]", f"{arr[np.unravel_index(np.flatnonzero(bad.ravel())[0], bad.shape)]!r}", frame
+        )
 
 
 def check_choice(field: str, value: str, choices: Sequence[str]) -> None:

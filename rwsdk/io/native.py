@@ -36,7 +36,19 @@ UNITS = {"length": "m", "angle": "rad", "time": "s"}
 _HAND_ARRAYS = ("timestamps", "keypoints", "valid", "confidence", "keypoint_valid", "wrist_pose", "mano_pose", "mano_betas")
 _OBJECT_ARRAYS = ("timestamps", "poses", "valid")
 _BODY_ARRAYS = ("timestamps", "positions", "root_pose", "valid")
-_TRAJ_ARRAYS = ("timestamps", "q", "qd", "ee_poses", "gripper", "pos_residual", "rot_residual", "converged", "limit_violation", "self_collision")
+_TRAJ_ARRAYS = (
+    "timestamps",
+    "q",
+    "qd",
+    "ee_poses",
+    "gripper",
+    "pos_residual",
+    "rot_residual",
+    "converged",
+    "limit_violation",
+    "self_collision",
+    "targets",
+)
 
 
 def _json(value: Any, what: str) -> Any:
@@ -209,7 +221,9 @@ def _load_demo(header: dict, npz: Any, path: Path) -> HOIDemo:
         if mesh and mesh.get("embedded"):
             import trimesh
 
-            mesh = trimesh.Trimesh(_need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path), process=False)
+            mesh = trimesh.Trimesh(
+                _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path), process=False
+            )
         elif mesh:
             mesh = mesh["path"]
         objects.append(ObjectTrack(name=o["name"], mesh=mesh, scale=o["scale"], tags=tuple(o["tags"]), uid=o["uid"], **kw))
@@ -240,4 +254,6 @@ def _load_trajectory(header: dict, npz: Any, path: Path) -> RobotTrajectory:
     kw = {n: _get(npz, n, path) for n in _TRAJ_ARRAYS}
     if kw["q"] is None or kw["timestamps"] is None:
         raise FileFormatError(path, "trajectory file lacks 'q' or 'timestamps'")
-    return RobotTrajectory(embodiment=header["embodiment"], joint_names=tuple(header["joint_names"]), metadata=header["metadata"], **kw)
+    return RobotTrajectory(
+        embodiment=header["embodiment"], joint_names=tuple(header["joint_names"]), metadata=header["metadata"], **kw
+    )

@@ -92,7 +92,9 @@ class Registry:
             rec = PluginRecord(name, kind, ep.value, dist.metadata["Name"], dist.version)
             if len(found) > 1:
                 names = [f"{d.metadata['Name']} {d.version}" for d, _ in found]
-                rec = replace(rec, status="duplicate", error=str(DuplicatePluginError(kind, name, names)), distribution=", ".join(names))
+                rec = replace(
+                    rec, status="duplicate", error=str(DuplicatePluginError(kind, name, names)), distribution=", ".join(names)
+                )
             self._records[(kind, name)] = rec
             self._eps[(kind, name)] = ep
 
@@ -166,7 +168,9 @@ class Registry:
             raise PluginLoadError(kind, name, None, f"its name attribute is {pname!r}, the entry point says {name!r}")
         missing = [m for m in REQUIRED_METHODS[kind] if not callable(getattr(plugin, m, None))]
         if missing:
-            raise PluginLoadError(kind, name, None, f"missing method(s) {', '.join(m + '()' for m in missing)} of the {kind} protocol")
+            raise PluginLoadError(
+                kind, name, None, f"missing method(s) {', '.join(m + '()' for m in missing)} of the {kind} protocol"
+            )
 
 
 @functools.cache

@@ -1,0 +1,96 @@
+"""Quality metrics of a retargeted trajectory: the numbers every report carries.
+
+All metrics are computed from the trajectory's own arrays, so a report can be recomputed from a
+saved trajectory file and checked against it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.errors import ValidationError
+
+
+def _nanmax(x: NDArray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.max()) if len(x) else None
+
+
+def _nanmean(x: NDArray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if len(x) else None
+
+
+def gripper_switches(gripper: NDArray | None, threshold: float = 0.5) -> int:
+    """Number of open<->closed transitions of a closure signal in [0, 1]."""
+    if gripper is None or len(gripper) < 2:
+        return 0
+    closed = gripper >= threshold
+    return int(np.count_nonzero(closed[1:] != closed[:-1]))
+
+
+def jerk(q: NDArray, timestamps: NDArray) -> float | None:
+    """Mean |third time derivative| of the joints [unit/s^3] (finite differences, mean dt)."""
+    if len(q) < 4:
+        return None
+    dt = float(np.mean(np.diff(timestamps)))
+    return float(np.abs(np.diff(q, n=3, axis=0)).mean() / dt**3)
+
+
+def limit_margin(q: NDArray, lower: NDArray, upper: NDArray) -> tuple[float, int]:
+    """(smallest distance to a limit over the whole trajectory, frames with a violation)."""
+    lower = np.asarray(lower, float)
+    upper = np.asarray(upper, float)
+    if lower.shape != (q.shape[1],) or upper.shape != (q.shape[1],):
+        raise ValidationError("limits", f"two arrays of shape ({q.shape[1]},)", f"{lower.shape} and {upper.shape}")
+    margin = np.minimum(q - lower, upper - q)
+    return float(margin.min()), int(np.count_nonzero((margin < -1e-9).any(axis=1)))
+
+
+def trajectory_report(
+    traj: RobotTrajectory,
+    lower: NDArray | None = None,
+    upper: NDArray | None = None,
+) -> dict[str, Any]:
+    """The per-embodiment report of ``rwsdk retarget`` (``report.json``).
+
+    Keys: embodiment, frames, converged_frames, max/mean pos_err_m, max/mean rot_err_rad,
+    limit_violations (frames), min_limit_margin, self_collisions (frames), gripper_switches,
+    jerk, ms_per_frame, backend. ``lower``/``upper`` (n,) cover every column of ``traj.q``;
+    without them the trajectory's own ``limit_violation`` flags are counted.
+    """
+    if lower is not None and upper is not None:
+        margin, violations = limit_margin(traj.q, lower, upper)
+    else:
+        margin, violations = None, int(traj.limit_violation.sum())
+    return {
+        "embodiment": traj.embodiment,
+        "frames": traj.num_frames,
+        "converged_frames": int(traj.converged.sum()),
+        "max_pos_err_m": _nanmax(traj.pos_residual),
+        "mean_pos_err_m": _nanmean(traj.pos_residual),
+        "max_rot_err_rad": _nanmax(traj.rot_residual),
+        "mean_rot_err_rad": _nanmean(traj.rot_residual),
+        "limit_violations": violations,
+        "min_limit_margin": margin,
+        "self_collisions": int(traj.self_collision.sum()),
+        "gripper_switches": gripper_switches(traj.gripper),
+        "jerk": jerk(traj.q, traj.timestamps),
+        "ms_per_frame": traj.metadata.get("ms_per_frame"),
+        "backend": traj.metadata.get("backend"),
+    }
+
+
+def pose_errors(reached: NDArray, targets: NDArray) -> tuple[NDArray, NDArray]:
+    """Per-frame (position [m], rotation angle [rad]) between reached and target poses (T, 4, 4).
+
+    Frames whose target holds NaN give NaN.
+    """
+    dp = np.linalg.norm(reached[:, :3, 3] - targets[:, :3, 3], axis=1)
+    Rrel = np.einsum("nji,njk->nik", targets[:, :3, :3], reached[:, :3, :3])
+    cos = np.clip((np.trace(Rrel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
+    return dp, np.arccos(cos)

@@ -1,0 +1,115 @@
+"""Retargeting a demo to one or many embodiments, with reports written as they finish."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rwsdk.canonical import canonicalize
+from rwsdk.core.demo import HOIDemo
+from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.errors import RwsdkError, ValidationError
+from rwsdk.io.atomic import atomic_write
+from rwsdk.io.native import save
+from rwsdk.metrics import trajectory_report
+from rwsdk.plugins.registry import Registry, default_registry
+
+GROUP_ALIASES = {"all-arms": "arm", "all-hands": "hand", "all-humanoids": "humanoid"}
+
+
+def get_embodiment(name: str, registry: Registry | None = None) -> Any:
+    """The embodiment plugin ``name`` (PluginNotFoundError lists the installed ones)."""
+    return (registry or default_registry()).get("embodiment", name)
+
+
+def embodiments_of_kind(kind: str, registry: Registry | None = None) -> list[str]:
+    """Installed, loadable embodiments whose ``info()["kind"]`` is ``kind`` (arm, hand, humanoid)."""
+    reg = registry or default_registry()
+    out = []
+    for rec in reg.records("embodiment"):
+        if rec.status == "loaded" and reg.get("embodiment", rec.name).info().get("kind") == kind:
+            out.append(rec.name)
+    return out
+
+
+def expand_embodiments(names: Iterable[str], registry: Registry | None = None) -> list[str]:
+    """Resolve aliases such as ``all-arms``; keeps order, drops repeats."""
+    out: list[str] = []
+    for n in names:
+        for m in embodiments_of_kind(GROUP_ALIASES[n], registry) if n in GROUP_ALIASES else [n]:
+            if m not in out:
+                out.append(m)
+    if not out:
+        raise ValidationError("--embodiment", "at least one installed embodiment", f"{list(names)} (none installed of that kind)")
+    return out
+
+
+def to_canonical(demo: HOIDemo) -> HOIDemo:
+    """The demo in the canonical frame (canonicalized here when it is not yet)."""
+    return demo if demo.frame == "canonical" else canonicalize(demo)[0]
+
+
+def retarget(demo: HOIDemo, embodiment: str | Any, **options: Any) -> RobotTrajectory:
+    """Retarget ``demo`` (canonicalized first if needed) to one embodiment (name or plugin)."""
+    emb = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
+    start = time.perf_counter()
+    traj = emb.retarget(to_canonical(demo), **options)
+    meta = dict(traj.metadata)
+    meta.setdefault("ms_per_frame", 1e3 * (time.perf_counter() - start) / max(traj.num_frames, 1))
+    return traj if meta == traj.metadata else _with_metadata(traj, meta)
+
+
+def _with_metadata(traj: RobotTrajectory, meta: dict) -> RobotTrajectory:
+    import dataclasses
+
+    return dataclasses.replace(traj, metadata=meta)
+
+
+def report_for(emb: Any, traj: RobotTrajectory) -> dict[str, Any]:
+    """``trajectory_report`` with the embodiment's limits when it exposes ``joint_limits()``."""
+    lims = emb.joint_limits() if callable(getattr(emb, "joint_limits", None)) else None
+    return trajectory_report(traj, *(lims or (None, None)))
+
+
+@dataclass
+class RetargetOutcome:
+    """What ``retarget_many`` did for one embodiment: a report, or the error that stopped it."""
+
+    name: str
+    report: dict[str, Any]
+    trajectory: RobotTrajectory | None = None
+    error: str | None = None
+
+
+def write_json(path: Path, doc: Any) -> None:
+    with atomic_write(path, "w") as fh:
+        json.dump(doc, fh, indent=2, default=str)
+        fh.write("\n")
+
+
+def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, **options: Any) -> list[RetargetOutcome]:
+    """Retarget to each embodiment in turn; each result is written to ``out/<name>/`` when done.
+
+    One embodiment failing (a typed rwsdk error) is recorded in its report and the others go on.
+    """
+    canon = to_canonical(demo)
+    outcomes = []
+    for name in names:
+        try:
+            emb = get_embodiment(name)
+            traj = retarget(canon, emb, **options)
+            outcome = RetargetOutcome(name, report_for(emb, traj), traj)
+        except RwsdkError as exc:
+            outcome = RetargetOutcome(name, {"embodiment": name, "error": f"{type(exc).__name__}: {exc}"}, None, str(exc))
+        if out is not None:
+            sub = Path(out) / name
+            if outcome.trajectory is not None:
+                save(outcome.trajectory, sub / "trajectory.npz")
+                outcome.report["trajectory"] = str(sub / "trajectory.npz")
+            write_json(sub / "report.json", outcome.report)
+        outcomes.append(outcome)
+    return outcomes
