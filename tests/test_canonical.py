@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import make_demo
+from core_fixtures import make_demo
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import make_demo
+from core_fixtures import make_demo
 
 import rwsdk
 

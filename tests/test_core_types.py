@@ -114,7 +114,7 @@ def test_demo_rejects_misaligned_tracks_and_duplicates(rng):
 
 
 def test_demo_properties(rng):
-    from conftest import make_demo
+    from core_fixtures import make_demo
 
     d = make_demo(rng, T=31)
     assert d.num_frames == 31

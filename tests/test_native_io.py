@@ -8,7 +8,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from conftest import make_demo
+from core_fixtures import make_demo
 
 import rwsdk
 from rwsdk import errors
