@@ -86,16 +86,36 @@ def _apply_mask(path: Path, timeline: NDArray[np.int64], valid: list[NDArray[np.
     return notes
 
 
+def _is_recording(p: Path) -> bool:
+    return p.is_dir() and ((p / HANDS_FILE).is_file() or (p / OBJECTS_FILE).is_file())
+
+
+def recording_dir(path: Path) -> Path | None:
+    """The recording folder ``path`` points at: the folder itself, one of its files
+    (``umetrack_hand_pose_trajectory.jsonl``, ``dynamic_objects.csv``), or a dataset folder
+    holding exactly one recording (e.g. beside its ``object_library``). None otherwise."""
+    path = Path(path)
+    if _is_recording(path):
+        return path
+    if path.is_file() and path.name in (HANDS_FILE, OBJECTS_FILE) and _is_recording(path.parent):
+        return path.parent
+    if path.is_dir():
+        subs = [c for c in sorted(path.iterdir()) if _is_recording(c)]
+        if len(subs) == 1:
+            return subs[0]
+    return None
+
+
 class Hot3dReader:
     """Reader plugin ``hot3d``: one HOT3D recording folder -> a world-frame, z-up :class:`HOIDemo`."""
 
     name = "hot3d"
 
     def sniff(self, path: Path) -> bool:
-        """A directory holding ``umetrack_hand_pose_trajectory.jsonl`` and/or ``dynamic_objects.csv``."""
+        """A recording folder (holding ``umetrack_hand_pose_trajectory.jsonl`` and/or
+        ``dynamic_objects.csv``), one of those files, or a folder holding exactly one recording."""
         try:
-            p = Path(path)
-            return p.is_dir() and ((p / HANDS_FILE).is_file() or (p / OBJECTS_FILE).is_file())
+            return recording_dir(Path(path)) is not None
         except (OSError, TypeError, ValueError):
             return False
 
@@ -118,7 +138,7 @@ class Hot3dReader:
         align = options.get("align", "union")
         if align not in ("union", "hands"):
             raise ValidationError("hot3d.read(align)", "'union' or 'hands'", repr(align))
-        path = Path(path)
+        path = recording_dir(Path(path)) or Path(path)
         hands_path, objects_path = path / HANDS_FILE, path / OBJECTS_FILE
         if not path.is_dir():
             raise FileFormatError(path, "not a directory (expected a HOT3D recording folder)")

@@ -55,10 +55,17 @@ def test_registered_and_sniffs(tmp_path: Path) -> None:
     assert reader.name == "hot3d"
     assert reader.sniff(REC)
     assert not reader.sniff(DATA / "object_library")
-    assert not reader.sniff(REC / "dynamic_objects.csv")
+    assert reader.sniff(REC / "dynamic_objects.csv")  # a file of a recording means its folder
+    assert not reader.sniff(REC / "headset_trajectory.csv")
+    assert reader.sniff(DATA)  # a dataset folder holding exactly one recording
     assert not reader.sniff(tmp_path / "missing")
-    (tmp_path / "dynamic_objects.csv").write_text("")
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "dynamic_objects.csv").write_text("")
     assert reader.sniff(tmp_path)
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "dynamic_objects.csv").write_text("")
+    assert not reader.sniff(tmp_path)  # two recordings: ambiguous, the user names one
+    assert reader.sniff(tmp_path / "a")
     d = Hot3dReader().describe()
     assert d["quaternion_order_read"].startswith("wxyz") and "z up" in d["frame_read"]
 
