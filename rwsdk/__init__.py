@@ -5,6 +5,7 @@ The small public vocabulary::
     demo = rwsdk.load_demo("recording/")            # any installed reader
     canon, frame = rwsdk.canonicalize(demo)         # world -> canonical action space A
     rwsdk.save(canon, "demo.npz")                   # native, lossless, atomic
+    traj = rwsdk.retarget(canon, "panda")           # joint trajectory with residuals and flags
     rwsdk.list_plugins("reader")                    # entry-point plugins
 
 ``import rwsdk`` imports numpy and scipy's rotations only; solvers and simulators load when used.
@@ -27,6 +28,8 @@ from rwsdk.core import (
 from rwsdk.io.native import SCHEMA_VERSION, load, load_trajectory, save
 from rwsdk.loading import find_reader, load_demo
 from rwsdk.plugins.registry import PluginRecord, Registry, get_plugin, list_plugins
+from rwsdk.retargeting import get_embodiment, retarget
+from rwsdk.synthetic import generate_pick_and_place, load_sample
 
 __all__ = [
     "GESTURES",
@@ -47,11 +50,15 @@ __all__ = [
     "canonicalize",
     "decanonicalize",
     "find_reader",
+    "generate_pick_and_place",
+    "get_embodiment",
     "get_plugin",
     "lift_to_world",
     "list_plugins",
     "load",
     "load_demo",
+    "load_sample",
     "load_trajectory",
+    "retarget",
     "save",
 ]

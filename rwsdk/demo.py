@@ -15,7 +15,7 @@ from pathlib import Path
 
 from rwsdk.canonical import canonicalize
 from rwsdk.io.native import save
-from rwsdk.retarget import expand_embodiments, retarget_many, write_json
+from rwsdk.retargeting import expand_embodiments, retarget_many, write_json
 
 
 def run_demo(out: Path, as_json: bool = False, embodiments: tuple[str, ...] = ("all-arms",)) -> int:

@@ -69,7 +69,7 @@ def cmd_canonicalize(args: argparse.Namespace) -> int:
 
 def cmd_retarget(args: argparse.Namespace) -> int:
     from rwsdk.loading import load_demo
-    from rwsdk.retarget import expand_embodiments, retarget_many, write_json
+    from rwsdk.retargeting import expand_embodiments, retarget_many, write_json
 
     demo = load_demo(args.path, reader=args.reader)
     names = expand_embodiments(args.embodiment)
