@@ -42,11 +42,17 @@ def jerk(q: NDArray, timestamps: NDArray) -> float | None:
 
 
 def limit_margin(q: NDArray, lower: NDArray, upper: NDArray) -> tuple[float, int]:
-    """(smallest distance to a limit over the whole trajectory, frames with a violation)."""
+    """(smallest distance to a limit over the whole trajectory, frames with a violation).
+
+    ``lower``/``upper`` (k,) cover the first k <= n columns of ``q`` (T, n), e.g. the arm joints
+    of an arm + gripper trajectory.
+    """
     lower = np.asarray(lower, float)
     upper = np.asarray(upper, float)
-    if lower.shape != (q.shape[1],) or upper.shape != (q.shape[1],):
-        raise ValidationError("limits", f"two arrays of shape ({q.shape[1]},)", f"{lower.shape} and {upper.shape}")
+    k = lower.shape[0] if lower.ndim == 1 else -1
+    if lower.ndim != 1 or upper.shape != lower.shape or not 0 < k <= q.shape[1]:
+        raise ValidationError("limits", f"two arrays of shape (k,), k <= {q.shape[1]}", f"{lower.shape} and {upper.shape}")
+    q = q[:, :k]
     margin = np.minimum(q - lower, upper - q)
     return float(margin.min()), int(np.count_nonzero((margin < -1e-9).any(axis=1)))
 
@@ -60,7 +66,7 @@ def trajectory_report(
 
     Keys: embodiment, frames, converged_frames, max/mean pos_err_m, max/mean rot_err_rad,
     limit_violations (frames), min_limit_margin, self_collisions (frames), gripper_switches,
-    jerk, ms_per_frame, backend. ``lower``/``upper`` (n,) cover every column of ``traj.q``;
+    jerk, ms_per_frame, backend. ``lower``/``upper`` (k,) cover the first k columns of ``traj.q``;
     without them the trajectory's own ``limit_violation`` flags are counted.
     """
     if lower is not None and upper is not None:
