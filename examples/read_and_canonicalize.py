@@ -25,7 +25,7 @@ def main() -> None:
         hands = ", ".join(f"{h.side} {h.num_valid}/{h.num_frames}" for h in demo.hands) or "none"
         print(f"{path.name}: reader={demo.provenance['reader']}, {demo.num_frames} frames at {demo.fps:.1f} Hz, hands: {hands}")
         try:
-            canon, frame = rwsdk.canonicalize(demo)
+            _, frame = rwsdk.canonicalize(demo)
         except CanonicalFrameError as exc:  # e.g. Aria device-frame data without a device-to-world pose
             print(f"  not canonicalized: {exc}")
             continue
