@@ -233,3 +233,39 @@ class IKCheckError(RwsdkError):
         super().__init__(
             f"IK result frame {frame_index}: reported {field} {reported:.3g} but independent FK gives {recomputed:.3g}"
         )
+
+
+# --- estimators -----------------------------------------------------------------------------------
+
+
+class EstimatorEnvironmentError(RwsdkError):
+    """An estimator's isolated environment cannot be created or used.
+
+    Attributes:
+        env_dir: the environment's directory.
+        step: what was being done (``"create venv"``, ``"pip install"``, ``"check imports"``, ...).
+        command: the command that failed, as a list of arguments (empty when none ran).
+        returncode: its exit status, or None.
+        output_tail: the last lines of its output.
+    """
+
+    def __init__(self, env_dir: object, step: str, detail: str, command=(), returncode: int | None = None, output_tail=""):
+        self.env_dir = str(env_dir)
+        self.step = step
+        self.command = [str(c) for c in command]
+        self.returncode = returncode
+        self.output_tail = str(output_tail)
+        cmd = f" `{' '.join(self.command)}` exited {returncode}:" if self.command else ""
+        tail = f" last output: {self.output_tail.strip()}" if self.output_tail.strip() else ""
+        super().__init__(f"isolated environment {self.env_dir} ({step}):{cmd} {detail}.{tail}")
+
+
+class EstimatorRunError(RwsdkError):
+    """An estimator's worker process failed for a reason other than unreadable input."""
+
+    def __init__(self, estimator: str, detail: str, output_tail: str = ""):
+        self.estimator = estimator
+        self.detail = detail
+        self.output_tail = str(output_tail)
+        tail = f"; last output: {self.output_tail.strip()}" if self.output_tail.strip() else ""
+        super().__init__(f"estimator {estimator!r} failed: {detail}{tail}")

@@ -1,0 +1,133 @@
+"""Building Pinocchio models (kinematic tree + collision geometry) from URDF, xacro or MJCF files.
+
+Only imported when a :class:`~rwsdk.kinematics.model.RobotModel` is built, so ``import rwsdk`` stays
+light. Mesh URIs ``package://NAME/...`` resolve against ``package_dirs`` and every ancestor
+directory of the model file (so files inside a wheel's ``share`` tree resolve without setup).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from rwsdk.errors import FileFormatError, MissingDependencyError
+
+URDF_SUFFIXES = (".urdf",)
+XACRO_SUFFIXES = (".xacro",)
+MJCF_SUFFIXES = (".xml", ".mjcf")
+
+
+@dataclass(frozen=True)
+class LoadedModel:
+    """The full (not yet reduced) Pinocchio model of a file.
+
+    Attributes:
+        model: ``pinocchio.Model``.
+        geometry: ``pinocchio.GeometryModel`` of the collision geometry, or None when the file has none
+            or it could not be loaded (``geometry_error`` says why).
+        source_format: ``"urdf"`` or ``"mjcf"``.
+        urdf_xml: the URDF text (xacro expanded) for backends that read URDF; None for MJCF.
+    """
+
+    model: Any
+    geometry: Any
+    source_format: str
+    urdf_xml: str | None
+    geometry_error: str | None
+    package_dirs: tuple[str, ...]
+
+
+def _import_pinocchio() -> Any:
+    try:
+        import pinocchio
+    except ImportError as exc:  # pragma: no cover - the robotics extra is installed in CI
+        raise MissingDependencyError(module="pinocchio (pin)", extra="robotics") from exc
+    return pinocchio
+
+
+def search_dirs(path: Path, package_dirs: tuple[str, ...]) -> tuple[str, ...]:
+    """package_dirs followed by the ancestors of ``path`` (nearest first), without duplicates."""
+    dirs: list[str] = [str(Path(d)) for d in package_dirs]
+    dirs += [str(p) for p in path.resolve().parents]
+    return tuple(dict.fromkeys(dirs))
+
+
+def expand_xacro(path: Path) -> str:
+    """Expand a ``.xacro`` file to URDF text with the ``xacro`` package."""
+    try:
+        import xacro
+    except ImportError as exc:
+        raise MissingDependencyError(module="xacro", extra="robotics") from exc
+    try:
+        return xacro.process_file(str(path)).toxml()
+    except Exception as exc:  # xacro raises its own XacroException and xml errors
+        raise FileFormatError(path, f"xacro expansion failed: {exc}") from exc
+
+
+def detect_format(path: Path) -> str:
+    """``"urdf"``, ``"xacro"`` or ``"mjcf"`` from the suffix (``.urdf.xacro`` counts as xacro)."""
+    name = path.name.lower()
+    if name.endswith(XACRO_SUFFIXES):
+        return "xacro"
+    if name.endswith(URDF_SUFFIXES):
+        return "urdf"
+    if name.endswith(MJCF_SUFFIXES):
+        return "mjcf"
+    raise FileFormatError(path, "unknown robot model format: expected .urdf, .xacro, .xml or .mjcf")
+
+
+def strip_geometry(urdf_xml: str) -> str:
+    """URDF text without ``<visual>`` / ``<collision>`` elements (kinematics only: no mesh URIs to resolve)."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(urdf_xml)
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    return ET.tostring(root, encoding="unicode")
+
+
+def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ()) -> LoadedModel:
+    """Parse a robot model file with Pinocchio (kinematics) and its collision geometry.
+
+    Raises:
+        FileFormatError: the file is missing or Pinocchio / xacro cannot parse it.
+        MissingDependencyError: pinocchio (or xacro for .xacro files) is not installed.
+    """
+    pin = _import_pinocchio()
+    path = Path(path)
+    if not path.is_file():
+        raise FileFormatError(path, "robot model file does not exist")
+    fmt = detect_format(path)
+    dirs = search_dirs(path, package_dirs)
+    urdf_xml: str | None = None
+    try:
+        if fmt == "mjcf":
+            model = pin.buildModelFromMJCF(str(path))
+        else:
+            urdf_xml = expand_xacro(path) if fmt == "xacro" else path.read_text()
+            model = pin.buildModelFromXML(urdf_xml)
+    except FileFormatError:
+        raise
+    except Exception as exc:  # pinocchio raises ValueError / RuntimeError with the parser message
+        raise FileFormatError(path, f"pinocchio cannot parse the model: {exc}") from exc
+    geometry, geometry_error = None, None
+    try:
+        if fmt == "mjcf":
+            geometry = pin.buildGeomFromMJCF(model, str(path), pin.COLLISION)
+        else:
+            geometry = pin.buildGeomFromUrdfString(model, urdf_xml, pin.COLLISION, package_dirs=list(dirs))
+        if geometry.ngeoms == 0:
+            geometry, geometry_error = None, "the model has no collision geometry"
+    except Exception as exc:  # missing meshes: kinematics still usable, collisions reported unavailable
+        geometry, geometry_error = None, f"collision geometry could not be loaded: {exc}"
+        warnings.warn(
+            f"{path}: {geometry_error}; self-collision checks are off for this model (pass package_dirs=)",
+            UserWarning,
+            stacklevel=3,
+        )
+    return LoadedModel(model, geometry, "mjcf" if fmt == "mjcf" else "urdf", urdf_xml, geometry_error, dirs)
