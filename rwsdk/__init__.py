@@ -31,6 +31,18 @@ from rwsdk.plugins.registry import PluginRecord, Registry, get_plugin, list_plug
 from rwsdk.retargeting import get_embodiment, retarget
 from rwsdk.synthetic import generate_pick_and_place, load_sample
 
+_LAZY = {"RobotModel": "rwsdk.kinematics", "IKOptions": "rwsdk.ik", "IKResult": "rwsdk.ik", "solve_sequence": "rwsdk.ik"}
+
+
+def __getattr__(name: str):
+    """Kinematics and IK names load on first use, so ``import rwsdk`` stays light."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'rwsdk' has no attribute {name!r}")
+
+
 __all__ = [
     "GESTURES",
     "SCHEMA_VERSION",
@@ -40,9 +52,12 @@ __all__ = [
     "GraspAction",
     "HOIDemo",
     "HandTrack",
+    "IKOptions",
+    "IKResult",
     "ObjectTrack",
     "PluginRecord",
     "Registry",
+    "RobotModel",
     "RobotTrajectory",
     "Segment",
     "__version__",
@@ -61,4 +76,5 @@ __all__ = [
     "load_trajectory",
     "retarget",
     "save",
+    "solve_sequence",
 ]
