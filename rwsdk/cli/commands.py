@@ -119,6 +119,70 @@ def print_report_table(reports: list[dict]) -> None:
         print("  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
 
 
+def _parse_options(pairs: list[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs; a VALUE that parses as JSON is used as such, else kept as a string."""
+    from rwsdk.errors import ValidationError
+
+    options: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise ValidationError("--option", "KEY=VALUE", repr(pair))
+        try:
+            options[key] = json.loads(value)
+        except ValueError:
+            options[key] = value
+    return options
+
+
+def video_estimators() -> list[str]:
+    """Installed estimators that declare ``inputs`` containing ``"video"``."""
+    from rwsdk.errors import PluginLoadError
+    from rwsdk.plugins.registry import default_registry
+
+    reg = default_registry()
+    names = []
+    for name in reg.names("estimator"):
+        try:
+            if "video" in getattr(reg.get("estimator", name), "inputs", ()):
+                names.append(name)
+        except PluginLoadError:
+            continue
+    return names
+
+
+def cmd_estimate(args: argparse.Namespace) -> int:
+    from rwsdk.errors import FileFormatError, ValidationError
+    from rwsdk.inspect import summarize
+    from rwsdk.io.native import save
+    from rwsdk.plugins.registry import get_plugin
+
+    if not args.video.is_file():
+        raise FileFormatError(args.video, "no such file")
+    name = args.estimator
+    if name is None:
+        found = video_estimators()
+        if len(found) != 1:
+            raise ValidationError("--estimator", "one installed video estimator (or name one)", f"{found or 'none installed'}")
+        name = found[0]
+    estimator = get_plugin("estimator", name)
+    if "video" not in getattr(estimator, "inputs", ()):
+        raise ValidationError(
+            "--estimator",
+            "an estimator whose inputs include 'video'",
+            f"{name!r} takes {getattr(estimator, 'inputs', ('demo',))}",
+        )
+    demo = estimator.estimate(args.video, **_parse_options(args.option))
+    out = save(demo, args.out)
+    info = summarize(demo)
+    if args.json:
+        _emit_json({"out": str(out), "estimator": name, **info})
+    else:
+        hands = ", ".join(f"{h['side']} {h['valid_frames']}/{info['frames']}" for h in info["hands"]) or "no hands"
+        print(f"wrote {out}: {info['frames']} frames, hands detected: {hands} (estimator {name})")
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     from rwsdk.demo import run_demo
 
@@ -163,6 +227,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--reader")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_retarget)
+
+    p = sub.add_parser("estimate", help="run a video estimator (hand tracks) and save the demo natively")
+    p.add_argument("video", type=Path)
+    p.add_argument("--out", type=Path, required=True, help="output native file (.npz)")
+    p.add_argument("--estimator", help="video estimator plugin (default: the one installed)")
+    p.add_argument(
+        "--option", "-o", action="append", default=[], metavar="KEY=VALUE", help="estimator option (JSON values), repeatable"
+    )
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_estimate)
 
     p = sub.add_parser("demo", help="run the main job on the bundled sample data")
     p.add_argument("--out", type=Path, default=Path("rwsdk-demo-out"))
