@@ -88,6 +88,8 @@ def trajectory_report(
         "jerk": jerk(traj.q, traj.timestamps),
         "ms_per_frame": traj.metadata.get("ms_per_frame"),
         "backend": traj.metadata.get("backend"),
+        # kind-specific metrics the embodiment computed (e.g. hand_metrics, humanoid_metrics)
+        **{k: v for k, v in traj.metadata.items() if k.endswith("_metrics") and isinstance(v, dict)},
     }
 
 

@@ -87,3 +87,12 @@ def test_demo_runs_the_main_job(tmp_path):
     for name in ("ur5e", "panda", "iiwa7", "kinova_gen3", "sawyer", "xarm7"):
         assert by_arm[name]["converged_frames"] == by_arm[name]["frames"], by_arm[name]
     assert rwsdk.load(tmp_path / "demo.npz").frame == "canonical"
+
+
+def test_json_stdout_stays_one_document_when_native_libraries_print(tmp_path):
+    pytest.importorskip("rwsdk_hands", reason="the first-party hands distribution is not installed")
+    keypoints = rwsdk.__file__.replace("__init__.py", "samples/mediapipe_right_hand/right_hand_keypoints.npy")
+    # the Inspire MJCF makes Pinocchio's parser print warnings on file descriptor 1
+    proc = run("retarget", keypoints, "-e", "inspire-right", "--out", str(tmp_path), "--json", check=True)
+    doc = json.loads(proc.stdout)
+    assert doc["embodiment"] == "inspire-right" and doc["hand_metrics"]["valid_frames"] == 621

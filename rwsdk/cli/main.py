@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from rwsdk._version import __version__
 from rwsdk.errors import RwsdkError
@@ -21,6 +23,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@contextlib.contextmanager
+def native_output_to_stderr() -> Iterator[None]:
+    """Keep stdout for rwsdk's own output (tables, the one JSON document).
+
+    Native libraries (Pinocchio's parsers, MuJoCo) print warnings straight to file descriptor 1;
+    during a command fd 1 points at stderr, while Python's ``sys.stdout`` writes to the real stdout.
+    """
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):  # no real stdout (embedded use): nothing to protect
+        yield
+        return
+    os.dup2(2, 1)
+    real = os.fdopen(os.dup(saved), "w", buffering=1)
+    old, sys.stdout = sys.stdout, real
+    try:
+        yield
+    finally:
+        real.flush()
+        sys.stdout = old
+        os.dup2(saved, 1)
+        os.close(saved)
+        real.close()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -28,7 +56,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.func(args) or 0)
+        with native_output_to_stderr():
+            return int(args.func(args) or 0)
     except KeyboardInterrupt:
         print("rwsdk: interrupted", file=sys.stderr)
         return 130

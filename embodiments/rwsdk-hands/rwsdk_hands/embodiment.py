@@ -1,0 +1,265 @@
+"""The generic dexterous-hand embodiment, built from one side of a hand spec."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.core.demo import HOIDemo
+from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.errors import BackendUnavailableError, MissingDependencyError, ValidationError
+from rwsdk_arms.source import wheel_version
+from rwsdk_hands.contact_solve import contact_metrics, solve_with_contact
+from rwsdk_hands.model import HandKinematics, load_kinematics
+from rwsdk_hands.objectives import OBJECTIVES, Terms, build_terms, human_in_palm, penetration_pairs
+from rwsdk_hands.spec import HandSpec, SideSpec, load_spec
+from rwsdk_hands.trajectory import hand_trajectory
+from rwsdk_hands.wrist import in_wrist_frame, wrist_frames
+
+WRIST_MODES = ("floating", "fixed")
+
+
+@dataclass(frozen=True)
+class KeypointSolve:
+    """Result of :meth:`HandEmbodiment.solve_keypoints`: q (T, n), tips reached / asked (T, F, 3) [m] palm frame."""
+
+    q: NDArray[np.float64]
+    cost: NDArray[np.float64]
+    iterations: NDArray[np.int64]
+    converged: NDArray[np.bool_]
+    tips: NDArray[np.float64]
+    tip_targets: NDArray[np.float64]
+
+
+class HandEmbodiment:
+    """One side (``right`` / ``left``) of a hand directory; ``name`` = ``<id>-<side>``."""
+
+    def __init__(self, spec: HandSpec, side: str):
+        if side not in spec.sides:
+            raise ValidationError("side", f"one of {sorted(spec.sides)} ({spec.spec_path})", repr(side))
+        self.spec = spec
+        self.side = side
+        self.side_spec: SideSpec = spec.sides[side]
+        self.name = f"{spec.id}-{side}"
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Picklable: the Pinocchio model (MJCF-built ones do not serialise) is rebuilt on first use."""
+        return {k: v for k, v in self.__dict__.items() if k != "kinematics"}
+
+    @classmethod
+    def from_directory(cls, directory: Path, side: str) -> HandEmbodiment:
+        return cls(load_spec(directory), side)
+
+    @functools.cached_property
+    def kinematics(self) -> HandKinematics:
+        """The flattened model (loaded on first use)."""
+        return load_kinematics(self.side_spec)
+
+    @property
+    def tip_indices(self) -> list[int]:
+        return [i for i, p in enumerate(self.side_spec.points) if p.is_tip]
+
+    def info(self) -> dict[str, Any]:
+        """Plain metadata (no model loading): id, kind, maker, dof, licence, tags, side, model, fingers, scaling."""
+        s, sd = self.spec, self.side_spec
+        try:
+            version: str | None = wheel_version(sd.model.wheel)
+        except Exception:  # not installed: say so instead of failing the listing
+            version = None
+        try:
+            dof: int | None = len(self.kinematics.names)
+        except MissingDependencyError:  # model wheel not installed: still list the hand
+            dof = None
+        return {
+            "id": self.name,
+            "name": f"{s.name} ({self.side})",
+            "kind": "hand",
+            "maker": s.maker,
+            "dof": dof,
+            "licence": s.licence,
+            "tags": sorted({*s.tags, "hand", self.side}),
+            "side": self.side,
+            "model": {
+                "wheel": sd.model.wheel,
+                "version": version,
+                "path": sd.model.path,
+                "format": sd.model.format,
+                "upstream": sd.model.upstream,
+                "licence": sd.model.licence,
+            },
+            "spec": str(s.spec_path),
+            "palm_frame": sd.palm_frame,
+            "fingers": {p.finger: {"keypoint": p.keypoint, "frame": p.frame} for p in sd.tips},
+            "human_fingers_unused": [f for f in ("thumb", "index", "middle", "ring", "pinky") if f not in s.fingers],
+            "mimic": [m.__dict__ for m in sd.mimic],
+            "scaling": s.scaling,
+            "objectives": list(OBJECTIVES),
+        }
+
+    def joint_limits(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(lower, upper) [rad] of the trajectory columns (the independent joints)."""
+        k = self.kinematics
+        return k.lower.copy(), k.upper.copy()
+
+    def rest_pose(self) -> NDArray[np.float64]:
+        """(n,) open hand: zero clipped into the limits; the initial guess and posture reference."""
+        lo, hi = self.joint_limits()
+        return np.clip(np.zeros(len(lo)), lo, hi)
+
+    def points(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Spec points (T, P, 3) [m] in the palm frame for joints ``q`` (T, n), by Pinocchio FK."""
+        import pinocchio as pin
+
+        k = self.kinematics
+        data = k.model.createData()
+        out = np.empty((len(q), len(self.side_spec.points), 3))
+        palm = k.model.frames[k.palm_frame].placement.inverse()
+        ids = [k.model.getFrameId(p.frame) for p in self.side_spec.points]
+        for t, qf in enumerate(k.full(np.atleast_2d(q))):
+            pin.framesForwardKinematics(k.model, data, qf)
+            for i, (fid, p) in enumerate(zip(ids, self.side_spec.points, strict=True)):
+                out[t, i] = palm.act(data.oMf[fid].act(p.xyz))
+        return out
+
+    def solve_keypoints(
+        self,
+        local: NDArray[np.float64],
+        valid: NDArray[np.bool_] | None = None,
+        *,
+        objective: str = "vector",
+        scaling: float | None = None,
+        max_iter: int = 30,
+        tol: float = 1e-6,
+        penetration: bool = True,
+        restart_error: float = 0.03,
+        extra_terms: tuple | None = None,
+        half_space_terms: tuple | None = None,
+        q_init: NDArray[np.float64] | None = None,
+        **weights: float,
+    ) -> KeypointSolve:
+        """Retarget wrist-frame keypoints ``local`` (T, 21, 3) [m] (the core of :meth:`retarget`).
+
+        ``weights`` override the spec's ``[retarget]`` values (temporal_weight, posture_weight,
+        intermediate_weight, penetration_weight) and pass pinch_threshold / pinch_weight to dexpilot.
+        A frame whose cost exceeds that of every term off by ``restart_error`` [m] is re-solved from two
+        other seeds (see :func:`rwsdk_hands.lm.solve_sequence`); ``inf`` disables it.
+        """
+        from rwsdk_hands.lm import solve_sequence
+
+        k, sd = self.kinematics, self.side_spec
+        w = {**self.spec.retarget, **weights}
+        s = self.spec.scaling if scaling is None else float(scaling)
+        valid = (
+            np.isfinite(local).all(axis=(1, 2))
+            if valid is None
+            else np.asarray(valid, bool) & np.isfinite(local).all(axis=(1, 2))
+        )
+        safe = np.where(valid[:, None, None], local, 0.0)
+        extra = {x: w[x] for x in ("pinch_threshold", "pinch_weight") if x in w}
+        terms = build_terms(sd, safe, s, objective, intermediate_weight=w["intermediate_weight"], **extra)
+        if extra_terms is not None:  # (pa (K2,), pb (K2,), targets (T, K2, 3), weights (T, K2)), e.g. contact targets
+            terms = Terms(
+                *(
+                    np.concatenate([a, b], axis=-2 if a.ndim == 3 else -1)
+                    for a, b in zip(terms.astuple(), extra_terms, strict=True)
+                )
+            )
+        ca, cb, cd = penetration_pairs(sd)
+        w_c = w["penetration_weight"] if penetration else 0.0
+        q0 = self.rest_pose() if q_init is None else np.asarray(q_init, float)
+        Q, cost, iters, conv = solve_sequence(
+            q0,
+            self.rest_pose(),
+            k.lower,
+            k.upper,
+            k.A,
+            k.b,
+            k.parents,
+            k.placements,
+            k.axes,
+            k.ancestors,
+            k.point_joint,
+            k.point_local,
+            terms.pa,
+            terms.pb,
+            terms.targets,
+            terms.weights,
+            valid,
+            ca,
+            cb,
+            cd,
+            float(w["temporal_weight"]),
+            float(w["posture_weight"]),
+            float(w_c),
+            int(max_iter),
+            float(tol),
+            float(restart_error) ** 2 * float(terms.weights.max(initial=0.0)) * len(terms.pa),
+            *(
+                half_space_terms
+                or (np.zeros(0, np.int64), np.zeros((len(local), 0, 3)), np.zeros((len(local), 0, 3)), np.zeros((len(local), 0)))
+            ),
+        )
+        from rwsdk_hands.kernels import points_only
+
+        tips = np.array([points_only(q, k.A, k.b, k.parents, k.placements, k.axes, k.point_joint, k.point_local) for q in Q])
+        tip_idx = self.tip_indices
+        h = human_in_palm(sd, safe, s)
+        tgt = h[:, [sd.points[i].keypoint for i in tip_idx]]
+        return KeypointSolve(Q, cost, iters, conv & valid, tips[:, tip_idx], tgt)
+
+    def retarget(
+        self,
+        demo: HOIDemo,
+        *,
+        hand: str = "right",
+        objective: str = "vector",
+        ik_backend: str = "builtin",
+        wrist: str = "floating",
+        **options: Any,
+    ) -> RobotTrajectory:
+        """Joint trajectory of this hand following ``demo``'s ``hand`` (any frame: wrist frames come from the keypoints).
+
+        Args:
+            hand: the human hand to follow; must equal this embodiment's side.
+            objective: ``"vector"``, ``"position"`` or ``"dexpilot"``.
+            wrist: ``"floating"``: ``ee_poses`` = the palm frame in the demo's frame at every frame;
+                ``"fixed"``: ``ee_poses`` = the palm frame in the human wrist frame (constant).
+            options: see :meth:`solve_keypoints` (scaling, max_iter, tol, penetration, weights), and
+                ``contact=True`` for the contact-preserving term (:mod:`rwsdk_hands.contact`) with
+                ``contact_threshold`` [m] (0.01), ``contact_weight`` (10) and ``contact_passes`` (5: object
+                half-spaces re-linearised at the reached tips that many times).
+
+        Raises:
+            ValidationError: side mismatch, missing hand, unknown objective or wrist mode.
+            BackendUnavailableError: ``ik_backend`` is not ``"builtin"``.
+        """
+        if hand != self.side:
+            raise ValidationError("hand", f"{self.side!r} (the side of embodiment {self.name})", repr(hand))
+        if ik_backend != "builtin":
+            raise BackendUnavailableError(ik_backend, "rwsdk-hands retargets with its own multi-fingertip solver", ["builtin"])
+        if wrist not in WRIST_MODES:
+            raise ValidationError("wrist", f"one of {', '.join(WRIST_MODES)}", repr(wrist))
+        if objective not in OBJECTIVES:
+            raise ValidationError("objective", f"one of {', '.join(OBJECTIVES)}", repr(objective))
+        track = next((h for h in demo.hands if h.side == hand), None)
+        if track is None:
+            raise ValidationError("demo.hands", f"a {hand} hand track", f"sides {[h.side for h in demo.hands]}")
+        valid = track.complete
+        kp = np.where(valid[:, None, None], track.keypoints, np.nan)
+        frames = wrist_frames(kp, self.side)
+        valid &= np.isfinite(frames).all(axis=(1, 2))
+        contact = options.pop("contact", False)
+        c_thr, c_w = float(options.pop("contact_threshold", 0.01)), float(options.pop("contact_weight", 10.0))
+        local = in_wrist_frame(kp, frames)
+        if not contact:
+            res = self.solve_keypoints(local, valid, objective=objective, **options)
+            return hand_trajectory(self, track.timestamps, res, frames, valid, objective, wrist, options)
+        passes = int(options.pop("contact_passes", 5))
+        res, ct = solve_with_contact(self, demo, kp, local, frames, valid, objective, c_thr, c_w, options, passes)
+        extra_metrics = contact_metrics(self, demo, res, frames, valid, ct)
+        return hand_trajectory(self, track.timestamps, res, frames, valid, objective, wrist, options, extra_metrics)
