@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.core.validation import as_array, check_finite, check_length, check_poses, check_timestamps
+from rwsdk.core.validation import as_array, check_finite, check_poses, check_timestamps
 from rwsdk.errors import ValidationError
 
 
@@ -40,10 +40,8 @@ class BodyTrack:
             raise ValidationError("BodyTrack.joint_names", "unique names", f"duplicates {dup}")
         t = as_array("BodyTrack.timestamps", self.timestamps, (None,))
         check_timestamps("BodyTrack.timestamps", t)
-        pos = as_array("BodyTrack.positions", self.positions, (None, len(names), 3))
-        check_length("BodyTrack.positions", pos, len(t))
-        valid = as_array("BodyTrack.valid", np.ones(len(t), bool) if self.valid is None else self.valid, (None,), bool)
-        check_length("BodyTrack.valid", valid, len(t))
+        pos = as_array("BodyTrack.positions", self.positions, (None, len(names), 3), n=len(t))
+        valid = as_array("BodyTrack.valid", np.ones(len(t), bool) if self.valid is None else self.valid, (None,), bool, n=len(t))
         check_finite("BodyTrack.positions", pos, valid)
         if self.parents is not None:
             parents = tuple(int(p) for p in self.parents)
@@ -51,8 +49,7 @@ class BodyTrack:
                 raise ValidationError("BodyTrack.parents", f"{len(names)} indices in [-1, {len(names) - 1}]", repr(parents))
             object.__setattr__(self, "parents", parents)
         if self.root_pose is not None:
-            rp = as_array("BodyTrack.root_pose", self.root_pose, (None, 4, 4))
-            check_length("BodyTrack.root_pose", rp, len(t))
+            rp = as_array("BodyTrack.root_pose", self.root_pose, (None, 4, 4), n=len(t))
             check_poses("BodyTrack.root_pose", rp, valid)
             object.__setattr__(self, "root_pose", rp)
         object.__setattr__(self, "joint_names", names)

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
 from rwsdk.core.demo import Segment
-from rwsdk.core.validation import as_array, check_choice, check_length, check_poses, check_range, check_timestamps
+from rwsdk.core.validation import as_array, check_choice, check_poses, check_range, check_timestamps
 from rwsdk.errors import ValidationError
 
 GESTURES = ("whole_hand", "finger_only")
@@ -46,16 +46,12 @@ class GraspAction:
         t = as_array(f % "timestamps", self.timestamps, (None,))
         check_timestamps(f % "timestamps", t)
         n = len(t)
-        valid = as_array(f % "valid", np.ones(n, bool) if self.valid is None else self.valid, (None,), bool)
-        check_length(f % "valid", valid, n)
-        poses = as_array(f % "ee_poses", self.ee_poses, (None, 4, 4))
-        check_length(f % "ee_poses", poses, n)
+        valid = as_array(f % "valid", np.ones(n, bool) if self.valid is None else self.valid, (None,), bool, n=n)
+        poses = as_array(f % "ee_poses", self.ee_poses, (None, 4, 4), n=n)
         check_poses(f % "ee_poses", poses, valid)
-        closure = as_array(f % "closure", self.closure, (None,))
-        check_length(f % "closure", closure, n)
+        closure = as_array(f % "closure", self.closure, (None,), n=n)
         check_range(f % "closure", closure, 0.0, 1.0, valid)
-        gesture = as_array(f % "gesture", np.zeros(n, int) if self.gesture is None else self.gesture, (None,), np.int64)
-        check_length(f % "gesture", gesture, n)
+        gesture = as_array(f % "gesture", np.zeros(n, int) if self.gesture is None else self.gesture, (None,), np.int64, n=n)
         if ((gesture < 0) | (gesture >= len(GESTURES))).any():
             raise ValidationError(
                 f % "gesture", f"codes in [0, {len(GESTURES) - 1}] ({', '.join(GESTURES)})", repr(np.unique(gesture))

@@ -54,10 +54,8 @@ class HandTrack:
         t = as_array(name % "timestamps", self.timestamps, (None,))
         check_timestamps(name % "timestamps", t)
         n = len(t)
-        kp = as_array(name % "keypoints", self.keypoints, (None, NUM_HAND_KEYPOINTS, 3))
-        check_length(name % "keypoints", kp, n)
-        valid = as_array(name % "valid", np.ones(n, bool) if self.valid is None else self.valid, (None,), bool)
-        check_length(name % "valid", valid, n)
+        kp = as_array(name % "keypoints", self.keypoints, (None, NUM_HAND_KEYPOINTS, 3), n=n)
+        valid = as_array(name % "valid", np.ones(n, bool) if self.valid is None else self.valid, (None,), bool, n=n)
         kv = as_array(
             name % "keypoint_valid",
             np.ones((n, NUM_HAND_KEYPOINTS), bool) if self.keypoint_valid is None else self.keypoint_valid,
@@ -67,21 +65,18 @@ class HandTrack:
         check_length(name % "keypoint_valid", kv, n)
         check_finite(name % "keypoints", np.where((valid[:, None] & kv)[..., None], kp, 0.0))
         object.__setattr__(self, "keypoint_valid", kv)
-        conf = as_array(name % "confidence", valid.astype(float) if self.confidence is None else self.confidence, (None,))
-        check_length(name % "confidence", conf, n)
+        conf = as_array(name % "confidence", valid.astype(float) if self.confidence is None else self.confidence, (None,), n=n)
         check_range(name % "confidence", conf, 0.0, 1.0, valid)
         object.__setattr__(self, "timestamps", t)
         object.__setattr__(self, "keypoints", kp)
         object.__setattr__(self, "valid", valid)
         object.__setattr__(self, "confidence", conf)
         if self.wrist_pose is not None:
-            wp = as_array(name % "wrist_pose", self.wrist_pose, (None, 4, 4))
-            check_length(name % "wrist_pose", wp, n)
+            wp = as_array(name % "wrist_pose", self.wrist_pose, (None, 4, 4), n=n)
             check_poses(name % "wrist_pose", wp, valid)
             object.__setattr__(self, "wrist_pose", wp)
         if self.mano_pose is not None:
-            mp = as_array(name % "mano_pose", self.mano_pose, (None, None))
-            check_length(name % "mano_pose", mp, n)
+            mp = as_array(name % "mano_pose", self.mano_pose, (None, None), n=n)
             check_finite(name % "mano_pose", mp, valid)
             object.__setattr__(self, "mano_pose", mp)
         if self.mano_betas is not None:

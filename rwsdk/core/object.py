@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.core.validation import as_array, check_length, check_poses, check_range, check_timestamps
+from rwsdk.core.validation import as_array, check_poses, check_range, check_timestamps
 from rwsdk.errors import ValidationError
 
 
@@ -44,10 +44,8 @@ class ObjectTrack:
             raise ValidationError("ObjectTrack.name", "a non-empty string", repr(self.name))
         t = as_array(name % "timestamps", self.timestamps, (None,))
         check_timestamps(name % "timestamps", t)
-        poses = as_array(name % "poses", self.poses, (None, 4, 4))
-        check_length(name % "poses", poses, len(t))
-        valid = as_array(name % "valid", np.ones(len(t), bool) if self.valid is None else self.valid, (None,), bool)
-        check_length(name % "valid", valid, len(t))
+        poses = as_array(name % "poses", self.poses, (None, 4, 4), n=len(t))
+        valid = as_array(name % "valid", np.ones(len(t), bool) if self.valid is None else self.valid, (None,), bool, n=len(t))
         check_poses(name % "poses", poses, valid)
         scale = as_array(name % "scale", self.scale, ())
         check_range(name % "scale", scale.reshape(1), 1e-9, np.inf)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.core.validation import as_array, check_finite, check_length, check_poses, check_timestamps
+from rwsdk.core.validation import as_array, check_finite, check_poses, check_timestamps
 from rwsdk.errors import ValidationError
 
 
@@ -57,25 +57,21 @@ class RobotTrajectory:
         t = as_array(f % "timestamps", self.timestamps, (None,))
         check_timestamps(f % "timestamps", t)
         n = len(t)
-        q = as_array(f % "q", self.q, (None, len(names)))
-        check_length(f % "q", q, n)
+        q = as_array(f % "q", self.q, (None, len(names)), n=n)
         check_finite(f % "q", q)
         object.__setattr__(self, "joint_names", names)
         object.__setattr__(self, "timestamps", t)
         object.__setattr__(self, "q", q)
         if self.qd is not None:
-            qd = as_array(f % "qd", self.qd, (None, len(names)))
-            check_length(f % "qd", qd, n)
+            qd = as_array(f % "qd", self.qd, (None, len(names)), n=n)
             check_finite(f % "qd", qd)
             object.__setattr__(self, "qd", qd)
         if self.ee_poses is not None:
-            ee = as_array(f % "ee_poses", self.ee_poses, (None, 4, 4))
-            check_length(f % "ee_poses", ee, n)
+            ee = as_array(f % "ee_poses", self.ee_poses, (None, 4, 4), n=n)
             check_poses(f % "ee_poses", ee)
             object.__setattr__(self, "ee_poses", ee)
         if self.targets is not None:
-            tg = as_array(f % "targets", self.targets, (None, 4, 4))
-            check_length(f % "targets", tg, n)
+            tg = as_array(f % "targets", self.targets, (None, 4, 4), n=n)
             has = np.isfinite(tg).all(axis=(1, 2))
             check_poses(f % "targets", tg, has)
             object.__setattr__(self, "targets", tg)
@@ -84,15 +80,13 @@ class RobotTrajectory:
             default = np.full(n, np.nan) if name != "gripper" else None
             if val is None and default is None:
                 continue
-            arr = as_array(f % name, default if val is None else val, (None,))
-            check_length(f % name, arr, n)
+            arr = as_array(f % name, default if val is None else val, (None,), n=n)
             object.__setattr__(self, name, arr)
         if self.gripper is not None:
             check_finite(f % "gripper", self.gripper)
         for name, default in (("converged", True), ("limit_violation", False), ("self_collision", False)):
             val = getattr(self, name)
-            arr = as_array(f % name, np.full(n, default) if val is None else val, (None,), bool)
-            check_length(f % name, arr, n)
+            arr = as_array(f % name, np.full(n, default) if val is None else val, (None,), bool, n=n)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "metadata", dict(self.metadata))
 

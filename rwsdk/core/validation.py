@@ -31,18 +31,31 @@ def frozen(arr: NDArray) -> NDArray:
     return arr
 
 
-def as_array(field: str, value: ArrayLike, shape: Sequence[Dim], dtype: type = np.float64) -> NDArray:
+_REJECTED_KINDS = {"c": "complex", "M": "datetime64", "m": "timedelta64", "U": "str", "S": "bytes", "V": "void"}
+
+
+def as_array(field: str, value: ArrayLike, shape: Sequence[Dim], dtype: type = np.float64, n: int | None = None) -> NDArray:
     """Convert to a private, read-only array of ``dtype`` and check its shape.
 
-    ``shape`` lists the expected dimensions, ``None`` for any length.
+    ``shape`` lists the expected dimensions, ``None`` for any length; ``n``, when given, is the
+    required length of the first dimension (checked before anything is copied, so a huge
+    broadcast view fails fast). Complex, date/time and string data are refused rather than cast.
     """
     try:
-        arr = np.array(value, dtype=dtype, copy=True)
+        view = np.asarray(value)
     except (TypeError, ValueError) as exc:
         raise ShapeError(field, f"an array of {np.dtype(dtype).name}", f"{type(value).__name__} ({exc})") from None
+    if view.dtype.kind in _REJECTED_KINDS and not (dtype is bool and view.dtype.kind == "b"):
+        raise ShapeError(field, f"an array of {np.dtype(dtype).name}", f"{_REJECTED_KINDS[view.dtype.kind]} data ({view.dtype})")
     want = "(" + ", ".join("N" if d is None else str(d) for d in shape) + ")"
-    if arr.ndim != len(shape) or any(d is not None and d != s for d, s in zip(shape, arr.shape)):
-        raise ShapeError(field, f"shape {want}", f"shape {arr.shape}")
+    if view.ndim != len(shape) or any(d is not None and d != s for d, s in zip(shape, view.shape)):
+        raise ShapeError(field, f"shape {want}", f"shape {view.shape}")
+    if n is not None and view.ndim and view.shape[0] != n:
+        raise LengthMismatchError(field, f"{n} frames (the length of timestamps)", f"{view.shape[0]} frames")
+    try:
+        arr = np.array(view, dtype=dtype, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(field, f"an array of {np.dtype(dtype).name}", f"{view.dtype} ({exc})") from None
     return frozen(arr)
 
 

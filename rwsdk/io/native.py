@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -150,8 +151,10 @@ def read_header(path: str | Path) -> tuple[dict, Any]:
         raise FileFormatError(path, f"not an rwsdk native file (no {HEADER_KEY} header)")
     try:
         header = json.loads(npz[HEADER_KEY].tobytes().decode())
-    except (ValueError, UnicodeDecodeError, zipfile.BadZipFile, OSError) as exc:
+    except (ValueError, UnicodeDecodeError, zipfile.BadZipFile, OSError, EOFError, zlib.error) as exc:
         raise FileFormatError(path, f"corrupt header ({exc})") from None
+    if not isinstance(header, dict):
+        raise FileFormatError(path, f"header is a JSON {type(header).__name__}, not an object")
     version = header.get("schema_version")
     if not isinstance(version, int):
         raise FileFormatError(path, f"header has no integer schema_version (got {version!r})")
@@ -165,7 +168,7 @@ def _get(npz: Any, key: str, path: Path) -> np.ndarray | None:
         return None
     try:
         return npz[key]
-    except (ValueError, zipfile.BadZipFile, OSError, EOFError) as exc:
+    except (ValueError, zipfile.BadZipFile, OSError, EOFError, zlib.error) as exc:
         raise FileFormatError(path, f"array {key!r} is corrupt ({exc})") from None
 
 
@@ -188,7 +191,7 @@ def load(path: str | Path) -> HOIDemo | RobotTrajectory:
                 return _load_trajectory(header, npz, path)
     except RwsdkError:
         raise
-    except (KeyError, TypeError, IndexError) as exc:
+    except (KeyError, TypeError, IndexError, AttributeError, ValueError) as exc:
         raise FileFormatError(path, f"malformed header ({type(exc).__name__}: {exc})") from None
     raise FileFormatError(path, f"unknown schema {header.get('schema')!r}")
 

@@ -124,6 +124,8 @@ class ArmEmbodiment:
         """
         from rwsdk.ik.errors_math import pose_errors
 
+        if not isinstance(grasp, GraspAction):
+            raise ValidationError(f"{self.name}.retarget_actions(grasp)", "an rwsdk.GraspAction", type(grasp).__name__)
         if grasp.frame != "canonical":
             raise FrameMismatchError("canonical", grasp.frame, f"{self.name}.retarget_actions")
         model = self.model

@@ -97,7 +97,7 @@ class ArmHandEmbodiment:
         return {
             "id": self.name,
             "name": f"{self.title} ({self.side})",
-            "kind": "arm",
+            "kind": "arm+hand",
             "composite": "arm+hand",
             "side": self.side,
             "dof": dof,

@@ -1,0 +1,242 @@
+"""Source of deliberately broken plugins, each breaking exactly one conformance rule.
+
+Written as real distributions into a temporary site directory by the meta-tests. ``BASE`` is a conforming
+UR5e (MJCF, so the MuJoCo checks run too): the first-party embodiment plus the two fixes it lacks
+(pickling by name, a typed error for a non-GraspAction). Every broken embodiment derives from it.
+"""
+
+BASE = '''
+import functools, itertools
+import numpy as np
+from rwsdk.core.grasp import GraspAction
+from rwsdk.errors import ValidationError
+from rwsdk_arms import ArmEmbodiment, robots_dir
+from rwsdk_arms.spec import load_spec
+
+
+def make(cls):
+    return cls(load_spec(robots_dir() / "ur5e"))
+
+
+class Good(ArmEmbodiment):
+    """A conforming UR5e under another entry-point name."""
+
+    entry = "good_arm"
+
+    def __init__(self, spec):
+        super().__init__(spec)
+        self.name = self.entry
+
+    def __reduce__(self):
+        return (make, (type(self),))
+
+    def info(self):
+        return {**super().info(), "id": self.name}
+
+    def retarget_actions(self, grasp, **kw):
+        if not isinstance(grasp, GraspAction):
+            raise ValidationError(f"{self.name}.retarget_actions.grasp", "a GraspAction", type(grasp).__name__)
+        return super().retarget_actions(grasp, **kw)
+'''
+
+EMBODIMENTS = {
+    # entry-point name: (class body, the one check it must fail)
+    "good_arm": ("class Plugin(Good):\n    entry = 'good_arm'\n", None),
+    "wrong_joint_order": (
+        "class Plugin(Good):\n    entry = 'wrong_joint_order'\n"
+        "    def info(self):\n        i = super().info()\n        return {**i, 'joints': i['joints'][::-1]}\n",
+        "embodiment.joint_order",
+    ),
+    "limits_violated": (
+        "import dataclasses\n"
+        "class Plugin(Good):\n    entry = 'limits_violated'\n"
+        "    def retarget_actions(self, grasp, **kw):\n"
+        "        t = super().retarget_actions(grasp, **kw)\n"
+        "        q = t.q.copy()\n"
+        "        bad = ~np.asarray(t.converged)\n"
+        "        q[bad, : self.model.nq] = self.model.upper + 0.5  # 'extrapolates' past the joint limits\n"
+        "        return dataclasses.replace(t, q=q)\n",
+        "embodiment.unreachable_within_limits",
+    ),
+    "fk_nondeterministic": (
+        "class Plugin(Good):\n    entry = 'fk_nondeterministic'\n"
+        "    @functools.cached_property\n"
+        "    def model(self):\n"
+        "        m = ArmEmbodiment.model.func(self)\n"
+        "        fk, calls = m.fk, itertools.count()\n"
+        "        def noisy(q):\n"
+        "            T = fk(q).copy()\n"
+        "            T[:3, 3] += 1e-13 * (next(calls) % 7)\n"
+        "            return T\n"
+        "        m.fk = noisy\n"
+        "        return m\n",
+        "embodiment.fk_deterministic",
+    ),
+    "wrong_jacobian": (
+        "class Plugin(Good):\n    entry = 'wrong_jacobian'\n"
+        "    @functools.cached_property\n"
+        "    def model(self):\n"
+        "        m = ArmEmbodiment.model.func(self)\n"
+        "        jac = m.jacobian\n"
+        "        m.jacobian = lambda q: np.vstack([jac(q)[:3], -jac(q)[3:]])  # angular part sign flipped\n"
+        "        return m\n",
+        "embodiment.jacobian_fd",
+    ),
+    "missing_licence": (
+        "class Plugin(Good):\n    entry = 'missing_licence'\n"
+        "    def info(self):\n        return {**super().info(), 'licence': ''}\n",
+        "embodiment.licence_provenance",
+    ),
+    "bad_spec": (
+        "class Plugin(Good):\n    entry = 'bad_spec'\n"
+        "    def info(self):\n        return {**super().info(), 'kind': 'robot', 'maker': '', 'tags': 'arm', 'dof': 6.0}\n",
+        "embodiment.spec_valid",
+    ),
+    "home_outside_limits": (
+        "class Plugin(Good):\n    entry = 'home_outside_limits'\n"
+        "    def info(self):\n        i = super().info()\n        return {**i, 'home': [10.0] * len(i['home'])}\n",
+        "embodiment.neutral_within_limits",
+    ),
+    "untyped_errors": (
+        "class Plugin(Good):\n    entry = 'untyped_errors'\n"
+        "    def retarget(self, demo, **kw):\n"
+        "        return {'canonical': super().retarget}[demo.frame](demo, **kw)  # KeyError for another frame\n",
+        "embodiment.typed_errors",
+    ),
+    "unpicklable": (
+        "class Plugin(Good):\n    entry = 'unpicklable'\n    __reduce__ = object.__reduce__\n"
+        "    def __init__(self, spec):\n        super().__init__(spec)\n        self.hook = lambda x: x\n",
+        "common.pickle",
+    ),
+    "tiny_budget": (
+        "class Plugin(Good):\n    entry = 'tiny_budget'\n    conformance = {'budget': {'fk_ms': 1e-9}}\n",
+        None,  # over budget, but the budget is only enforced when asked (see the meta-tests)
+    ),
+    "stale_expected_failure": (
+        "class Plugin(Good):\n    entry = 'stale_expected_failure'\n"
+        "    conformance = {'expected_failures': {'embodiment.fk_deterministic': 'was flaky once'}}\n",
+        "embodiment.fk_deterministic",  # reported as xpass
+    ),
+}
+
+READER = '''
+"""A tiny CSV hand format: header 't,x0,y0,z0,...,x20,y20,z20'; an empty row after the time is a missing frame."""
+import numpy as np
+from pathlib import Path
+from rwsdk.core.demo import HOIDemo
+from rwsdk.core.hand import HandTrack
+from rwsdk.errors import FileFormatError
+
+HERE = Path(__file__).parent
+
+
+class CsvHands:
+    name = "csv_hands"
+    invent = False
+    untyped = False
+
+    @property
+    def conformance(self):
+        return {"samples": [{"path": str(HERE / "csv_hands_sample.csv"), "frames": 10, "valid_frames": {"hand:right": 8}}]}
+
+    def sniff(self, path):
+        return Path(path).suffix == ".csv" and Path(path).is_file()
+
+    def describe(self):
+        return {"format": "csv hands", "frame": "world", "conversions": "none", "quaternion_order": "none"}
+
+    def read(self, path, **options):
+        path = Path(path)
+        try:
+            lines = path.read_text().splitlines()
+        except (OSError, UnicodeDecodeError) as exc:
+            if self.untyped:
+                raise
+            raise FileFormatError(path, f"cannot read: {exc}") from None
+        if not lines or lines[0].split(",")[0] != "t":
+            if self.untyped:
+                raise IndexError("header")
+            raise FileFormatError(path, "line 1: expected a header starting with 't'")
+        t, kp, valid = [], [], []
+        for i, line in enumerate(lines[1:], start=2):
+            cells = line.split(",")
+            try:
+                t.append(float(cells[0]))
+                vals = [float(c) for c in cells[1:] if c != ""]
+            except ValueError:
+                raise FileFormatError(path, f"line {i}: not a number") from None
+            if len(vals) == 0:
+                if self.invent and kp:
+                    kp.append(kp[-1]); valid.append(True)  # fills the gap with the previous frame: invented data
+                else:
+                    kp.append(np.full((21, 3), np.nan)); valid.append(False)
+            elif len(vals) == 63:
+                kp.append(np.array(vals).reshape(21, 3)); valid.append(True)
+            else:
+                raise FileFormatError(path, f"line {i}: expected 63 values, got {len(vals)}")
+        if not t:
+            raise FileFormatError(path, "no frames")
+        hand = HandTrack(side="right", timestamps=np.array(t), keypoints=np.array(kp), valid=np.array(valid))
+        return HOIDemo(timestamps=np.array(t), hands=(hand,), frame="world", provenance={"reader": self.name})
+'''
+
+READERS = {
+    "csv_hands": ("class Plugin(CsvHands):\n    name = 'csv_hands'\n", None),
+    "csv_invents_frames": (
+        "class Plugin(CsvHands):\n    name = 'csv_invents_frames'\n    invent = True\n",
+        "reader.no_invented_frames",
+    ),
+    "csv_untyped_errors": (
+        "class Plugin(CsvHands):\n    name = 'csv_untyped_errors'\n    untyped = True\n",
+        "reader.malformed_typed_errors",
+    ),
+}
+
+ESTIMATOR = """
+import dataclasses
+import numpy as np
+from rwsdk.plugins.registry import get_plugin
+
+
+@dataclasses.dataclass(frozen=True)
+class Closure:
+    closure: np.ndarray
+
+
+class Base:
+    name = "closure_est"
+
+    def estimate(self, demo, side="right", **options):
+        g = get_plugin("estimator", "robowheel_grasp").estimate(demo, side=side)
+        return Closure(np.asarray(g.closure, float))
+"""
+
+ESTIMATORS = {
+    "closure_est": ("class Plugin(Base):\n    name = 'closure_est'\n", None),
+    "noisy_estimator": (
+        "class Plugin(Base):\n    name = 'noisy_estimator'\n"
+        "    def estimate(self, demo, side='right', **options):\n"
+        "        c = super().estimate(demo, side).closure\n"
+        "        return Closure(np.clip(c + np.random.default_rng().uniform(0, 1e-3, len(c)), 0, 1))\n",
+        "estimator.deterministic",
+    ),
+    "short_output": (
+        "class Plugin(Base):\n    name = 'short_output'\n"
+        "    def estimate(self, demo, side='right', **options):\n"
+        "        return Closure(super().estimate(demo, side).closure[:-1])  # drops the last frame\n",
+        "estimator.output_schema",
+    ),
+}
+
+
+def sample_csv(frames: int = 10, gaps: tuple[int, ...] = (3, 4), seed: int = 0) -> str:
+    """The csv_hands sample: ``frames`` rows, the rows in ``gaps`` empty (missing frames)."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    head = "t," + ",".join(f"{a}{i}" for i in range(21) for a in "xyz")
+    rows = [head]
+    for k in range(frames):
+        vals = "" if k in gaps else ",".join(f"{v:.5f}" for v in rng.uniform(-0.1, 0.1, 63))
+        rows.append(f"{k / 30:.6f}," + vals)
+    return "\n".join(rows) + "\n"

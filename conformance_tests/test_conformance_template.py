@@ -1,0 +1,120 @@
+"""CI walk-through of docs/add_your_robot.md on a robot no first-party plugin ships: the UR10 URDF of
+example-robot-data. Generate -> install -> `rwsdk check` passes (licence an expected failure) -> fill the
+licence -> XPASS fails the run -> drop the declaration -> passes; the generated tests pass too."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+from rwsdk.cli.main import main as rwsdk_main
+from rwsdk.errors import ValidationError
+
+
+def _erd() -> Path:
+    from rwsdk.kinematics import example_robot_data_dir
+
+    return example_robot_data_dir()
+
+
+def _install(src: Path, site: Path) -> None:
+    p = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "--upgrade", "--quiet", "--target", str(site), str(src)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    if p.returncode and "setuptools" in p.stderr and "satisf" in p.stderr:
+        pytest.skip(f"no build backend available to pip here: {p.stderr.strip().splitlines()[-1]}")
+    assert p.returncode == 0, p.stderr
+
+
+def _check(name: str, site: Path, *select: str) -> tuple[int, dict]:
+    sel = [a for s in select for a in ("--select", s)]
+    p = subprocess.run(
+        [sys.executable, "-m", "rwsdk", "check", name, "--path", str(site), "--json", *sel],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return p.returncode, json.loads(p.stdout)
+
+
+def _statuses(doc: dict) -> dict[str, str]:
+    return {r["check"]: r["status"] for r in doc["reports"][0]["results"]}
+
+
+def test_walkthrough_add_a_ur10(tmp_path: Path) -> None:
+    urdf = _erd() / "ur_description" / "urdf" / "ur10_robot.urdf"
+    assert "ur10" not in {ep.name for ep in metadata.entry_points(group="rwsdk.embodiments")}
+    assert (
+        rwsdk_main(["new", "embodiment", "ur10", "--urdf", str(urdf), "--out", str(tmp_path), "--maker", "Universal Robots"]) == 0
+    )
+    dist = tmp_path / "rwsdk-ur10"
+    robot = dist / "rwsdk_ur10" / "robots" / "ur10"
+    spec = (robot / "spec.toml").read_text()
+    assert (
+        'joints = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]'
+        in spec
+    )
+    assert len(list((robot / "model").rglob("*.stl"))) == 7  # the collision meshes travel with the model
+
+    site = tmp_path / "site"
+    _install(dist, site)
+    code, doc = _check("ur10", site)
+    st = _statuses(doc)
+    assert code == 0, doc
+    assert st["embodiment.licence_provenance"] == "xfail"
+    assert st["embodiment.ik_roundtrip"] == "pass" and st["embodiment.pinocchio_model"] == "pass"
+    assert {s for c, s in st.items() if c != "embodiment.licence_provenance"} <= {"pass", "skip"}
+
+    # step 2 of the docs: fill the licence; the stale expected failure now fails the run (strict).
+    # The files are edited in the source and in the installed copy (what a reinstall does, minus the build).
+    installed = site / "rwsdk_ur10" / "robots" / "ur10"
+    lic = [f for f in metadata.distribution("example-robot-data").files or [] if f.name == "LICENSE"]
+    text = lic[0].locate().read_text()
+    spec = spec.replace('licence = "TODO: fill in"', 'licence = "BSD-2-Clause"')
+    spec = spec.replace(
+        'upstream = "TODO: fill in"', 'upstream = "https://github.com/Gepetto/example-robot-data (ur_description)"'
+    )
+    for d in (robot, installed):
+        (d / "LICENSE").write_text(text)
+        (d / "spec.toml").write_text(spec)
+    code, doc = _check("ur10", site, "embodiment.licence_provenance")
+    assert code == 1 and _statuses(doc)["embodiment.licence_provenance"] == "xpass", doc
+
+    # step 3: remove the declaration; the check passes
+    spec = re.sub(r"\nexpected_failures = \{[^}]*\}\n", "\n", spec)
+    for d in (robot, installed):
+        (d / "spec.toml").write_text(spec)
+    code, doc = _check("ur10", site, "embodiment.licence_provenance", "common.declaration")
+    assert code == 0 and _statuses(doc)["embodiment.licence_provenance"] == "pass", doc
+
+    # the generated distribution's own tests call the suite
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    p = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(dist / "tests")],
+        capture_output=True, text=True, timeout=300, env=env, cwd=str(tmp_path),
+    )  # fmt: skip
+    assert p.returncode == 0, p.stdout[-3000:]
+
+
+def test_template_refuses_bad_names_kinds_and_existing_folders(tmp_path: Path) -> None:
+    from rwsdk.templates import new_embodiment
+
+    urdf = _erd() / "ur_description" / "urdf" / "ur10_robot.urdf"
+    with pytest.raises(ValidationError, match="NAME"):
+        new_embodiment("UR-10", urdf, tmp_path)
+    with pytest.raises(ValidationError, match="kind"):
+        new_embodiment("ur10", urdf, tmp_path, kind="hand")
+    with pytest.raises(ValidationError, match="ee-frame"):
+        new_embodiment("ur10", urdf, tmp_path, ee_frame="no_such_link")
+    new_embodiment("ur10", urdf, tmp_path)
+    with pytest.raises(ValidationError, match="exists"):
+        new_embodiment("ur10", urdf, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rwsdk-ur10"]  # no temporary folder left behind

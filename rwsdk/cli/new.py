@@ -1,0 +1,47 @@
+"""``rwsdk new embodiment NAME --urdf PATH``: generate a ready embodiment plugin distribution."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def cmd_new(args: argparse.Namespace) -> int:
+    """Write the distribution and say what to do next."""
+    from rwsdk.templates import new_embodiment
+
+    meta = {k: v for k, v in (("maker", args.maker), ("licence", args.licence), ("model_licence", args.model_licence),
+                              ("upstream", args.upstream), ("title", args.title)) if v}  # fmt: skip
+    dest = new_embodiment(
+        args.name, args.urdf, args.out, kind=args.kind, ee_frame=args.ee_frame, package_dirs=args.package_dir or [], meta=meta
+    )
+    if args.json:
+        json.dump({"out": str(dest), "name": args.name}, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    print(f"wrote {dest}")
+    print(f"next: fill robots/{args.name}/LICENSE and the TODO fields of robots/{args.name}/spec.toml, then")
+    print(f"  pip install {dest}\n  rwsdk check {args.name}")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``rwsdk new`` (with the ``embodiment`` template) to the sub-command parsers."""
+    p = sub.add_parser("new", help="generate a plugin distribution from a template")
+    tsub = p.add_subparsers(dest="template", metavar="TEMPLATE", required=True)
+    e = tsub.add_parser("embodiment", help="a robot embodiment from its URDF / xacro")
+    e.add_argument("name", help="entry-point name of the robot (lower case, digits, _)")
+    e.add_argument("--urdf", type=Path, required=True, help="the robot's .urdf or .xacro")
+    e.add_argument("--kind", choices=("arm", "hand", "humanoid"), default="arm", help="robot kind (only arm is available yet)")
+    e.add_argument("--out", type=Path, default=Path("."), help="parent folder of the new distribution (default .)")
+    e.add_argument("--ee-frame", help="link the TCP is attached to (default: the deepest link of the actuated chain)")
+    e.add_argument("--package-dir", action="append", type=Path, metavar="DIR", help="folder resolving package:// URIs")
+    e.add_argument("--maker", help="robot maker")
+    e.add_argument("--licence", help="SPDX licence id of the plugin")
+    e.add_argument("--model-licence", help="SPDX licence id of the model files")
+    e.add_argument("--upstream", help="where the model file comes from (URL)")
+    e.add_argument("--title", help="human-readable robot name")
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=cmd_new)

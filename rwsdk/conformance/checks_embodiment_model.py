@@ -1,0 +1,198 @@
+"""Embodiment kinematics checks: the model file loads in Pinocchio (and MuJoCo) and agrees with the plugin's model,
+joint order, limits, deterministic FK and Jacobians that match finite differences on SE(3)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rwsdk.conformance.context import Context
+from rwsdk.conformance.fixtures import random_configurations
+from rwsdk.conformance.registry import CheckFailed, CheckSkipped, check
+
+FK_TOL = 1e-9  # [m] plugin FK vs an independent load of the same file with Pinocchio
+MJ_TOL = 1e-6  # [m, rad] Pinocchio vs MuJoCo FK (MuJoCo composes quaternions in float64 too)
+JAC_TOL = 1e-5  # [m/rad, rad/rad] Jacobian vs central differences, eps = 1e-6
+
+
+def _file_model(m: Any) -> Any:
+    import pinocchio as pin
+
+    if m.source_format == "mjcf":
+        return pin.buildModelFromMJCF(m.source_path)
+    if m.urdf_xml is not None:
+        return pin.buildModelFromXML(m.urdf_xml)
+    return pin.buildModelFromUrdf(m.source_path)
+
+
+def _full_q(full: Any, m: Any, q: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    qf = np.array(pin.neutral(full))
+    values = {**m.locked_values, **dict(zip(m.joint_names, q))}
+    for name, v in values.items():
+        if full.existJointName(name):
+            qf[full.joints[full.getJointId(name)].idx_q] = v
+    return qf
+
+
+def _pose_err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
+    from scipy.spatial.transform import Rotation
+
+    pos = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
+    rot = float(np.linalg.norm(Rotation.from_matrix(A[:3, :3] @ B[:3, :3].T).as_rotvec()))
+    return pos, rot
+
+
+@check("embodiment.pinocchio_model", "embodiment", requires=("kinematics", "model_file"))
+def pinocchio_model(ctx: Context) -> tuple[str, dict]:
+    """The model file loads in Pinocchio on its own; every controlled joint is a 1-DoF joint of it; FK agrees."""
+    import pinocchio as pin
+
+    m = ctx.model()
+    full = _file_model(m)
+    missing = [j for j in m.joint_names if not full.existJointName(j) or full.joints[full.getJointId(j)].nq != 1]
+    if missing:
+        raise CheckFailed(f"joints {missing} are not 1-DoF joints of {m.source_path}")
+    if not full.existFrame(m.ee_frame):
+        raise CheckFailed(f"ee frame {m.ee_frame!r} is not a frame of {m.source_path}")
+    data, fid = full.createData(), full.getFrameId(m.ee_frame)
+    worst = 0.0
+    for q in random_configurations(m, ctx.rng(1), 10, collision_free=False):
+        pin.framesForwardKinematics(full, data, _full_q(full, m, q))
+        ref = m.base_pose @ data.oMf[fid].homogeneous @ m.tcp_offset
+        worst = max(worst, *_pose_err(ref, m.fk(q)))
+    if worst > FK_TOL:
+        raise CheckFailed(f"plugin FK differs from Pinocchio on {m.source_path} by {worst:.3g} (tol {FK_TOL:g})", max_err=worst)
+    return f"{full.njoints - 1} joints in file, {m.nq} controlled, FK max err {worst:.2g}", {"max_err": worst}
+
+
+@check("embodiment.joint_order", "embodiment", requires=("kinematics", "model_file"))
+def joint_order(ctx: Context) -> str:
+    """Declared joints (info()['joints']) = model joints, in the model file's own order (root to tip)."""
+    m = ctx.model()
+    declared = list(ctx.plugin.info().get("joints", []))
+    if declared != list(m.joint_names):
+        raise CheckFailed(f"info()['joints'] {declared} != model joint order {list(m.joint_names)}")
+    full = _file_model(m)
+    ids = [full.getJointId(j) for j in m.joint_names if full.existJointName(j)]
+    if ids != sorted(ids):
+        file_order = sorted(m.joint_names, key=lambda j: full.getJointId(j) if full.existJointName(j) else 10**6)
+        raise CheckFailed(f"joint order {list(m.joint_names)} is not the model file's order {file_order}")
+    cols = list(getattr(ctx.plugin, "joint_names", m.joint_names))
+    if cols[: m.nq] != list(m.joint_names):
+        raise CheckFailed(f"trajectory columns {cols} do not start with the model joints {list(m.joint_names)}")
+    return f"{m.nq} joints in file order"
+
+
+@check("embodiment.mujoco_agreement", "embodiment", requires=("kinematics", "model_file", "mujoco"))
+def mujoco_agreement(ctx: Context) -> tuple[str, dict]:
+    """The MJCF compiles in MuJoCo; the joints exist there in the same order; MuJoCo FK = plugin FK."""
+    try:
+        import mujoco
+    except ImportError as exc:
+        raise CheckSkipped("mujoco is not installed: pip install 'rwsdk[robotics]'") from exc
+    m = ctx.model()
+    mj = mujoco.MjModel.from_xml_path(m.source_path)
+    jid = {j: mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, j) for j in m.joint_names}
+    missing = [j for j, i in jid.items() if i < 0]
+    if missing:
+        raise CheckFailed(f"joints {missing} are not in the MuJoCo model of {m.source_path}")
+    if list(jid.values()) != sorted(jid.values()):
+        raise CheckFailed(f"joint order {list(m.joint_names)} differs from MuJoCo's {sorted(jid, key=jid.get)}")
+    body = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, m.ee_frame)
+    site = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, m.ee_frame)
+    if body < 0 and site < 0:
+        raise CheckFailed(f"ee frame {m.ee_frame!r} is neither a body nor a site of the MuJoCo model")
+    d = mujoco.MjData(mj)
+    worst = 0.0
+    for q in random_configurations(m, ctx.rng(2), 10, collision_free=False):
+        d.qpos[:] = mj.qpos0
+        for name, v in {**m.locked_values, **dict(zip(m.joint_names, q))}.items():
+            i = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, name)
+            if i >= 0:
+                d.qpos[mj.jnt_qposadr[i]] = v
+        mujoco.mj_kinematics(mj, d)
+        T = np.eye(4)
+        T[:3, :3] = (d.xmat[body] if body >= 0 else d.site_xmat[site]).reshape(3, 3)
+        T[:3, 3] = d.xpos[body] if body >= 0 else d.site_xpos[site]
+        worst = max(worst, *_pose_err(m.base_pose @ T @ m.tcp_offset, m.fk(q)))
+    if worst > MJ_TOL:
+        raise CheckFailed(f"MuJoCo FK differs from the plugin's by {worst:.3g} (tol {MJ_TOL:g})", max_err=worst)
+    return f"MuJoCo {mujoco.__version__}: {mj.njnt} joints, FK max err {worst:.2g}", {"max_err": worst}
+
+
+@check("embodiment.neutral_within_limits", "embodiment", requires=("kinematics",))
+def neutral_within_limits(ctx: Context) -> str:
+    """lower < upper, finite; the neutral pose and the declared home pose lie within the limits."""
+    m = ctx.model()
+    lo, hi = np.asarray(m.lower, float), np.asarray(m.upper, float)
+    bad = [m.joint_names[i] for i in np.flatnonzero(~(np.isfinite(lo) & np.isfinite(hi) & (lo < hi)))]
+    if bad:
+        raise CheckFailed(f"joints {bad} have no finite range lower < upper")
+    problems = []
+    for label, q in (("neutral()", m.neutral()), ("info()['home']", ctx.plugin.info().get("home"))):
+        if q is None:
+            continue
+        q = np.asarray(q, float)
+        if q.shape != lo.shape:
+            problems.append(f"{label} has shape {q.shape}, expected {lo.shape}")
+            continue
+        out = [f"{m.joint_names[i]}={q[i]:.4g} not in [{lo[i]:.4g}, {hi[i]:.4g}]" for i in np.flatnonzero((q < lo) | (q > hi))]
+        if out:
+            problems.append(f"{label}: " + ", ".join(out))
+    if callable(getattr(ctx.plugin, "joint_limits", None)):
+        pl, pu = ctx.plugin.joint_limits()
+        if not (np.array_equal(pl, lo) and np.array_equal(pu, hi)):
+            problems.append("joint_limits() differs from the model's lower / upper")
+    if problems:
+        raise CheckFailed("; ".join(problems))
+    return f"{m.nq} joints, neutral and home inside limits"
+
+
+@check("embodiment.fk_deterministic", "embodiment", requires=("kinematics",))
+def fk_deterministic(ctx: Context) -> str:
+    """fk(q) is bit-identical when repeated (interleaved with other q), fk_batch = fk, poses are proper SE(3)."""
+    m = ctx.model()
+    Q = random_configurations(m, ctx.rng(3), 10, collision_free=False)
+    first = np.stack([m.fk(q) for q in Q])
+    again = np.stack([m.fk(q) for q in Q[::-1]])[::-1]
+    if not np.array_equal(first, again):
+        raise CheckFailed(f"fk(q) changed between calls by up to {np.abs(first - again).max():.3g}")
+    batch = m.fk_batch(Q)
+    if not np.allclose(batch, first, atol=1e-12, rtol=0):
+        raise CheckFailed(f"fk_batch differs from fk by {np.abs(batch - first).max():.3g}")
+    R = first[:, :3, :3]
+    ortho = np.abs(R @ np.swapaxes(R, 1, 2) - np.eye(3)).max()
+    if (
+        ortho > 1e-9
+        or np.abs(np.linalg.det(R) - 1).max() > 1e-9
+        or not np.array_equal(first[:, 3], np.tile([0, 0, 0, 1.0], (10, 1)))
+    ):
+        raise CheckFailed(f"fk returns improper poses (orthonormality error {ortho:.3g})")
+    return "10 configurations, repeated calls bit-identical"
+
+
+@check("embodiment.jacobian_fd", "embodiment", requires=("kinematics",))
+def jacobian_fd(ctx: Context) -> tuple[str, dict]:
+    """jacobian(q) (6, n) [linear; angular, world axes] = central differences of fk, rotation perturbed on SO(3)."""
+    from scipy.spatial.transform import Rotation
+
+    m, eps = ctx.model(), 1e-6
+    worst = 0.0
+    for q in random_configurations(m, ctx.rng(4), 10, margin=0.01, collision_free=False):
+        J = np.asarray(m.jacobian(q), float)
+        if J.shape != (6, m.nq):
+            raise CheckFailed(f"jacobian has shape {J.shape}, expected (6, {m.nq})")
+        fd = np.empty((6, m.nq))
+        for i in range(m.nq):
+            dq = np.zeros(m.nq)
+            dq[i] = eps
+            Tp, Tm = m.fk(q + dq), m.fk(q - dq)
+            fd[:3, i] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
+            fd[3:, i] = Rotation.from_matrix(Tp[:3, :3] @ Tm[:3, :3].T).as_rotvec() / (2 * eps)
+        worst = max(worst, float(np.abs(J - fd).max()))
+    if worst > JAC_TOL:
+        raise CheckFailed(f"jacobian differs from finite differences by {worst:.3g} (tol {JAC_TOL:g})", max_err=worst)
+    return f"10 configurations, max err {worst:.2g}", {"max_err": worst}

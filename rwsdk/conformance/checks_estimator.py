@@ -1,0 +1,98 @@
+"""Estimator checks: output schema, determinism (same instance and a fresh one), batch equals single."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from rwsdk.conformance.compare import differences
+from rwsdk.conformance.context import Context
+from rwsdk.conformance.fixtures import canonical_demo
+from rwsdk.conformance.registry import CheckFailed, CheckSkipped, check
+
+
+def schema_problems(out: Any, frames: int) -> list[str]:
+    """Problems of an estimator output for a demo of ``frames`` frames: a dataclass of per-frame (T, ...) arrays,
+    closures in [0, 1], poses proper SE(3) where finite."""
+    if not (dataclasses.is_dataclass(out) and not isinstance(out, type)):
+        return [f"output is a {type(out).__name__}, expected a dataclass of per-frame arrays"]
+    p, per_frame = [], 0
+    for f in dataclasses.fields(out):
+        v = getattr(out, f.name)
+        if not isinstance(v, np.ndarray) or v.ndim == 0:
+            continue
+        if v.shape[0] != frames:
+            p.append(f"{f.name}: leading dimension {v.shape[0]}, the demo has {frames} frames")
+            continue
+        per_frame += 1
+        if v.dtype.kind == "f" and np.isinf(v).any():
+            p.append(f"{f.name}: holds inf")
+        if f.name == "closure" and ((v[np.isfinite(v)] < 0) | (v[np.isfinite(v)] > 1)).any():
+            p.append(f"{f.name}: values outside [0, 1]")
+        if v.shape[1:] == (4, 4) and v.dtype.kind == "f":
+            ok = np.isfinite(v).all(axis=(1, 2))
+            R = v[ok, :3, :3]
+            if len(R) and (np.abs(R @ np.swapaxes(R, 1, 2) - np.eye(3)).max() > 1e-6 or (np.linalg.det(R) < 0).any()):
+                p.append(f"{f.name}: finite poses that are not proper rotations")
+    if per_frame == 0:
+        p.append("output has no per-frame array")
+    return p
+
+
+def _demo(ctx: Context) -> Any:
+    return canonical_demo(ctx.seed)
+
+
+@check("estimator.output_schema", "estimator", requires=("demo_input",))
+def output_schema(ctx: Context) -> str:
+    """estimate(demo) on the bundled canonical demo returns a dataclass of (T, ...) arrays with valid values."""
+    demo = _demo(ctx)
+    out = ctx.plugin.estimate(demo)
+    problems = schema_problems(out, demo.num_frames)
+    if problems:
+        raise CheckFailed("; ".join(problems))
+    return f"{type(out).__name__} with per-frame arrays over {demo.num_frames} frames"
+
+
+@check("estimator.deterministic", "estimator", requires=("demo_input",))
+def deterministic(ctx: Context) -> str:
+    """Two calls on the same instance (another demo in between) and a fresh instance give identical output."""
+    from rwsdk.conformance.fixtures import world_demo
+
+    demo = _demo(ctx)
+    a = ctx.plugin.estimate(demo)
+    try:
+        ctx.plugin.estimate(world_demo(ctx.seed + 1))
+    except Exception:  # the estimator may need a canonical demo; the interleaving is only there to catch state
+        pass
+    b = ctx.plugin.estimate(demo)
+    diff = differences(a, b, "output", ignore_timing=True)
+    if diff:
+        raise CheckFailed("same instance, same demo, different output: " + "; ".join(diff))
+    if ctx.factory is not None:
+        fresh = ctx.factory.load()()
+        diff = differences(a, fresh.estimate(demo), "output", ignore_timing=True)
+        if diff:
+            raise CheckFailed("a fresh instance gives a different output: " + "; ".join(diff))
+    return "identical output on repeat and on a fresh instance"
+
+
+@check("estimator.batch_equals_single", "estimator", requires=("demo_input", "batch"))
+def batch_equals_single(ctx: Context) -> str:
+    """estimate_batch([d0, d1]) equals [estimate(d0), estimate(d1)]."""
+    from rwsdk.canonical import canonicalize
+    from rwsdk.synthetic import generate_pick_and_place
+
+    demos = [_demo(ctx), canonicalize(generate_pick_and_place(ctx.seed + 1))[0]]
+    batch = list(ctx.plugin.estimate_batch(demos))
+    if len(batch) != len(demos):
+        raise CheckFailed(f"estimate_batch returned {len(batch)} outputs for {len(demos)} demos")
+    for i, d in enumerate(demos):
+        diff = differences(ctx.plugin.estimate(d), batch[i], f"output[{i}]", ignore_timing=True)
+        if diff:
+            raise CheckFailed("batch differs from single: " + "; ".join(diff))
+    if not demos:
+        raise CheckSkipped("no demos")
+    return f"{len(demos)} demos, batch = single"
