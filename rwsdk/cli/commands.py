@@ -242,5 +242,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("rwsdk-demo-out"))
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_demo)
-    __import__("rwsdk.cli.check").cli.check.register(sub)
-    __import__("rwsdk.cli.new").cli.new.register(sub)
+    from rwsdk.cli import check, new  # sub-commands that live in their own modules
+
+    check.register(sub)
+    new.register(sub)
