@@ -122,11 +122,6 @@ def test_template_malformed_urdf_is_a_typed_error(tmp_path_factory, text):
     assert not (root / "out").exists()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="rwsdk.kinematics.loading lets pinocchio open a mesh outside its package (warns, loads without collision) "
-    "instead of a FileFormatError (reported to the lead)",
-)
 def test_core_loader_refuses_escaping_mesh_paths(tmp_path):
     from rwsdk.kinematics import RobotModel
 

@@ -91,6 +91,27 @@ def strip_geometry(urdf_xml: str) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def check_mesh_uris(urdf_xml: str, path: Path) -> None:
+    """Refuse mesh references that climb out of their package (``package://pkg/../x``).
+
+    Raises:
+        FileFormatError: naming the offending URI.
+    """
+    import posixpath
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(urdf_xml)
+    except ET.ParseError as exc:
+        raise FileFormatError(path, f"not well-formed XML: {exc}") from None
+    for mesh in root.iter("mesh"):
+        uri = mesh.get("filename", "")
+        if uri.startswith("package://"):
+            _, _, rest = uri[len("package://") :].partition("/")
+            if posixpath.normpath(rest or ".").split("/")[0] == "..":
+                raise FileFormatError(path, f"mesh {uri!r} climbs out of its package; refusing to read it")
+
+
 def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ()) -> LoadedModel:
     """Parse a robot model file with Pinocchio (kinematics) and its collision geometry.
 
@@ -110,6 +131,7 @@ def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ())
             model = pin.buildModelFromMJCF(str(path))
         else:
             urdf_xml = expand_xacro(path) if fmt == "xacro" else path.read_text()
+            check_mesh_uris(urdf_xml, path)
             model = pin.buildModelFromXML(urdf_xml)
     except FileFormatError:
         raise
