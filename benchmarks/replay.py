@@ -1,0 +1,70 @@
+"""Physics replay speed of the MuJoCo simulator plugin: simulated seconds per wall-clock second, one core.
+
+    python benchmarks/replay.py [--arms panda,ur5e,...] [--seeds 5] [--repeats 3] [--out results.json]
+
+For each arm and generated pick-and-place demo the trajectory is retargeted and the scene compiled
+first (not timed); then ``replay`` with physics (panda / so100: fingers in the model; the others: the
+explicit weld grasp mode) runs ``--repeats`` times and the fastest pass counts. The real-time factor is
+the demo duration divided by that wall time. MuJoCo runs single-threaded here (one core).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+import rwsdk
+
+ARMS = ("panda", "iiwa7", "so100", "xarm7", "ur5e", "kinova_gen3", "sawyer")
+
+
+def bench(arms: list[str], seeds: int, repeats: int) -> dict:
+    """Per-arm real-time factors (median over seeds of the best of ``repeats``)."""
+    import mujoco
+
+    sim = rwsdk.get_plugin("simulator", "mujoco")
+    rows = []
+    for arm in arms:
+        emb = rwsdk.get_embodiment(arm)
+        factors, steps_per_s, mode = [], [], None
+        for seed in range(seeds):
+            demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=seed))[0]
+            traj = rwsdk.retarget(demo, emb)
+            rep = sim.replay(emb, traj, demo)  # warm-up: compiles and caches the scene
+            mode = rep.mode
+            best = min(_timed(sim, emb, traj, demo) for _ in range(repeats))
+            factors.append(rep.sim_seconds / best)
+            steps_per_s.append(rep.sim_seconds / sim.last_scene.model.opt.timestep / best)
+        rows.append({"arm": arm, "mode": mode, "realtime_factor_median": float(np.median(factors)),
+                     "realtime_factor_min": float(np.min(factors)), "steps_per_second_median": float(np.median(steps_per_s)),
+                     "trials": seeds})  # fmt: skip
+        print(f"{arm:12s} {mode:8s} {np.median(factors):7.1f}x real time (min {np.min(factors):.1f}x)", flush=True)
+    return {"mujoco": mujoco.__version__, "cpu": platform.processor() or platform.machine(), "timestep_s": 0.002,
+            "threads": 1, "repeats": repeats, "results": rows}  # fmt: skip
+
+
+def _timed(sim, emb, traj, demo) -> float:
+    t0 = time.perf_counter()
+    sim.replay(emb, traj, demo)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--arms", default=",".join(ARMS))
+    p.add_argument("--seeds", type=int, default=5)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--out", type=Path, default=None)
+    a = p.parse_args()
+    doc = bench(a.arms.split(","), a.seeds, a.repeats)
+    if a.out:
+        a.out.write_text(json.dumps(doc, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,185 @@
+"""Running one trajectory through a :class:`rwsdk_mujoco.scene.Scene`: physics or kinematic replay.
+
+Physics: the servo targets move linearly between trajectory frames (one frame = round(dt / timestep)
+steps). Hold segments come from the demo's ``hold`` segments (or, without a demo, from gripper
+closure >= 0.5). A grasp is *established* at the first frame of a hold segment where the gripper
+command has reached ``closed_at`` and the object is within ``grasp_radius`` of the TCP; from then on,
+until the segment ends, the object must stay within ``drop_tol`` of its TCP-relative position at
+establishment, else it was dropped. In ``weld`` mode the weld constraint of the object is switched on
+at establishment (relative pose = the current one) and off at the end of the segment.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from rwsdk_mujoco.scene import Scene
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Success and event thresholds [m, rad]."""
+
+    pos_tol: float = 0.03
+    tilt_tol: float = 0.5  # angle between the final and the demo's final object z axis (upright check)
+    rot_tol: float | None = None  # full rotation error bound; None: reported, not checked (fingers may re-align it)
+    drop_tol: float = 0.03
+    slip_tol: float = 0.002
+    closed_at: float = 0.95
+    grasp_extra: float = 0.02  # grasp radius = object half extent + this
+
+
+@dataclass
+class Trace:
+    """Per-frame record of a replay: TCP (T, 4, 4), object poses (T, 4, 4), events."""
+
+    tcp: np.ndarray
+    obj: np.ndarray | None
+    penetration: float
+    contact_events: int
+    slip_events: int
+    dropped_at: int | None
+    grasp_frames: list[int]
+
+
+def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = xmat.reshape(3, 3), xpos
+    return T
+
+
+def tcp_pose(scene: Scene) -> np.ndarray:
+    """(4, 4) TCP pose in A from the current MjData."""
+    d = scene.data
+    return _pose(d.site_xpos[scene.tcp_site], d.site_xmat[scene.tcp_site])
+
+
+def body_pose(scene: Scene, body: int) -> np.ndarray:
+    """(4, 4) pose in A of body ``body`` from the current MjData."""
+    d = scene.data
+    return _pose(d.xpos[body], d.xmat[body])
+
+
+def set_joint_positions(scene: Scene, q: np.ndarray) -> None:
+    """Write trajectory row ``q`` (n,) into qpos and the servo targets (a shorter row sets its leading columns)."""
+    for c, adr in scene.qpos_of_column.items():
+        if c >= len(q):
+            continue
+        scene.data.qpos[adr] = q[c]
+        scene.data.ctrl[scene.columns[c]] = q[c]
+    for aid, driver, mult, off in scene.mimic:
+        value = mult * scene.data.ctrl[driver] + off
+        scene.data.ctrl[aid] = value
+        scene.data.qpos[scene.model.jnt_qposadr[scene.model.actuator_trnid[aid, 0]]] = value
+
+
+def _contacts(scene: Scene, obj_body: int | None) -> tuple[float, set[tuple[int, int]]]:
+    m, d = scene.model, scene.data
+    pen, pairs = 0.0, set()
+    for i in range(d.ncon):
+        c = d.contact[i]
+        pen = max(pen, -float(c.dist))
+        b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
+        if obj_body is not None and obj_body in (b1, b2) and (b1 in scene.robot_bodies or b2 in scene.robot_bodies):
+            pairs.add((int(c.geom1), int(c.geom2)))
+    return pen, pairs
+
+
+def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gripper: np.ndarray, weld: bool,
+                tol: Tolerances, half_extent: float, on_frame: Callable[[int], None] | None = None) -> Trace:  # fmt: skip
+    """Replay ``q`` (T, n) at times ``t`` (T,) [s]; ``hold`` (T,) bool hold-segment frames; ``gripper`` (T,) in [0, 1].
+
+    ``on_frame(k)`` is called after frame k is simulated (rendering hooks in here).
+    """
+    import mujoco
+
+    m, d = scene.model, scene.data
+    name = next(iter(scene.objects), None)
+    obj_body, _, eq = scene.objects[name] if name else (None, None, -1)
+    n = len(t)
+    tcp = np.empty((n, 4, 4))
+    obj = np.empty((n, 4, 4)) if obj_body is not None else None
+    set_joint_positions(scene, q[0])
+    mujoco.mj_forward(m, d)
+    pen, events, slips, dropped, grasps = 0.0, 0, 0, None, []
+    held_rel: np.ndarray | None = None
+    prev_pairs: set[tuple[int, int]] = set()
+    prev_rel = None
+    cols = sorted(scene.columns)
+    acts = np.array([scene.columns[c] for c in cols], int)
+    tau = scene.servo_tau[acts]  # [s] kv / kp: ctrl = q_ref + tau * qd_ref is PD with velocity feed-forward
+    for k in range(n):
+        if k > 0:
+            steps = max(1, round((t[k] - t[k - 1]) / m.opt.timestep))
+            q0, q1 = q[k - 1, cols], q[k, cols]
+            a = (np.arange(1, steps + 1) / steps)[:, None]
+            ctrl = np.tile(d.ctrl, (steps, 1))
+            ctrl[:, acts] = (1 - a) * q0 + a * q1 + tau * (q1 - q0) / (t[k] - t[k - 1])
+            for aid, driver, mult, off in scene.mimic:  # mimic finger joints follow their driver's target
+                ctrl[:, aid] = mult * ctrl[:, driver] + off
+            for row in ctrl:
+                d.ctrl[:] = row
+                mujoco.mj_step(m, d)
+        tcp[k] = tcp_pose(scene)
+        if on_frame is not None:
+            on_frame(k)
+        if obj_body is None:
+            continue
+        obj[k] = body_pose(scene, obj_body)
+        p, pairs = _contacts(scene, obj_body)
+        pen, events, prev_pairs = max(pen, p), events + len(pairs - prev_pairs), pairs
+        rel = np.linalg.solve(tcp[k], obj[k])[:3, 3]
+        if not hold[k]:
+            if held_rel is not None and weld:
+                d.eq_active[eq] = 0
+            held_rel, prev_rel = None, None
+            continue
+        if held_rel is None and dropped is None and gripper[k] >= tol.closed_at:
+            if np.linalg.norm(rel) <= half_extent + tol.grasp_extra:
+                held_rel, prev_rel = rel, rel
+                grasps.append(k)
+                if weld:
+                    _activate_weld(scene, eq, obj_body)
+        elif held_rel is not None:
+            slips += int(np.linalg.norm(rel - prev_rel) > tol.slip_tol)
+            prev_rel = rel
+            if dropped is None and np.linalg.norm(rel - held_rel) > tol.drop_tol:
+                dropped = k
+    if weld and eq >= 0:
+        d.eq_active[eq] = 0
+    return Trace(tcp, obj, pen, events, slips, dropped, grasps)
+
+
+def _activate_weld(scene: Scene, eq: int, obj_body: int) -> None:
+    """Switch weld ``eq`` (ee body -> object) on, holding the current relative pose."""
+    import mujoco
+
+    m, d = scene.model, scene.data
+    T_ee, T_obj = body_pose(scene, scene.ee_body), body_pose(scene, obj_body)
+    rel = np.linalg.solve(T_ee, T_obj)  # MuJoCo weld relpose: body2 (object) pose in the body1 (ee) frame
+    m.eq_data[eq, :3] = 0.0
+    m.eq_data[eq, 3:6] = rel[:3, 3]
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rel[:3, :3].ravel()))
+    m.eq_data[eq, 6:10] = quat
+    m.eq_data[eq, 10] = 1.0
+    d.eq_active[eq] = 1
+
+
+def run_kinematic(scene: Scene, q: np.ndarray, on_frame: Callable[[int], None] | None = None) -> Trace:
+    """Set each row of ``q`` (T, n) directly and record the TCP; contacts give the penetration."""
+    import mujoco
+
+    tcp = np.empty((len(q), 4, 4))
+    pen = 0.0
+    for k, row in enumerate(q):
+        set_joint_positions(scene, row)
+        mujoco.mj_forward(scene.model, scene.data)
+        tcp[k] = tcp_pose(scene)
+        pen = max(pen, _contacts(scene, None)[0])
+        if on_frame is not None:
+            on_frame(k)
+    return Trace(tcp, None, pen, 0, 0, None, [])

@@ -1,0 +1,101 @@
+"""Collision geometry of a demo object: its mesh as convex pieces, with mass and friction defaults.
+
+A convex mesh becomes one MuJoCo mesh geom (MuJoCo collides meshes through their convex hull). A
+non-convex mesh is split with V-HACD (``trimesh.decomposition.convex_decomposition``, backed by the
+``vhacdx`` package) into convex pieces, each its own geom; without ``vhacdx`` a non-convex mesh raises
+:class:`rwsdk.errors.MissingDependencyError` instead of being replaced silently by its hull.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rwsdk.errors import FileFormatError, MissingDependencyError, ValidationError
+
+DEFAULT_DENSITY = 500.0  # [kg/m^3] wood / cardboard-like; 5 x 5 x 8 cm box -> 0.1 kg
+DEFAULT_FRICTION = (1.0, 0.02, 0.0001)  # sliding [-], torsional [m], rolling [m]; condim 6 (soft finger pads)
+
+
+@dataclass(frozen=True)
+class ObjectGeometry:
+    """Convex pieces of one object in its own frame.
+
+    Attributes:
+        name: object name (the MuJoCo body name is ``obj_<name>``).
+        pieces: list of (V_i, 3) [m] vertex arrays, each convex.
+        bottom: [m] lowest z of the mesh in the object frame.
+        half_extent: [m] half of the largest bounding-box edge.
+    """
+
+    name: str
+    pieces: tuple[np.ndarray, ...]
+    bottom: float
+    half_extent: float
+
+
+def _load_mesh(obj: Any) -> Any:
+    import trimesh
+
+    mesh = obj.mesh
+    if mesh is None:
+        raise ValidationError(f"ObjectTrack({obj.name}).mesh", "a mesh (trimesh or file) to simulate the object", "None")
+    if isinstance(mesh, (str, Path)):
+        try:
+            mesh = trimesh.load(str(mesh), force="mesh")
+        except Exception as exc:  # trimesh raises many kinds for a bad file
+            raise FileFormatError(mesh, f"cannot read the object mesh: {exc}") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.vertices) < 4:
+        raise ValidationError(f"ObjectTrack({obj.name}).mesh", "a trimesh.Trimesh with >= 4 vertices", type(mesh).__name__)
+    mesh = mesh.copy()
+    if obj.scale != 1.0:
+        mesh.apply_scale(obj.scale)
+    return mesh
+
+
+def object_geometry(obj: Any) -> ObjectGeometry:
+    """Convex pieces of ``obj`` (an :class:`rwsdk.ObjectTrack`) in its own frame.
+
+    Raises:
+        ValidationError: the object has no usable mesh.
+        MissingDependencyError: the mesh is not convex and ``vhacdx`` is not installed.
+    """
+    mesh = _load_mesh(obj)
+    if mesh.is_convex:
+        pieces = (np.asarray(mesh.vertices, float),)
+    else:
+        try:
+            import vhacdx  # noqa: F401
+        except ImportError:
+            raise MissingDependencyError("vhacdx", "decompose", "rwsdk-mujoco") from None
+        parts = mesh.convex_decomposition()
+        parts = parts if isinstance(parts, list) else [parts]
+        pieces = tuple(np.asarray(p["vertices"] if isinstance(p, dict) else p.vertices, float) for p in parts)
+    lo, hi = mesh.bounds
+    return ObjectGeometry(obj.name, pieces, float(lo[2]), float(0.5 * (hi - lo).max()))
+
+
+def rest_height(geom: ObjectGeometry, pose: np.ndarray) -> float:
+    """[m] z of the lowest convex-piece vertex of ``geom`` at ``pose`` (4, 4): the support the object rests on."""
+    return float(min((v @ pose[:3, :3].T + pose[:3, 3])[:, 2].min() for v in geom.pieces))
+
+
+def add_object(spec: Any, geom: ObjectGeometry, pose: np.ndarray, density: float = DEFAULT_DENSITY) -> Any:
+    """Add ``geom`` as a free body at ``pose`` (4, 4) to ``spec``; returns the body."""
+    import mujoco
+
+    from rwsdk.conventions import matrix_to_quat
+
+    body = spec.worldbody.add_body(name=f"obj_{geom.name}", pos=pose[:3, 3], quat=matrix_to_quat(pose[:3, :3]))
+    body.add_freejoint(name=f"obj_{geom.name}_free")
+    for i, verts in enumerate(geom.pieces):
+        mesh_name = f"obj_{geom.name}_piece{i}"
+        spec.add_mesh(name=mesh_name, uservert=verts.ravel().tolist())
+        body.add_geom(
+            name=mesh_name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name, density=density,
+            friction=DEFAULT_FRICTION, rgba=[0.85, 0.35, 0.2, 1.0], contype=1, conaffinity=1, condim=6,
+        )  # fmt: skip
+    return body

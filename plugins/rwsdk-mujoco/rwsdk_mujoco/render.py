@@ -1,0 +1,148 @@
+"""Offscreen rendering of a replay to MP4: human demo | third-person view | wrist view, side by side.
+
+MuJoCo picks its OpenGL backend from ``MUJOCO_GL`` when it is first imported; :func:`configure_gl`
+sets it (``egl`` or ``osmesa``) before that import and refuses a conflicting one afterwards. The human
+demo panel is a second small MuJoCo scene seen from the same third-person camera: the table, the demo's
+object at its recorded pose and the 21 hand keypoints as spheres. Frames are written with imageio's
+FFMPEG writer (``imageio-ffmpeg`` ships the ffmpeg binary), H.264 in an MP4 container.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rwsdk.errors import MissingDependencyError, ValidationError
+
+GL_BACKENDS = ("egl", "osmesa")
+
+
+def configure_gl(backend: str) -> None:
+    """Make MuJoCo render with ``backend`` (``egl`` / ``osmesa``); call before anything imports mujoco.
+
+    Raises:
+        ValidationError: unknown backend, or mujoco is already imported with another ``MUJOCO_GL``.
+    """
+    if backend not in GL_BACKENDS:
+        raise ValidationError("render gl backend", f"one of {', '.join(GL_BACKENDS)}", repr(backend))
+    current = os.environ.get("MUJOCO_GL")
+    if "mujoco" in sys.modules and current != backend:
+        raise ValidationError("MUJOCO_GL", f"{backend!r} before mujoco is imported", f"mujoco already imported with {current!r}")
+    os.environ["MUJOCO_GL"] = backend
+    if backend == "osmesa":
+        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
+
+def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
+    """MjModel / MjData: table + mocap object (the demo's pose) + 21 mocap keypoint spheres, and the camera."""
+    import mujoco
+
+    from rwsdk_mujoco.objects import object_geometry
+
+    m = sim_scene.model
+    spec = mujoco.MjSpec()
+    cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, "third_person")
+    spec.worldbody.add_camera(name="third_person", pos=m.cam_pos[cam], quat=m.cam_quat[cam], fovy=float(m.cam_fovy[cam]))
+    spec.worldbody.add_light(pos=[0.0, 0.0, 2.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    z = sim_scene.table_z
+    spec.worldbody.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.7, 0.7, 0.02], pos=[0.0, -0.2, z - 0.02], rgba=[0.6, 0.5, 0.4, 1]
+    )
+    for obj in demo.objects:
+        body = spec.worldbody.add_body(name=f"obj_{obj.name}", mocap=True)
+        for i, verts in enumerate(object_geometry(obj).pieces):
+            spec.add_mesh(name=f"{obj.name}_{i}", uservert=verts.ravel().tolist())
+            body.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{obj.name}_{i}", rgba=[0.85, 0.35, 0.2, 1], contype=0, conaffinity=0
+            )
+    for hand in demo.hands:
+        for j in range(21):
+            b = spec.worldbody.add_body(name=f"{hand.side}_kp{j}", mocap=True)
+            b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.012, 0, 0], rgba=[0.1, 0.3, 1.0, 1], contype=0, conaffinity=0)
+    dm = spec.compile()
+    return dm, mujoco.MjData(dm)
+
+
+def _pose_demo(dm: Any, dd: Any, demo: Any, k: int) -> None:
+    import mujoco
+
+    from rwsdk.conventions import matrix_to_quat
+
+    for obj in demo.objects:
+        mid = dm.body_mocapid[mujoco.mj_name2id(dm, mujoco.mjtObj.mjOBJ_BODY, f"obj_{obj.name}")]
+        if obj.valid[k]:
+            dd.mocap_pos[mid], dd.mocap_quat[mid] = obj.poses[k][:3, 3], matrix_to_quat(obj.poses[k][:3, :3])
+    for hand in demo.hands:
+        for j in range(21):
+            mid = dm.body_mocapid[mujoco.mj_name2id(dm, mujoco.mjtObj.mjOBJ_BODY, f"{hand.side}_kp{j}")]
+            valid = hand.valid[k] and np.isfinite(hand.keypoints[k, j]).all()
+            dd.mocap_pos[mid] = hand.keypoints[k, j] if valid else [0.0, 0.0, -10.0]  # invalid: out of view, never invented
+    mujoco.mj_forward(dm, dd)
+
+
+def render_replay(
+    simulator: Any, embodiment: Any, trajectory: Any, demo: Any, out: str | Path, *,
+    width: int = 320, height: int = 240, mode: str = "auto", progress: bool = True,
+) -> tuple[Path, Any]:  # fmt: skip
+    """Replay and write ``out`` (.mp4): [demo |] third-person | wrist panels, ``width`` x ``height`` [px] each.
+
+    Returns the output path and the replay report.
+
+    Raises:
+        MissingDependencyError: imageio / imageio-ffmpeg are not installed (extra ``render``).
+        ValidationError: the panel size is not a positive multiple of 16 px.
+    """
+    import mujoco
+
+    try:
+        import imageio.v2 as imageio
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise MissingDependencyError("imageio-ffmpeg", "render", "rwsdk-mujoco") from None
+    from tqdm import tqdm
+
+    if width <= 0 or height <= 0 or width % 16 or height % 16:
+        raise ValidationError("render size", "positive multiples of 16 px", f"{width} x {height}")
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fps = 1.0 / float(np.median(np.diff(trajectory.timestamps)))
+    writer = imageio.get_writer(str(out), fps=fps, codec="libx264", quality=7, macro_block_size=16, ffmpeg_log_level="error")
+    state: dict[str, Any] = {}
+    bar = tqdm(total=trajectory.num_frames, desc=f"render {embodiment.name}", unit="frame", disable=not progress)
+
+    hide_sites = mujoco.MjvOption()
+    hide_sites.sitegroup[:] = 0  # the TCP site and robosuite's 10 m grip_site_cylinder helpers stay out of view
+
+    def on_frame(k: int) -> None:
+        sc = simulator.last_scene
+        if "renderer" not in state:
+            state["renderer"] = mujoco.Renderer(sc.model, height, width)
+            if demo is not None:
+                dm, dd = _demo_scene(demo, sc)
+                state["demo"] = (dm, dd, mujoco.Renderer(dm, height, width))
+        r = state["renderer"]
+        panels = []
+        if "demo" in state:
+            dm, dd, dr = state["demo"]
+            _pose_demo(dm, dd, demo, k)
+            dr.update_scene(dd, camera="third_person")
+            panels.append(dr.render())
+        for cam in ("third_person", "wrist"):
+            r.update_scene(sc.data, camera=cam, scene_option=hide_sites)
+            panels.append(r.render())
+        writer.append_data(np.concatenate(panels, axis=1))
+        bar.update(1)
+
+    try:
+        report = simulator.replay(embodiment, trajectory, demo, mode=mode, on_frame=on_frame)
+    finally:
+        writer.close()
+        bar.close()
+        for item in (state.get("renderer"), state.get("demo", (None, None, None))[2]):
+            if item is not None:
+                item.close()
+    return out, report

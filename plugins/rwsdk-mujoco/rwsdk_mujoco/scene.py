@@ -1,0 +1,173 @@
+"""A MuJoCo scene for one replay: robot + position servos, table, demo objects, cameras, weld constraints.
+
+World frame = the canonical frame A of the demo (z up). The robot is placed at its model's base pose;
+every robot joint gets a position servo (the trajectory's joints follow the trajectory, the others hold
+the value the embodiment locks them at). A site ``tcp`` sits at the embodiment's TCP. Each object is a
+free body; a weld equality ``grasp_<name>`` (ee body -> object, inactive at start) exists for the
+explicit ``weld`` grasp mode only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from rwsdk.conventions import matrix_to_quat
+from rwsdk.errors import ValidationError
+from rwsdk_mujoco.objects import ObjectGeometry, add_object
+from rwsdk_mujoco.robot_mjcf import load_robot_spec
+
+TIMESTEP = 0.002  # [s]
+ARM_KP, ARM_KV, ARM_FORCE = 20000.0, 400.0, 1000.0  # [N m/rad], [N m s/rad], [N m]
+FINGER_KP, FINGER_KV, FINGER_FORCE = 600.0, 20.0, 40.0  # same units per metre for prismatic fingers
+KNUCKLE_KP, KNUCKLE_KV, KNUCKLE_FORCE = 40.0, 1.0, 4.0  # hinge joints of a composed gripper (linkage=True only)
+
+
+@dataclass
+class Scene:
+    """A compiled scene and the indices a replay needs.
+
+    Attributes:
+        model, data: ``mujoco.MjModel`` / ``mujoco.MjData``.
+        columns: trajectory column index -> actuator id (columns with no joint in the scene are absent).
+        qpos_of_column: trajectory column index -> qpos address.
+        tcp_site: id of the ``tcp`` site.
+        ee_body: id of the body carrying the TCP.
+        objects: object name -> (body id, qpos address of its free joint, weld equality id).
+        robot_bodies: ids of the robot's bodies.
+        table_z: [m] height of the table top.
+    """
+
+    model: Any
+    data: Any
+    columns: dict[int, int]
+    qpos_of_column: dict[int, int]
+    tcp_site: int
+    ee_body: int
+    objects: dict[str, tuple[int, int, int]] = field(default_factory=dict)
+    robot_bodies: frozenset[int] = frozenset()
+    table_z: float = 0.0
+    servo_tau: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    mimic: tuple[tuple[int, int, float, float], ...] = ()
+    composed_gripper: str | None = None
+
+
+def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:
+    """MuJoCo camera ``xyaxes`` (6,) looking from ``eye`` to ``target`` with world z up."""
+    fwd = (target - eye) / np.linalg.norm(target - eye)
+    x = np.cross(fwd, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    return [*x, *np.cross(x, fwd)]
+
+
+def _servo(spec: Any, joint: Any, prismatic: bool, lo: float, hi: float, finger: bool = False) -> Any:
+    import mujoco
+
+    kp, kv, f = (FINGER_KP, FINGER_KV, FINGER_FORCE) if prismatic else (ARM_KP, ARM_KV, ARM_FORCE)
+    if finger and not prismatic:
+        kp, kv, f = KNUCKLE_KP, KNUCKLE_KV, KNUCKLE_FORCE
+    act = spec.add_actuator(name=f"servo_{joint.name}", target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    act.gaintype, act.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
+    act.gainprm[0] = kp
+    act.biasprm[:3] = [0.0, -kp, -kv]
+    act.forcelimited, act.forcerange = True, [-f, f]
+    act.ctrlrange = [lo, hi] if hi > lo else [-2 * np.pi, 2 * np.pi]
+    act.ctrllimited = True
+    return act
+
+
+def build_scene(
+    model: Any, joint_names: tuple[str, ...], objects: list[tuple[ObjectGeometry, np.ndarray]], table_z: float,
+    gripper: Any = None,
+) -> Scene:  # fmt: skip
+    """Compile a scene for ``model`` (RobotModel) with trajectory columns ``joint_names`` and ``objects``.
+
+    Args:
+        model: the embodiment's :class:`rwsdk.kinematics.RobotModel` (model file, base pose, TCP).
+        joint_names: the trajectory's q columns; the arm joints (``model.joint_names``) must all be in the file.
+        objects: (geometry, initial pose (4, 4) in A) per object.
+        table_z: [m] table top height in A.
+        gripper: the arm's GripperSpec; when its fingers are not in the model file and its ``source`` names an
+            installed gripper MJCF, that gripper is attached (:mod:`rwsdk_mujoco.gripper_mjcf`).
+
+    Raises:
+        ValidationError: an arm joint or the ee frame is not in the MuJoCo model.
+    """
+    import mujoco
+
+    spec = load_robot_spec(model)
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.noslip_iterations = 0
+    composed = None
+    if gripper is not None and not gripper.in_model:
+        from rwsdk_mujoco.gripper_mjcf import attach_gripper, gripper_file
+
+        if gripper_file(gripper) is not None:
+            attached = attach_gripper(spec, model.ee_frame, gripper)
+            composed = None if attached is None else str(attached)
+    for geom in spec.geoms:  # composed gripper geoms too: robot geoms collide with the scene only
+        if geom.contype or geom.conaffinity:
+            geom.contype, geom.conaffinity = 1, 0
+    finger_joints = set() if gripper is None else {*gripper.joints, *(m.joint for m in gripper.mimic)}
+    robot_body_names = {b.name for b in spec.bodies if b.name != "world"}
+    joints = {j.name: j for j in spec.joints}
+    missing = [n for n in model.joint_names if n not in joints]
+    if missing:
+        raise ValidationError(f"mujoco scene({model.name}).joints", f"arm joints present in {model.source_path}", repr(missing))
+    ee = spec.body(model.ee_frame)
+    if ee is None:
+        raise ValidationError(f"mujoco scene({model.name}).ee_frame", "a body of the MuJoCo model", repr(model.ee_frame))
+    tcp = np.asarray(model.tcp_offset, float)
+    ee.add_site(name="tcp", pos=tcp[:3, 3], quat=matrix_to_quat(tcp[:3, :3]), size=[0.005, 0.005, 0.005], rgba=[0, 1, 0, 1])
+    # wrist camera: 10 cm behind the TCP and 7 cm off to the palm side, looking at a point 3 cm beyond the TCP
+    eye_l = np.array([0.07, 0.0, -0.10])
+    fwd = np.array([0.0, 0.0, 0.03]) - eye_l
+    fwd /= np.linalg.norm(fwd)
+    cam_x = np.array([0.0, -1.0, 0.0])  # image right = -y of the TCP (the closing axis lies across the image)
+    cam_R_l = np.column_stack([cam_x, np.cross(-fwd, cam_x), -fwd])  # MuJoCo cameras look along their -z
+    ee.add_camera(name="wrist", pos=tcp[:3, :3] @ eye_l + tcp[:3, 3], quat=matrix_to_quat(tcp[:3, :3] @ cam_R_l), fovy=70.0)
+    for name, j in joints.items():
+        if j.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            continue
+        _servo(spec, j, j.type == mujoco.mjtJoint.mjJNT_SLIDE, float(j.range[0]), float(j.range[1]), name in finger_joints)
+    table = spec.worldbody.add_body(name="table", pos=[0.0, -0.2, table_z - 0.02])
+    table.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.7, 0.7, 0.02], rgba=[0.6, 0.5, 0.4, 1],
+                   friction=[1.0, 0.005, 0.0001], contype=1, conaffinity=1)  # fmt: skip
+    spec.worldbody.add_light(name="sun", pos=[0.0, 0.0, 2.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    eye = np.array([0.75, 0.45, table_z + 0.55])
+    target = np.array([0.0, -0.2, table_z + 0.12])
+    spec.worldbody.add_camera(name="third_person", pos=eye, xyaxes=_look_at(eye, target), fovy=50.0)
+    for geom, pose in objects:
+        add_object(spec, geom, pose)
+        eq = spec.add_equality(name=f"grasp_{geom.name}", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY)
+        eq.name1, eq.name2, eq.active = model.ee_frame, f"obj_{geom.name}", False
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    columns, qadr = {}, {}
+    for c, name in enumerate(joint_names):
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if jid >= 0:
+            columns[c] = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{name}")
+            qadr[c] = int(m.jnt_qposadr[jid])
+    for name, value in getattr(model, "locked_values", {}).items():
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{name}")
+        if jid >= 0 and aid >= 0 and name not in joint_names:
+            d.qpos[m.jnt_qposadr[jid]], d.ctrl[aid] = value, value
+    objs = {}
+    for geom, _ in objects:
+        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"obj_{geom.name}")
+        jid = int(m.body_jntadr[bid])
+        objs[geom.name] = (bid, int(m.jnt_qposadr[jid]), mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grasp_{geom.name}"))
+    robot = frozenset(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in robot_body_names)
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
+    tau = -m.actuator_biasprm[:, 2] / m.actuator_gainprm[:, 0]
+    mimic = []
+    for mm in () if gripper is None else gripper.mimic:
+        aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{mm.joint}")
+        if aid >= 0 and mm.driver in joint_names and joint_names.index(mm.driver) in columns:
+            mimic.append((aid, columns[joint_names.index(mm.driver)], mm.multiplier, mm.offset))
+    return Scene(m, d, columns, qadr, site, int(m.site_bodyid[site]), objs, robot, table_z, tau, tuple(mimic), composed)

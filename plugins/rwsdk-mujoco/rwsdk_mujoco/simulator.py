@@ -1,0 +1,245 @@
+"""MujocoSimulator: the ``mujoco`` simulator plugin (entry point group ``rwsdk.simulators``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+import numpy as np
+
+from rwsdk.errors import FrameMismatchError, ValidationError
+from rwsdk_mujoco.episode import Tolerances, run_kinematic, run_physics, tcp_pose
+from rwsdk_mujoco.report import MODES, ReplayReport
+
+
+def _rot_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, n: int) -> np.ndarray:
+    """(T,) bool frames of the demo's ``hold`` segments of ``obj`` (closure >= 0.5 without segments)."""
+    segs = [s for s in getattr(demo, "segments", ()) if s.label == "hold" and s.object in (None, obj)]
+    if not segs:
+        return np.asarray(gripper, float) >= 0.5
+    mask = np.zeros(n, bool)
+    for s in segs:
+        mask[s.start : min(s.end, n)] = True
+    return mask
+
+
+class MujocoSimulator:
+    """Replays a :class:`rwsdk.RobotTrajectory` in MuJoCo and reports a :class:`ReplayReport`.
+
+    ``replay(embodiment, trajectory, demo=None, mode="auto", **tolerances)``: with a demo holding one
+    object, ``mode="auto"`` is ``"physics"`` when every gripper joint of the trajectory is a joint of the
+    model file (fingers really close on the object) and ``"weld"`` otherwise; without objects it is
+    ``"kinematic"``. The mode used is in every report.
+    """
+
+    name = "mujoco"
+    conformance: ClassVar[dict[str, list[str]]] = {"capabilities": ["state", "fk"]}
+
+    def __init__(self) -> None:
+        self._models: dict[tuple[Any, ...], Any] = {}
+        self._scene: Any = None
+
+    # --- scenes ------------------------------------------------------------------------------------
+
+    def scene(self, embodiment: Any, joint_names: tuple[str, ...], demo: Any = None, compose_gripper: bool = False) -> Any:
+        """A fresh :class:`rwsdk_mujoco.scene.Scene` (compiled models are cached, MjData is new)."""
+        import mujoco
+
+        from rwsdk_mujoco.objects import object_geometry, rest_height
+        from rwsdk_mujoco.scene import build_scene
+
+        model = getattr(embodiment, "model", None)
+        if model is None or not hasattr(model, "source_path"):
+            raise ValidationError(
+                f"MujocoSimulator: embodiment {getattr(embodiment, 'name', embodiment)!r}",
+                "an embodiment with a single rwsdk.kinematics.RobotModel (.model), e.g. an rwsdk-arms arm",
+                type(embodiment).__name__,
+            )
+        objects = [] if demo is None else list(demo.objects)
+        if len(objects) > 1:
+            raise ValidationError("MujocoSimulator.replay(demo)", "a demo with at most one object", f"{len(objects)} objects")
+        geoms = [(object_geometry(o), o.poses[int(np.flatnonzero(o.valid)[0])]) for o in objects]
+        if geoms:
+            g, pose = geoms[0]
+            table_z = rest_height(g, pose)  # the demo's object rests on the table at its first valid frame
+        else:
+            spec = getattr(embodiment, "spec", None)
+            table_z = float(spec.base.table_z) if spec is not None else float(model.base_pose[2, 3])
+        spec = getattr(embodiment, "spec", None)
+        gripper = getattr(spec, "gripper", None) if compose_gripper else None
+        key = (embodiment.name, joint_names, gripper is not None, id(objects[0].mesh) if objects else None, round(table_z, 6),
+               geoms[0][1].tobytes() if geoms else b"")  # fmt: skip
+        if key not in self._models:
+            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper)
+        sc = self._models[key]
+        sc.data = mujoco.MjData(sc.model)
+        for name, value in getattr(model, "locked_values", {}).items():
+            jid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_JOINT, name)
+            aid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{name}")
+            if jid >= 0 and aid >= 0 and name not in joint_names:
+                sc.data.qpos[sc.model.jnt_qposadr[jid]], sc.data.ctrl[aid] = value, value
+        self._scene = sc
+        return sc
+
+    # --- the protocol --------------------------------------------------------------------------------
+
+    def replay(
+        self, embodiment: Any, trajectory: Any, demo: Any = None, mode: str = "auto", on_frame: Any = None,
+        compose_gripper: bool = True, **tolerances: float,
+    ) -> ReplayReport:  # fmt: skip
+        """Replay ``trajectory`` (canonical frame) with ``embodiment`` and ``demo``'s object.
+
+        ``on_frame(k)``, if given, runs after each trajectory frame k (the scene is :attr:`last_scene`).
+        ``compose_gripper``: attach the spec's gripper MJCF where the model file has no fingers (see
+        :mod:`rwsdk_mujoco.gripper_mjcf`); False keeps the bare flange (then ``auto`` means ``weld``).
+
+        Raises:
+            ValidationError: unknown mode or tolerance, physics mode without fingers, mismatched lengths.
+            FrameMismatchError: the demo is not canonical.
+        """
+        if mode not in ("auto", *MODES):
+            raise ValidationError("MujocoSimulator.replay.mode", f"one of auto, {', '.join(MODES)}", repr(mode))
+        known = {f.name for f in dataclasses.fields(Tolerances)}
+        if set(tolerances) - known:
+            raise ValidationError(
+                "MujocoSimulator.replay options", f"tolerances among {sorted(known)}", repr(sorted(set(tolerances) - known))
+            )
+        tol = Tolerances(**tolerances)
+        if demo is not None and demo.frame != "canonical":
+            raise FrameMismatchError("canonical", demo.frame, "MujocoSimulator.replay (call rwsdk.canonicalize(demo) first)")
+        if getattr(embodiment, "model", None) is None:
+            self.scene(embodiment, ())  # raises the typed error
+        names = tuple(trajectory.joint_names)
+        arm = tuple(embodiment.model.joint_names)
+        if names[: len(arm)] != arm:
+            raise ValidationError(
+                f"MujocoSimulator.replay(trajectory of {trajectory.embodiment!r})",
+                f"{embodiment.name} joints {list(arm)} first",
+                repr(list(names)),
+            )
+        q, t = np.asarray(trajectory.q, float), np.asarray(trajectory.timestamps, float)
+        has_obj = demo is not None and len(demo.objects) > 0
+        auto = mode == "auto"
+        if auto:
+            mode = "physics" if has_obj else "kinematic"
+        if mode != "kinematic" and not has_obj:
+            raise ValidationError(
+                "MujocoSimulator.replay(demo)", f"a canonical demo with an object for mode {mode!r}", repr(demo)
+            )
+        physical = mode != "kinematic"
+        sc = self.scene(embodiment, names, demo if physical else None, compose_gripper and physical)
+        missing = [n for n in names if n not in embodiment.model.joint_names and names.index(n) not in sc.columns]
+        if mode == "physics" and missing:
+            if not auto:
+                raise ValidationError(
+                    "MujocoSimulator.replay(mode='physics')", "gripper joints in the model file", f"missing {missing}"
+                )
+            mode = "weld"  # explicit in the report: the model file has no fingers to close
+        nq = embodiment.model.nq
+        ref = embodiment.model.fk_batch(q[:, :nq])
+        if mode == "kinematic":
+            tr = run_kinematic(sc, q, on_frame)
+        else:
+            obj = demo.objects[0]
+            if obj.num_frames != len(t):
+                raise ValidationError(
+                    "MujocoSimulator.replay(demo)", f"{len(t)} object frames (the trajectory's)", str(obj.num_frames)
+                )
+            g = np.zeros(len(t)) if trajectory.gripper is None else np.asarray(trajectory.gripper, float)
+            from rwsdk_mujoco.objects import object_geometry
+
+            half = object_geometry(obj).half_extent
+            tr = run_physics(sc, q, t, _hold_mask(demo, obj.name, g, len(t)), g, mode == "weld", tol, half, on_frame)
+        ee = np.linalg.norm(tr.tcp[:, :3, 3] - ref[:, :3, 3], axis=1)
+        rep = self._report(embodiment.name, mode, tr, ee, demo, tol, len(t), float(t[-1] - t[0]))
+        fingers = [n for n in names if n not in embodiment.model.joint_names]
+        source = sc.composed_gripper or (
+            "model file" if fingers and all(names.index(n) in sc.columns for n in fingers) else "none"
+        )
+        return dataclasses.replace(rep, gripper_model=source)
+
+    def _report(
+        self, emb: str, mode: str, tr: Any, ee: np.ndarray, demo: Any, tol: Tolerances, n: int, sim_s: float
+    ) -> ReplayReport:
+        pos_err = rot_err = tilt = None
+        fail, reason = None, ""
+        if mode == "kinematic":
+            if ee.max() > 1e-3:
+                fail, reason = int(np.argmax(ee > 1e-3)), f"simulated TCP off the trajectory's FK by {ee.max():.3g} m"
+        else:
+            goal = demo.objects[0].poses[int(np.flatnonzero(demo.objects[0].valid)[-1])]
+            final = tr.obj[-1]
+            pos_err = float(np.linalg.norm(final[:3, 3] - goal[:3, 3]))
+            rot_err = _rot_angle(goal[:3, :3].T @ final[:3, :3])
+            tilt = float(np.arccos(np.clip(goal[:3, 2] @ final[:3, 2], -1.0, 1.0)))
+            if not tr.grasp_frames:
+                fail, reason = n - 1, "no grasp established in a hold segment (object not within reach of the closed gripper)"
+            elif tr.dropped_at is not None:
+                fail, reason = tr.dropped_at, f"object dropped during a hold segment (moved > {tol.drop_tol} m from the TCP)"
+            elif pos_err > tol.pos_tol or tilt > tol.tilt_tol or (tol.rot_tol is not None and rot_err > tol.rot_tol):
+                fail, reason = (
+                    n - 1,
+                    f"final object pose off the demo's by {pos_err:.3f} m / tilt {tilt:.3f} rad / rotation {rot_err:.3f} rad",
+                )
+        return ReplayReport(
+            embodiment=emb, mode=mode, success=fail is None, failure_frame=fail, reason=reason,
+            ee_error_max=float(ee.max()), ee_error_mean=float(ee.mean()), max_penetration=float(tr.penetration),
+            contact_events=tr.contact_events, slip_events=tr.slip_events, object_pos_error=pos_err, object_rot_error=rot_err,
+            dropped=tr.dropped_at is not None, grasp_frames=tuple(tr.grasp_frames), frames=n, sim_seconds=sim_s,
+            tolerances=dict(vars(tol)), object_tilt_error=tilt,
+        )  # fmt: skip
+
+    def render(self, embodiment: Any, trajectory: Any, demo: Any, out: Any, **options: Any) -> tuple[Any, ReplayReport]:
+        """Replay and write an MP4 (see :func:`rwsdk_mujoco.render.render_replay`); returns (path, report)."""
+        from rwsdk_mujoco.render import render_replay
+
+        return render_replay(self, embodiment, trajectory, demo, out, **options)
+
+    @property
+    def last_scene(self) -> Any:
+        """The :class:`rwsdk_mujoco.scene.Scene` of the last replay (None before one)."""
+        return self._scene
+
+    # --- conformance hooks ----------------------------------------------------------------------------
+
+    def get_state(self) -> np.ndarray:
+        """Full integration state of the last replay's MjData (``mj_getState``, mjSTATE_INTEGRATION)."""
+        import mujoco
+
+        if self._scene is None:
+            raise ValidationError("MujocoSimulator.get_state", "a replay first", "no replay yet")
+        m, d = self._scene.model, self._scene.data
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        state = np.empty(mujoco.mj_stateSize(m, spec))
+        mujoco.mj_getState(m, d, state, spec)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a state from :meth:`get_state` into the current scene."""
+        import mujoco
+
+        if self._scene is None:
+            raise ValidationError("MujocoSimulator.set_state", "a replay first", "no replay yet")
+        m, d = self._scene.model, self._scene.data
+        spec = mujoco.mjtState.mjSTATE_INTEGRATION
+        if np.shape(state) != (mujoco.mj_stateSize(m, spec),):
+            raise ValidationError(
+                "MujocoSimulator.set_state.state", f"({mujoco.mj_stateSize(m, spec)},) array", str(np.shape(state))
+            )
+        mujoco.mj_setState(m, d, np.asarray(state, float), spec)
+        mujoco.mj_forward(m, d)
+
+    def tcp_pose(self, embodiment: Any, q: Any) -> np.ndarray:
+        """(4, 4) TCP pose in A of arm joints ``q`` (n,) from MuJoCo's kinematics."""
+        import mujoco
+
+        from rwsdk_mujoco.episode import set_joint_positions
+
+        sc = self.scene(embodiment, tuple(embodiment.model.joint_names))
+        set_joint_positions(sc, np.asarray(q, float))
+        mujoco.mj_kinematics(sc.model, sc.data)
+        return tcp_pose(sc)

@@ -1,0 +1,77 @@
+"""``rwsdk render TRAJ --out video.mp4``: replay a saved trajectory in a simulator and write an MP4.
+
+Panels, left to right: the human demo (hand keypoints + object, with ``--demo``), the third-person
+view and the wrist view. Rendering is offscreen (``--gl egl`` or ``osmesa``, MuJoCo's ``MUJOCO_GL``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: Any) -> None:
+    """Add the ``render`` sub-command to argparse sub-parsers ``sub``."""
+    p = sub.add_parser("render", help="replay a trajectory offscreen and write an MP4 video")
+    p.add_argument("trajectory", type=Path, help="native trajectory file (.npz, from rwsdk retarget --out)")
+    p.add_argument("--out", "-o", type=Path, required=True, help="output video (.mp4)")
+    p.add_argument("--demo", type=Path, default=None, help="the demo it was retargeted from (adds the object and the demo panel)")
+    p.add_argument("--reader", default=None, help="reader plugin for --demo (default: sniffed)")
+    p.add_argument("--simulator", default="mujoco", help="simulator plugin (default mujoco)")
+    p.add_argument("--mode", default="auto", help="simulator mode (mujoco: auto, physics, weld, kinematic)")
+    p.add_argument("--gl", default="egl", choices=("egl", "osmesa"), help="offscreen OpenGL backend (default egl)")
+    p.add_argument("--width", type=int, default=320, help="panel width [px], a multiple of 16")
+    p.add_argument("--height", type=int, default=240, help="panel height [px], a multiple of 16")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="print the replay report as JSON")
+    p.set_defaults(func=cmd_render)
+
+
+def _set_gl(backend: str) -> None:
+    from rwsdk.errors import ValidationError
+
+    current = os.environ.get("MUJOCO_GL")
+    if "mujoco" in sys.modules and current != backend:
+        raise ValidationError(
+            "--gl", f"{backend!r} set before mujoco is imported", f"mujoco already imported with MUJOCO_GL={current!r}"
+        )
+    os.environ["MUJOCO_GL"] = backend
+    if backend == "osmesa":
+        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    """Render ``args.trajectory`` to ``args.out``; prints the path and the replay outcome."""
+    from rwsdk.canonical import canonicalize
+    from rwsdk.errors import ValidationError
+    from rwsdk.io.native import load_trajectory
+    from rwsdk.loading import load_demo
+    from rwsdk.plugins.registry import get_plugin
+    from rwsdk.retargeting import get_embodiment
+
+    if args.out.suffix.lower() != ".mp4":
+        raise ValidationError("--out", "a path ending in .mp4", str(args.out))
+    _set_gl(args.gl)
+    traj = load_trajectory(args.trajectory)
+    demo = None
+    if args.demo is not None:
+        demo = load_demo(args.demo, reader=args.reader)
+        demo = demo if demo.frame == "canonical" else canonicalize(demo)[0]
+    sim = get_plugin("simulator", args.simulator)
+    if not hasattr(sim, "render"):
+        raise ValidationError(f"--simulator {args.simulator}", "a simulator plugin with a render method", "none")
+    emb = get_embodiment(traj.embodiment)
+    opts = dict(width=args.width, height=args.height, mode=args.mode, progress=not args.no_progress)
+    path, report = sim.render(emb, traj, demo, args.out, **opts)
+    doc = {"out": str(path), "report": report.to_dict() if hasattr(report, "to_dict") else report}
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2, default=str)
+        sys.stdout.write("\n")
+    else:
+        r = doc["report"]
+        print(f"wrote {path} ({traj.num_frames} frames, {r.get('mode')} replay, success={r.get('success')})")
+    return 0

@@ -1,0 +1,124 @@
+"""``rwsdk replay``: replay demos on one or more embodiments in a simulator plugin; success table + JSON.
+
+Demos are files (``PATH``, any reader) and / or generated pick-and-place demos (``--generate N``:
+seeds ``--seed0`` .. ``--seed0 + N - 1``). Each demo is canonicalized, retargeted to every embodiment and
+replayed; the table is task x embodiment, ``successes/trials`` with the simulator mode each arm used.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: Any) -> None:
+    """Add the ``replay`` sub-command to argparse sub-parsers ``sub``."""
+    p = sub.add_parser("replay", help="replay retargeted demos in a simulator and print the success table")
+    p.add_argument("paths", nargs="*", type=Path, help="demo files (any reader)")
+    p.add_argument(
+        "--embodiment", "-e", action="append", default=None, help="embodiment name or all-arms (repeatable; default all-arms)"
+    )
+    p.add_argument("--generate", type=int, default=0, metavar="N", help="also replay N generated pick-and-place demos")
+    p.add_argument("--seed0", type=int, default=0, help="first seed of the generated demos")
+    p.add_argument("--speed", type=float, default=1.0, help="speed of the generated demos")
+    p.add_argument("--simulator", default="mujoco", help="simulator plugin (default mujoco)")
+    p.add_argument("--mode", default="auto", help="simulator mode (mujoco: auto, physics, weld, kinematic)")
+    p.add_argument("--reader", default=None, help="reader plugin for PATHs (default: sniffed)")
+    p.add_argument("--out", type=Path, default=None, help="write the table and every episode report as JSON here")
+    p.add_argument("--json", action="store_true", help="print the JSON document instead of the table")
+    p.set_defaults(func=cmd_replay)
+
+
+def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
+    """(task, episode id, canonical demo) per demo."""
+    from rwsdk.canonical import canonicalize
+    from rwsdk.errors import ValidationError
+    from rwsdk.loading import load_demo
+    from rwsdk.synthetic import generate_pick_and_place
+
+    if args.generate < 0:
+        raise ValidationError("--generate", "a count >= 0", str(args.generate))
+    out = []
+    for path in args.paths:
+        demo = load_demo(path, reader=args.reader)
+        out.append((path.stem, str(path), demo if demo.frame == "canonical" else canonicalize(demo)[0]))
+    for seed in range(args.seed0, args.seed0 + args.generate):
+        demo = canonicalize(generate_pick_and_place(seed=seed, speed=args.speed))[0]
+        out.append(("pick_and_place", f"generated seed={seed} speed={args.speed}", demo))
+    if not out:
+        raise ValidationError("rwsdk replay", "demo PATHs or --generate N > 0", "nothing to replay")
+    return out
+
+
+def run_table(args: argparse.Namespace) -> dict[str, Any]:
+    """Replay every demo on every embodiment; the JSON document (table + episodes)."""
+    from rwsdk.errors import RwsdkError
+    from rwsdk.plugins.registry import get_plugin
+    from rwsdk.retargeting import expand_embodiments, get_embodiment
+
+    sim = get_plugin("simulator", args.simulator)
+    names = expand_embodiments(args.embodiment or ["all-arms"])
+    episodes, cells = [], {}
+    for task, eid, demo in _demos(args):
+        for name in names:
+            cell = cells.setdefault((task, name), {"task": task, "embodiment": name, "successes": 0, "trials": 0, "modes": []})
+            emb = get_embodiment(name)
+            try:
+                traj = emb.retarget(demo)
+                rep = sim.replay(emb, traj, demo, mode=args.mode)
+            except RwsdkError as exc:  # one embodiment the simulator cannot run must not hide the others
+                cell["error"] = f"{type(exc).__name__}: {exc}"
+                continue
+            rec = rep.to_dict() if hasattr(rep, "to_dict") else dict(rep)
+            conv = traj.converged
+            rec.update(task=task, episode=eid, ik_converged_fraction=None if conv is None else float(conv.mean()))
+            episodes.append(rec)
+            cell["successes"] += int(bool(rec["success"]))
+            cell["trials"] += 1
+            if rec.get("mode") not in cell["modes"]:
+                cell["modes"].append(rec.get("mode"))
+    table = list(cells.values())
+    for c in table:
+        ik = [e["ik_converged_fraction"] for e in episodes if e["task"] == c["task"] and e["embodiment"] == c["embodiment"]]
+        c["success_rate"] = c["successes"] / c["trials"] if c["trials"] else None
+        c["ik_converged_fraction_mean"] = None if not ik or None in ik else sum(ik) / len(ik)
+    return {"simulator": args.simulator, "mode": args.mode, "embodiments": names, "table": table, "episodes": episodes}
+
+
+def print_table(doc: dict[str, Any]) -> None:
+    """Task x embodiment table of ``successes/trials (mode)``."""
+    tasks = list(dict.fromkeys(c["task"] for c in doc["table"]))
+    by = {(c["task"], c["embodiment"]): c for c in doc["table"]}
+    header = ["TASK", *doc["embodiments"]]
+    rows = [header]
+    for task in tasks:
+        row = [task]
+        for name in doc["embodiments"]:
+            c = by.get((task, name))
+            if c is None or (c.get("error") and not c["trials"]):
+                row.append("unsupported" if c else "-")
+            else:
+                row.append(f"{c['successes']}/{c['trials']} ({'+'.join(c['modes'])})")
+        rows.append(row)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
+    for r in rows:
+        print("  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Run the table; print it (or the JSON with ``--json``) and write ``--out``."""
+    doc = run_table(args)
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(doc, indent=2, default=str))
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2, default=str)
+        sys.stdout.write("\n")
+    else:
+        print_table(doc)
+        if args.out is not None:
+            print(f"wrote {args.out}")
+    return 0
