@@ -1,0 +1,155 @@
+"""Humanoid retargeting benchmark: rwsdk-humanoids vs a GMR-style two-stage mink loop, one run.
+
+    python benchmarks/humanoid_retarget.py [--robot g1] [--bvh tests/data/bvh_cmu/131_01.bvh] [--out results.json]
+
+Both get the same real CMU BVH sequence, canonicalized by rwsdk, and the same scaled targets (rwsdk's
+limb-length scaling; :func:`rwsdk_humanoids.pipeline.build_targets`). The mink loop is written here the
+way GMR (General Motion Retargeting) drives mink: per frame, warm-started from the previous frame, stage 1
+solves the root (position + orientation), ankles and wrists, stage 2 all the mapped points plus root and
+torso orientation; each stage repeats ``mink.solve_ik`` (daqp, damping 0.5, configuration limits) and
+integrates until the task error stops improving by 1 mm or 10 iterations. Its MuJoCo model is compiled
+from the same URDF (mesh paths resolved, a free joint added; the MJCF's own free joint for H1), with one
+site per body point at the spec's offsets. It has no contact handling: like GMR it follows the human feet.
+
+Measured here with one Pinocchio FK for both outputs (:func:`rwsdk_humanoids.metrics.humanoid_metrics`):
+ms/frame (fastest of ``--repeats`` passes), keypoint error against the scaled targets, foot sliding on
+the contact frames detected from the human, ground penetration. Nothing is hard-coded: every number comes
+from this run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+from rwsdk_humanoids.metrics import humanoid_metrics
+from rwsdk_humanoids.pipeline import build_targets
+from rwsdk_humanoids.sources import body_keypoints
+
+import rwsdk
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def mujoco_model(emb):
+    """The robot as a MuJoCo model with a free root and a site ``rwsdk_<joint>`` per body point."""
+    import mujoco
+    from rwsdk_arms.source import resolve
+
+    path, package_dirs = resolve(emb.spec.model)
+    if emb.spec.model.format == "urdf":
+        text = Path(path).read_text()
+        root = Path(package_dirs[0])
+        text = re.sub(r'filename="package://([^"]+)"', lambda m: f'filename="{root / m.group(1)}"', text)
+        spec = mujoco.MjSpec.from_string(text)
+        spec.worldbody.first_body().add_freejoint()
+    else:
+        spec = mujoco.MjSpec.from_file(str(path))
+    for p in emb.spec.body_map:
+        spec.body(p.link).add_site(name=f"rwsdk_{p.human}", pos=p.offset.tolist())
+    return spec.compile()
+
+
+def mink_loop(emb, targets, fps: float) -> tuple[np.ndarray, float]:
+    """(T, nq) Pinocchio configurations from the two-stage mink loop, and its seconds for the sequence."""
+    import mink
+    from rwsdk_humanoids.pipeline import _placed_home
+    from scipy.spatial.transform import Rotation
+
+    hm, spec = emb.model, emb.spec
+    model = mujoco_model(emb)
+    cfg = mink.Configuration(model)
+    names = [p.human for p in spec.body_map]
+    point_task = {p.human: mink.FrameTask(f"rwsdk_{p.human}", "site", position_cost=max(p.weight, 1.0), orientation_cost=0.0)
+                  for p in spec.body_map if p.weight > 0}  # fmt: skip
+    root = mink.FrameTask(spec.base_frame, "body", position_cost=spec.point("pelvis").weight, orientation_cost=2.0)
+    torso = mink.FrameTask(spec.torso_frame, "body", position_cost=0.0, orientation_cost=1.0)
+    stage1 = [root, *(point_task[n] for n in ("left_ankle", "right_ankle", "left_wrist", "right_wrist"))]
+    stage2 = [root, torso, *(t for n, t in point_task.items() if n != "pelvis")]
+    limits = [mink.ConfigurationLimit(model)]
+    jadr = [model.joint(j).qposadr[0] for j in hm.joints]
+    free = next(i for i in range(model.njnt) if model.jnt_type[i] == 0)
+    fadr = model.jnt_qposadr[free]
+    q0 = _placed_home(hm, targets.points[0, 0], targets.base_rot[0])
+    qpos = model.qpos0.copy()
+    qpos[fadr : fadr + 3], qpos[fadr + 3 : fadr + 7], qpos[jadr] = q0[:3], q0[[6, 3, 4, 5]], q0[7:]
+    cfg.update(qpos)
+    dt = 1.0 / fps
+    out = np.empty((targets.points.shape[0], hm.model.nq))
+    start = time.perf_counter()
+    for t in range(len(out)):
+        for n, task in point_task.items():
+            task.set_target(mink.SE3.from_translation(targets.points[t, names.index(n)]))
+        root.set_target(mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(targets.base_rot[t]), targets.points[t, 0]))
+        torso.set_target(mink.SE3.from_rotation(mink.SO3.from_matrix(targets.torso_rot[t])))
+        for tasks in (stage1, stage2):
+            err = np.inf
+            for _ in range(10):
+                vel = mink.solve_ik(cfg, tasks, dt, "daqp", damping=0.5, limits=limits)
+                cfg.integrate_inplace(vel, dt)
+                new = sum(float(np.linalg.norm(task.compute_error(cfg))) for task in tasks)
+                if err - new < 1e-3:
+                    break
+                err = new
+        qp = cfg.q
+        quat = qp[fadr + 3 : fadr + 7]
+        out[t] = np.r_[qp[fadr : fadr + 3], Rotation.from_quat(quat, scalar_first=True).as_quat(), qp[jadr]]
+    return out, time.perf_counter() - start
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robot", default="g1")
+    ap.add_argument("--bvh", type=Path, default=REPO / "tests" / "data" / "bvh_cmu" / "131_01.bvh")
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--out", type=Path)
+    args = ap.parse_args()
+    from rwsdk_humanoids.model import configurations
+
+    canon, _ = rwsdk.canonicalize(rwsdk.load_demo(args.bvh, reader="bvh"))
+    emb = rwsdk.get_embodiment(args.robot)
+    hm = emb.model
+    ts = canon.body.timestamps
+    fps = 1.0 / float(np.median(np.diff(ts)))
+    best = np.inf
+    for _ in range(args.repeats):
+        traj = emb.retarget(canon)
+        best = min(best, traj.metadata["ms_per_frame"])
+    ours = configurations(hm, traj.q)
+    kp = body_keypoints(canon.body, tuple(p.human for p in emb.spec.body_map))
+    targets, _ = build_targets(emb.spec, hm, kp, ts)
+    active = np.array([p.weight > 0 for p in emb.spec.body_map])
+    mink_best, q_mink = np.inf, None
+    for _ in range(args.repeats):
+        q_mink, sec = mink_loop(emb, targets, fps)
+        mink_best = min(mink_best, 1e3 * sec / len(ts))
+    rows = {}
+    for name, qs, ms in (("rwsdk", ours, best), ("mink-2stage", q_mink, mink_best)):
+        m, _ = humanoid_metrics(hm, qs, targets.points, active, targets.contact, ts, targets.floor)
+        rows[name] = {"ms_per_frame": ms, **m}
+    r, k = rows["rwsdk"], rows["mink-2stage"]
+    result = {
+        "robot": args.robot, "sequence": str(args.bvh.name), "frames": len(ts), "rows": rows,
+        "speedup": k["ms_per_frame"] / r["ms_per_frame"],
+        "keypoint_error_ratio": r["keypoint_error_mean_m"] / k["keypoint_error_mean_m"],
+        "foot_sliding_ratio": r["foot_sliding_m_per_contact_frame"] / max(k["foot_sliding_m_per_contact_frame"], 1e-12),
+    }  # fmt: skip
+    print(f"{'':12s} {'ms/frame':>9s} {'kp mean[mm]':>12s} {'kp max[mm]':>11s} {'slide[mm/f]':>12s} {'pen[mm]':>8s}")
+    for name, row in rows.items():
+        mm = {k: 1e3 * row[k] for k in ("keypoint_error_mean_m", "keypoint_error_max_m", "foot_sliding_m_per_contact_frame")}
+        print(
+            f"{name:12s} {row['ms_per_frame']:9.2f} {mm['keypoint_error_mean_m']:12.1f} {mm['keypoint_error_max_m']:11.1f} "
+            f"{mm['foot_sliding_m_per_contact_frame']:12.2f} {1e3 * row['max_ground_penetration_m']:8.1f}"
+        )
+    print(f"speedup {result['speedup']:.2f}x, keypoint error ratio {result['keypoint_error_ratio']:.2f}, "
+          f"foot sliding ratio {result['foot_sliding_ratio']:.3f}")  # fmt: skip
+    if args.out:
+        args.out.write_text(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()

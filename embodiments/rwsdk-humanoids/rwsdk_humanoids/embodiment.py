@@ -1,0 +1,208 @@
+"""HumanoidEmbodiment: one generic floating-base humanoid built from a robot directory's spec.
+
+``retarget(demo)`` takes a canonical demo with a body track (BVH, SMPL-H joints...), scales it to the
+robot, detects foot contacts from the human and solves whole-body IK. The trajectory's ``q`` holds the
+``dof`` actuated joints, then 7 documented base columns: ``floating_base_x/y/z`` [m] and
+``floating_base_qw/qx/qy/qz`` (unit quaternion, scalar first, qw >= 0) of the spec's base frame in the
+canonical frame (:func:`rwsdk_humanoids.model.configurations` turns q back into Pinocchio configurations).
+``pos_residual`` is the per-frame mean keypoint error after scaling [m]; ``rot_residual`` the base
+orientation error [rad]; ``ee_poses`` the pose of ``hand``'s wrist point; ``metadata["humanoid_metrics"]``
+the metrics of :mod:`rwsdk_humanoids.metrics`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.errors import FrameMismatchError, ValidationError
+from rwsdk_arms.source import resolve, wheel_version
+from rwsdk_humanoids.spec import HumanoidSpec, load_spec
+
+if TYPE_CHECKING:
+    from rwsdk.core.demo import HOIDemo
+    from rwsdk_humanoids.model import HumanoidModel
+    from rwsdk_humanoids.pipeline import SequenceResult
+
+BASE_COLUMNS = (
+    "floating_base_x",
+    "floating_base_y",
+    "floating_base_z",
+    "floating_base_qw",
+    "floating_base_qx",
+    "floating_base_qy",
+    "floating_base_qz",
+)
+_WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "foot_weight": "foot", "foot_flat": "flat",
+            "ground_weight": "ground", "posture_weight": "posture", "smooth_weight": "smooth",
+            "max_iters": "max_iters"}  # fmt: skip
+
+
+class HumanoidEmbodiment:
+    """A floating-base humanoid from ``spec``; the Pinocchio model loads on first use of :attr:`model`."""
+
+    def __init__(self, spec: HumanoidSpec):
+        self.spec = spec
+        self.name = spec.id
+
+    @classmethod
+    def from_directory(cls, directory: str | Path) -> HumanoidEmbodiment:
+        return cls(load_spec(Path(directory)))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the spec only: the Pinocchio model (not picklable for every source, e.g. H1's MJCF) reloads lazily."""
+        state = dict(self.__dict__)
+        state.pop("model", None)
+        return state
+
+    @functools.cached_property
+    def model(self) -> HumanoidModel:
+        from rwsdk_humanoids.model import build_model
+
+        path, package_dirs = resolve(self.spec.model)
+        return build_model(self.spec, path, package_dirs)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Actuated joints then the 7 floating-base columns: the columns of a trajectory's q."""
+        return self.model.joints + BASE_COLUMNS
+
+    def info(self) -> dict[str, Any]:
+        s = self.spec
+        try:
+            version: str | None = wheel_version(s.model.wheel)
+        except Exception:  # not installed: say so instead of failing the listing
+            version = None
+        return {
+            "id": s.id, "name": s.name, "kind": "humanoid", "maker": s.maker, "dof": s.dof, "licence": s.licence,
+            "tags": list(s.tags), "model": {**dataclasses.asdict(s.model), "wheel_version": version},
+            "base_frame": s.base_frame, "feet": [f.frame for f in s.feet], "base_columns": list(BASE_COLUMNS),
+            "body_map": {
+                p.human: {"link": p.link, "offset": p.offset.tolist(), "parent": p.parent, "weight": p.weight}
+                for p in s.body_map
+            },
+            "retarget": dict(s.retarget), "spec": str(s.spec_path),
+        }  # fmt: skip
+
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of the actuated columns (the first ``dof`` columns of q)."""
+        return self.model.lower.copy(), self.model.upper.copy()
+
+    def solver_weights(self, **overrides: float):
+        """The spec's IK weights (``[retarget]``) with ``overrides`` (same key names) applied."""
+        from rwsdk_humanoids.solver import SolverWeights
+
+        merged = {**self.spec.retarget, **overrides}
+        bad = sorted(set(merged) - set(_WEIGHTS))
+        if bad:
+            raise ValidationError(f"{self.name}.retarget options", f"keys among {', '.join(_WEIGHTS)}", repr(bad))
+        kw: dict[str, Any] = {_WEIGHTS[k]: v for k, v in merged.items()}
+        if "max_iters" in kw:
+            kw["max_iters"] = int(kw["max_iters"])
+        return SolverWeights(**kw)
+
+    def retarget_keypoints(
+        self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str = "right", **options: Any
+    ) -> RobotTrajectory:
+        """Retarget canonical human keypoints (T, K, 3) [m], z up, in ``spec.body_map`` order."""
+        from rwsdk_humanoids.pipeline import solve_sequence
+
+        contact_opts = {k: options.pop(k) for k in ("height", "speed", "min_frames") if k in options}
+        res = solve_sequence(self.spec, self.model, np.asarray(keypoints, float), np.asarray(timestamps, float),
+                             self.solver_weights(**options), **contact_opts)  # fmt: skip
+        return self._trajectory(res, np.asarray(timestamps, float), hand)
+
+    def retarget(self, demo: HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any) -> RobotTrajectory:
+        """Retarget a canonical demo with a body track (see the module docstring)."""
+        from rwsdk_humanoids.sources import body_keypoints
+
+        if demo.frame != "canonical":
+            raise FrameMismatchError("canonical", demo.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
+        if ik_backend != "builtin":
+            raise ValidationError(
+                f"{self.name}.retarget.ik_backend", "'builtin' (the whole-body floating-base solver)", repr(ik_backend)
+            )
+        if hand not in ("left", "right"):
+            raise ValidationError(f"{self.name}.retarget.hand", "'left' or 'right'", repr(hand))
+        if demo.body is None:
+            return self.retarget_upper_body(demo, hand=hand, **options)
+        kp = body_keypoints(demo.body, tuple(p.human for p in self.spec.body_map))
+        if not demo.body.valid.all():
+            raise ValidationError(
+                f"{self.name}.retarget demo.body.valid", "every frame valid", f"{int((~demo.body.valid).sum())} invalid"
+            )
+        return self.retarget_keypoints(kp, demo.body.timestamps, hand=hand, **options)
+
+    def retarget_upper_body(self, demo: HOIDemo, *, hand: str = "right", **options: Any) -> RobotTrajectory:
+        """Retarget a canonical hands-only demo: standing robot, wrist targets (:mod:`rwsdk_humanoids.upper_body`)."""
+        from rwsdk_humanoids.pipeline import solve_targets
+        from rwsdk_humanoids.upper_body import upper_body_targets
+
+        place = {k: options.pop(k) for k in ("floor_z", "stand_off") if k in options}
+        targets, w, active = upper_body_targets(self.spec, self.model, demo, **place)
+        ts = np.asarray(demo.timestamps, float)
+        res = solve_targets(self.spec, self.model, targets, w, ts, self.solver_weights(**options), {}, use_torso=False)
+        traj = self._trajectory(res, ts, hand, active)
+        traj.metadata["mode"] = "upper_body"
+        return traj
+
+    def _trajectory(
+        self, res: SequenceResult, timestamps: np.ndarray, hand: str, active: np.ndarray | None = None
+    ) -> RobotTrajectory:
+        import pinocchio as pin
+
+        from rwsdk_humanoids.metrics import humanoid_metrics
+        from rwsdk_humanoids.model import base_columns
+
+        hm, spec = self.model, self.spec
+        if active is None:
+            active = np.array([p.weight > 0 for p in spec.body_map])
+        metrics, per_frame = humanoid_metrics(
+            hm, res.qs, res.targets.points, active, res.targets.contact, timestamps, res.targets.floor
+        )
+        wrist = hm.point_ids[[p.human for p in spec.body_map].index(f"{hand}_wrist")]
+        ee, rot = np.empty((len(res.qs), 4, 4)), np.empty(len(res.qs))
+        for t, q in enumerate(res.qs):
+            pin.framesForwardKinematics(hm.model, hm.data, q)
+            ee[t] = hm.data.oMf[wrist].homogeneous
+            rot[t] = np.linalg.norm(pin.log3(res.targets.base_rot[t].T @ hm.data.oMf[hm.base_id].rotation))
+        base = base_columns(hm, res.qs)
+        limit = ((res.qs[:, 7:] < hm.lower - 1e-9) | (res.qs[:, 7:] > hm.upper + 1e-9)).any(axis=1)
+        collide = self._self_collisions(res.qs)
+        metrics["self_collision_frames"] = None if collide is None else int(collide.sum())
+        return RobotTrajectory(
+            embodiment=self.name, joint_names=self.joint_names, timestamps=timestamps, q=np.hstack([res.qs[:, 7:], base]),
+            ee_poses=ee, self_collision=collide, pos_residual=per_frame, rot_residual=rot, converged=per_frame < 0.05,
+            limit_violation=limit,
+            metadata={
+                "backend": "builtin", "ms_per_frame": 1e3 * res.seconds / len(res.qs), "iterations": res.iterations,
+                "humanoid_metrics": metrics, "scales": res.scales, "hand": hand, "base_columns": list(BASE_COLUMNS),
+                "contact": res.targets.contact.tolist(), "floor_z": res.targets.floor,
+                "model_source": f"{spec.model.wheel}:{spec.model.path}", "model_format": spec.model.format,
+            },
+        )  # fmt: skip
+
+    @functools.cached_property
+    def collision_geometry(self):
+        """The self-collision geometry (:mod:`rwsdk_humanoids.collision`), or None when the model has none."""
+        from rwsdk_arms.source import wheel_root
+        from rwsdk_humanoids.collision import collision_model
+
+        path, package_dirs = resolve(self.spec.model)
+        srdf = None if self.spec.collision_srdf is None else wheel_root(self.spec.model.wheel) / self.spec.collision_srdf
+        return collision_model(self.model, path, package_dirs, self.spec.model.format, srdf)
+
+    def _self_collisions(self, qs: np.ndarray) -> np.ndarray | None:
+        """(T,) self-collision flags of configurations (T, nq) (checked, not avoided), None without geometry."""
+        from rwsdk_humanoids.collision import self_collision_frames
+
+        geometry = self.collision_geometry
+        return None if geometry is None else self_collision_frames(self.model, geometry, qs)
+
+    def __repr__(self) -> str:
+        return f"HumanoidEmbodiment({self.name!r}, {self.spec.model.wheel}:{self.spec.model.path})"
