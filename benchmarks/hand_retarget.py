@@ -96,7 +96,7 @@ def ensure_env(env: Path) -> Path:
 
 def derived_urdf(emb, work: Path) -> Path:
     """The hand's URDF plus a fixed link ``rwsdk_wrist`` at the spec's wrist point (palm frame)."""
-    from rwsdk_arms.source import resolve
+    from rwsdk.embodiments.model_source import resolve
 
     src, _ = resolve(emb.side_spec.model)
     if emb.side_spec.model.format != "urdf":

@@ -38,7 +38,8 @@ REPO = Path(__file__).resolve().parents[1]
 def mujoco_model(emb):
     """The robot as a MuJoCo model with a free root and a site ``rwsdk_<joint>`` per body point."""
     import mujoco
-    from rwsdk_arms.source import resolve
+
+    from rwsdk.embodiments.model_source import resolve
 
     path, package_dirs = resolve(emb.spec.model)
     if emb.spec.model.format == "urdf":

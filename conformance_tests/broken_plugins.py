@@ -11,7 +11,7 @@ import numpy as np
 from rwsdk.core.grasp import GraspAction
 from rwsdk.errors import ValidationError
 from rwsdk_arms import ArmEmbodiment, robots_dir
-from rwsdk_arms.spec import load_spec
+from rwsdk.embodiments.arm.spec import load_spec
 
 
 def make(cls):

@@ -16,9 +16,9 @@ from collections.abc import Callable
 from importlib.resources import files
 from pathlib import Path
 
-from rwsdk_arms.embodiment import ArmEmbodiment
-from rwsdk_arms.gripper import GripperSpec
-from rwsdk_arms.spec import ArmSpec, load_spec
+from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
+from rwsdk.embodiments.arm.gripper import GripperSpec
+from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
 
 __all__ = ["ArmEmbodiment", "ArmSpec", "GripperSpec", "load_embodiment", "load_spec", "robot_ids", "robots_dir"]
 

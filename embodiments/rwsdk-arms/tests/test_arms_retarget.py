@@ -92,7 +92,7 @@ def test_modelled_finger_values_are_inside_the_file_limits(arm: ArmEmbodiment) -
         pytest.skip(f"{arm.name}: the {arm.spec.gripper.name} fingers are not in the model file (TCP offset + stroke declared)")
     import pinocchio as pin
 
-    from rwsdk_arms.source import resolve
+    from rwsdk.embodiments.model_source import resolve
 
     path, _ = resolve(arm.spec.model)
     full = pin.buildModelFromUrdf(str(path))
@@ -159,8 +159,8 @@ def test_every_installed_backend_round_trips(rid: str, backend: str) -> None:
 
 
 def test_hold_indices_and_anchor_choice() -> None:
-    from rwsdk_arms.anchored import choose_anchor
-    from rwsdk_arms.holds import hold_indices
+    from rwsdk.embodiments.arm.anchored import choose_anchor
+    from rwsdk.embodiments.arm.holds import hold_indices
 
     assert hold_indices(np.array([False, True, False, False, True])).tolist() == [1, 1, 1, 1, 4]
     assert hold_indices(np.array([False, False])).tolist() == [0, 0]

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rwsdk.embodiments.model_source import resolve, wheel_version
 from rwsdk.errors import FileFormatError
 from rwsdk_arms import load_spec, robots_dir
-from rwsdk_arms.source import resolve, wheel_version
 
 from arms_helpers import ROBOTS
 
@@ -119,7 +119,7 @@ def test_file_missing_from_the_wheel_is_reported(tmp_path: Path) -> None:
 def test_rename_links_changes_only_that_link(tmp_path: Path) -> None:
     import xml.etree.ElementTree as ET
 
-    from rwsdk_arms.urdf_patch import rename_links
+    from rwsdk.embodiments.urdf_patch import rename_links
 
     spec = load_spec(robots_dir() / "so100")
     original = Path(str(metadata.distribution(spec.model.wheel).locate_file(spec.model.path)))

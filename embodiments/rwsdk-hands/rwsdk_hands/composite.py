@@ -18,9 +18,9 @@ from numpy.typing import NDArray
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.grasp import GraspAction
 from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.embodiments.model_source import read_toml
+from rwsdk.embodiments.toml_table import Table, req, req_strs
 from rwsdk.errors import FileFormatError, ValidationError
-from rwsdk_arms.spec import read_toml
-from rwsdk_arms.tomlread import Table, req, req_strs
 
 MOUNTS = ("model-root",)
 
@@ -65,7 +65,7 @@ class ArmHandEmbodiment:
         Read with MuJoCo for MJCF models (Pinocchio's MJCF parser drops the pose of the top-level body,
         which is exactly the mounting rotation robosuite hands carry), with Pinocchio for URDF.
         """
-        from rwsdk_arms.source import resolve
+        from rwsdk.embodiments.model_source import resolve
 
         sd = self.hand.side_spec
         path, _ = resolve(sd.model)

@@ -12,8 +12,8 @@ from numpy.typing import NDArray
 
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.embodiments.model_source import wheel_version
 from rwsdk.errors import BackendUnavailableError, MissingDependencyError, ValidationError
-from rwsdk_arms.source import wheel_version
 from rwsdk_hands.contact_solve import contact_metrics, solve_with_contact
 from rwsdk_hands.model import HandKinematics, load_kinematics
 from rwsdk_hands.objectives import OBJECTIVES, Terms, build_terms, human_in_palm, penetration_pairs

@@ -167,7 +167,7 @@ def load_kinematics(side: SideSpec) -> HandKinematics:
     """
     import pinocchio as pin
 
-    from rwsdk_arms.source import resolve
+    from rwsdk.embodiments.model_source import resolve
 
     sd = side
     path, _ = resolve(sd.model)

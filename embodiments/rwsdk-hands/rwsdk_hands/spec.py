@@ -19,9 +19,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
+from rwsdk.embodiments.model_source import FORMATS, ModelSource, read_toml
+from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
-from rwsdk_arms.spec import FORMATS, ModelSource, read_toml
-from rwsdk_arms.tomlread import Table, req, req_floats, req_strs
 
 REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
 HUMAN_FINGERS = ("thumb", "index", "middle", "ring", "pinky")

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from rwsdk.embodiments.model_source import resolve
 from rwsdk.errors import FileFormatError, MissingDependencyError, PluginNotFoundError
-from rwsdk_arms.source import resolve
 from rwsdk_hands import load_embodiment, load_spec, robot_ids, robots_dir
 
 from hands_testlib import HANDS, embodiment

@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.embodiments.model_source import resolve, wheel_version
 from rwsdk.errors import FrameMismatchError, ValidationError
-from rwsdk_arms.source import resolve, wheel_version
 from rwsdk_humanoids.spec import HumanoidSpec, load_spec
 
 if TYPE_CHECKING:
@@ -190,7 +190,7 @@ class HumanoidEmbodiment:
     @functools.cached_property
     def collision_geometry(self):
         """The self-collision geometry (:mod:`rwsdk_humanoids.collision`), or None when the model has none."""
-        from rwsdk_arms.source import wheel_root
+        from rwsdk.embodiments.model_source import wheel_root
         from rwsdk_humanoids.collision import collision_model
 
         path, package_dirs = resolve(self.spec.model)

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.embodiments.model_source import ModelSource, parse_model_source, read_toml
+from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
-from rwsdk_arms.spec import ModelSource, _source, read_toml
-from rwsdk_arms.tomlread import Table, req, req_floats, req_strs
 
 REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
 HUMAN_JOINTS = (
@@ -156,7 +156,7 @@ def load_spec(directory: Path) -> HumanoidSpec:
         dof=req(top, "dof", int),
         licence=req(top, "licence", str),
         tags=tuple(req_strs(top, "tags")),
-        model=_source(top.sub("model")),
+        model=parse_model_source(top.sub("model")),
         base_frame=req(kin, "base_frame", str),
         torso_frame=req(kin, "torso_frame", str),
         collision_srdf=req(kin, "collision_srdf", str) if "collision_srdf" in kin.data else None,

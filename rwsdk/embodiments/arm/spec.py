@@ -10,43 +10,18 @@ Every problem raises :class:`rwsdk.errors.FileFormatError` naming the spec file 
 from __future__ import annotations
 
 import math
-import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.embodiments.arm.gripper import GripperSpec, parse_gripper
+from rwsdk.embodiments.model_source import ModelSource, parse_model_source, read_toml
+from rwsdk.embodiments.toml_table import Table, pose_from, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
-from rwsdk_arms.gripper import GripperSpec, parse_gripper
-from rwsdk_arms.tomlread import Table, pose_from, req, req_floats, req_strs
 
-FORMATS = ("urdf", "mjcf")
 REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
-
-
-@dataclass(frozen=True)
-class ModelSource:
-    """Where the model file comes from: a wheel and a path inside its install tree.
-
-    Attributes:
-        wheel: distribution name, e.g. ``"example-robot-data"``.
-        path: file path relative to the distribution's install root (site-packages).
-        format: ``"urdf"`` or ``"mjcf"``.
-        package_dirs: directories (relative to the same root) that resolve ``package://`` URIs.
-        upstream: where the wheel's authors took the model from.
-        licence: licence of the model files.
-        rename_links: URDF links to rename (``old -> new``) where a link shares its name with a joint.
-    """
-
-    wheel: str
-    path: str
-    format: str
-    package_dirs: tuple[str, ...]
-    upstream: str
-    licence: str
-    rename_links: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -103,31 +78,6 @@ class ArmSpec:
         return self.directory / "spec.toml"
 
 
-def read_toml(path: Path) -> dict[str, Any]:
-    """Parse a TOML file, turning syntax errors into :class:`FileFormatError` with the line."""
-    try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise FileFormatError(path, "file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise FileFormatError(path, f"invalid TOML: {exc}") from None
-
-
-def _source(t: Table) -> ModelSource:
-    fmt = req(t, "format", str)
-    if fmt not in FORMATS:
-        raise FileFormatError(t.path, f"[model].format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    pkg = tuple(req_strs(t, "package_dirs")) if "package_dirs" in t.data else ()
-    renames = t.data.get("rename_links", {})
-    if not isinstance(renames, dict) or not all(isinstance(k, str) and isinstance(v, str) and v for k, v in renames.items()):
-        raise FileFormatError(t.path, f"[model].rename_links must be a table of link name -> new name, got {renames!r}")
-    if renames and fmt != "urdf":
-        raise FileFormatError(t.path, "[model].rename_links applies to URDF models only")
-    src = (req(t, "wheel", str), req(t, "path", str), fmt, pkg, req(t, "upstream", str), req(t, "licence", str))
-    return ModelSource(*src, rename_links=dict(renames))
-
-
 def _retarget(t: Table) -> dict[str, float]:
     out: dict[str, float] = {}
     for key, value in t.data.items():
@@ -181,7 +131,7 @@ def load_spec(directory: Path) -> ArmSpec:
         dof=dof,
         licence=req(top, "licence", str),
         tags=tuple(req_strs(top, "tags")),
-        model=_source(top.sub("model")),
+        model=parse_model_source(top.sub("model")),
         ee_frame=req(kin, "ee_frame", str),
         joints=joints,
         home=home,

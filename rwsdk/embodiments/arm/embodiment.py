@@ -19,11 +19,11 @@ import numpy as np
 
 from rwsdk.core.grasp import GraspAction
 from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
+from rwsdk.embodiments.arm.holds import hold_indices
+from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
+from rwsdk.embodiments.model_source import resolve, wheel_version
 from rwsdk.errors import FrameMismatchError, ValidationError
-from rwsdk_arms.anchored import choose_anchor, solve_anchored
-from rwsdk_arms.holds import hold_indices
-from rwsdk_arms.source import resolve, wheel_version
-from rwsdk_arms.spec import ArmSpec, load_spec
 
 if TYPE_CHECKING:
     from rwsdk.core.demo import HOIDemo
@@ -116,7 +116,7 @@ class ArmEmbodiment:
             grasp: gripper poses (T, 4, 4) and closure (T,) in the canonical frame.
             ik_backend: ``"builtin"``, ``"pink"``, ``"mink"`` or ``"placo"``.
             options: IK options; default :meth:`ik_options` with dt = the median frame period.
-            anchor: frame solved first from the home posture (see :mod:`rwsdk_arms.anchored`); default the
+            anchor: frame solved first from the home posture (see :mod:`rwsdk.embodiments.arm.anchored`); default the
                 valid frame nearest the canonical origin (the object at the first grasp).
 
         Raises:

@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError, ValidationError
-from rwsdk_arms.tomlread import Table, req, req_floats, req_strs
 
 
 @dataclass(frozen=True)

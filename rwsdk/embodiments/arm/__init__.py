@@ -1,0 +1,7 @@
+"""The generic arm + parallel-gripper embodiment, declared by a ``spec.toml`` robot directory."""
+
+from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
+from rwsdk.embodiments.arm.gripper import GripperSpec
+from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
+
+__all__ = ["ArmEmbodiment", "ArmSpec", "GripperSpec", "load_spec"]

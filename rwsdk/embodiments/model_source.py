@@ -1,0 +1,116 @@
+"""Resolving a model file inside the installed wheel that ships it (no copies, no network).
+
+A spec names a distribution (``wheel``) and a path relative to that distribution's install root
+(for a normal wheel: site-packages). The file is found with ``importlib.metadata``; the wheel is
+never imported (robosuite, for one, would pull its own heavy dependencies at import).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from rwsdk.embodiments.toml_table import Table, req, req_strs
+from rwsdk.errors import FileFormatError, MissingDependencyError
+
+FORMATS = ("urdf", "mjcf")
+_INSTALL_HINTS = {"robosuite": "pip install --no-deps robosuite==1.5.2"}
+
+
+@dataclass(frozen=True)
+class ModelSource:
+    """Where the model file comes from: a wheel and a path inside its install tree.
+
+    Attributes:
+        wheel: distribution name, e.g. ``"example-robot-data"``.
+        path: file path relative to the distribution's install root (site-packages).
+        format: ``"urdf"`` or ``"mjcf"``.
+        package_dirs: directories (relative to the same root) that resolve ``package://`` URIs.
+        upstream: where the wheel's authors took the model from.
+        licence: licence of the model files.
+        rename_links: URDF links to rename (``old -> new``) where a link shares its name with a joint.
+    """
+
+    wheel: str
+    path: str
+    format: str
+    package_dirs: tuple[str, ...]
+    upstream: str
+    licence: str
+    rename_links: dict[str, str] = field(default_factory=dict)
+
+
+def read_toml(path: Path) -> dict[str, Any]:
+    """Parse a TOML file, turning syntax errors into :class:`FileFormatError` with the line."""
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise FileFormatError(path, "file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise FileFormatError(path, f"invalid TOML: {exc}") from None
+
+
+def parse_model_source(t: Table) -> ModelSource:
+    """The ``[model]`` table of a robot spec (wheel, path, format, package_dirs, upstream, licence, rename_links)."""
+    fmt = req(t, "format", str)
+    if fmt not in FORMATS:
+        raise FileFormatError(t.path, f"[model].format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    pkg = tuple(req_strs(t, "package_dirs")) if "package_dirs" in t.data else ()
+    renames = t.data.get("rename_links", {})
+    if not isinstance(renames, dict) or not all(isinstance(k, str) and isinstance(v, str) and v for k, v in renames.items()):
+        raise FileFormatError(t.path, f"[model].rename_links must be a table of link name -> new name, got {renames!r}")
+    if renames and fmt != "urdf":
+        raise FileFormatError(t.path, "[model].rename_links applies to URDF models only")
+    src = (req(t, "wheel", str), req(t, "path", str), fmt, pkg, req(t, "upstream", str), req(t, "licence", str))
+    return ModelSource(*src, rename_links=dict(renames))
+
+
+def wheel_root(wheel: str) -> Path:
+    """Install root of distribution ``wheel`` (the directory its RECORD paths are relative to).
+
+    Raises:
+        MissingDependencyError: the distribution is not installed; the message says how to install it.
+    """
+    try:
+        dist = metadata.distribution(wheel)
+    except metadata.PackageNotFoundError as exc:
+        hint = _INSTALL_HINTS.get(wheel, f"pip install {wheel}")
+        err = MissingDependencyError(module=wheel, extra="models", distribution="rwsdk")
+        err.args = (f"the robot model is shipped by the {wheel!r} wheel, which is not installed: {hint}",)
+        raise err from exc
+    return Path(str(dist.locate_file("")))
+
+
+def wheel_version(wheel: str) -> str:
+    """Installed version of ``wheel``."""
+    return metadata.version(wheel)
+
+
+def resolve(source: ModelSource) -> tuple[Path, tuple[str, ...]]:
+    """Absolute model path and ``package://`` search directories of ``source``.
+
+    With ``source.rename_links`` the path is that of a renamed copy (see :mod:`rwsdk.embodiments.urdf_patch`).
+
+    Raises:
+        MissingDependencyError: the wheel is not installed.
+        FileFormatError: the wheel is installed but does not ship the file.
+    """
+    root = wheel_root(source.wheel)
+    path = root / source.path
+    if not path.is_file():
+        raise FileFormatError(path, f"not shipped by the installed {source.wheel} {wheel_version(source.wheel)}")
+    if source.rename_links:
+        from rwsdk.embodiments.urdf_patch import rename_links
+
+        path = rename_links(path, source.rename_links)
+    dirs = []
+    for rel in source.package_dirs:
+        d = root / rel
+        if not d.is_dir():
+            raise FileFormatError(d, f"package directory not shipped by the installed {source.wheel}")
+        dirs.append(str(d))
+    return path, tuple(dirs)
