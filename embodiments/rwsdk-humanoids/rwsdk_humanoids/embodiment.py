@@ -55,10 +55,9 @@ class HumanoidEmbodiment:
         return cls(load_spec(Path(directory)))
 
     def __getstate__(self) -> dict[str, Any]:
-        """Pickle the spec only: the Pinocchio model (not picklable for every source, e.g. H1's MJCF) reloads lazily."""
-        state = dict(self.__dict__)
-        state.pop("model", None)
-        return state
+        """Pickle the spec only: the lazily built Pinocchio model and collision geometry (not picklable
+        for every source, e.g. H1's MJCF and coal's GeometryData) are rebuilt on first use."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("model", "collision_geometry")}
 
     @functools.cached_property
     def model(self) -> HumanoidModel:
