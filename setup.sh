@@ -6,10 +6,14 @@ set -euo pipefail
 cd "$(dirname "$0")"
 PY=${PYTHON:-python3}
 
-# System libraries for offscreen MuJoCo rendering (EGL / OSMesa); only when missing and possible.
-if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then
-  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libosmesa6 libgl1 >/dev/null) \
-    || echo "setup.sh: could not install EGL/OSMesa libraries; offscreen rendering will be unavailable" >&2
+# System packages, only when missing and possible: EGL / OSMesa for offscreen MuJoCo rendering,
+# Chromium for the viewer's headless-browser test.
+need=()
+ldconfig -p 2>/dev/null | grep -q libOSMesa || need+=(libegl1 libosmesa6 libgl1)
+command -v chromium >/dev/null 2>&1 || need+=(chromium)
+if [ ${#need[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+  (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need[@]}" >/dev/null) \
+    || echo "setup.sh: could not install ${need[*]}; rendering or the browser test will be skipped" >&2
 fi
 
 [ -x .venv/bin/python ] || "$PY" -m venv .venv

@@ -1,0 +1,167 @@
+"""An episode: one demo retargeted to one embodiment, its replay report and optional rendered frames."""
+
+from __future__ import annotations
+
+import functools
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.conventions import matrix_to_quat
+from rwsdk.core.demo import HOIDemo
+from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.errors import ValidationError
+
+
+@dataclass(frozen=True, eq=False)
+class Episode:
+    """What an exporter writes.
+
+    Attributes:
+        episode_id: unique, filesystem-safe id, e.g. ``"demo3__panda__mirror0"``.
+        demo: the (canonical) demo the trajectory was retargeted from.
+        trajectory: the robot trajectory, T frames like the demo.
+        report: the simulator's replay report as a dict (``success``, ``mode``, ...), or None if not replayed.
+        frames: camera name -> (T, H, W, 3) uint8 rendered RGB frames, optional.
+        task: task text (defaults to the demo's task).
+        metadata: augmentation chain, source file, anything worth keeping (JSON-ready).
+    """
+
+    episode_id: str
+    demo: HOIDemo
+    trajectory: RobotTrajectory
+    report: dict[str, Any] | None = None
+    frames: dict[str, NDArray[np.uint8]] = field(default_factory=dict)
+    task: str = ""
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        f = f"Episode({self.episode_id})"
+        if not self.episode_id or any(c in self.episode_id for c in "/\\ \t\n"):
+            raise ValidationError(f"{f}.episode_id", "a non-empty id without slashes or spaces", repr(self.episode_id))
+        n = self.trajectory.num_frames
+        if self.demo.num_frames != n:
+            raise ValidationError(f"{f}.trajectory", f"{self.demo.num_frames} frames like the demo", f"{n} frames")
+        for cam, fr in self.frames.items():
+            arr = np.asarray(fr)
+            if arr.dtype != np.uint8 or arr.ndim != 4 or arr.shape[0] != n or arr.shape[3] != 3:
+                raise ValidationError(f"{f}.frames[{cam!r}]", f"({n}, H, W, 3) uint8", f"{arr.shape} {arr.dtype}")
+        if not self.task:
+            object.__setattr__(self, "task", self.demo.task or "")
+        object.__setattr__(self, "frames", {str(k): np.asarray(v) for k, v in self.frames.items()})
+
+    @property
+    def num_frames(self) -> int:
+        return self.trajectory.num_frames
+
+    @property
+    def fps(self) -> float:
+        """Mean frame rate [Hz] of the trajectory."""
+        t = self.trajectory.timestamps
+        return float((len(t) - 1) / (t[-1] - t[0])) if len(t) > 1 and t[-1] > t[0] else 0.0
+
+    @property
+    def success(self) -> bool | None:
+        return None if self.report is None else bool(self.report.get("success"))
+
+
+def episode_arrays(ep: Episode) -> dict[str, NDArray[np.float64]]:
+    """The per-frame arrays every exporter writes, with fixed names.
+
+    Returns:
+        ``timestamps`` (T,) [s]; ``q`` (T, n) joint positions [rad or m] (``ep.trajectory.joint_names``);
+        ``action`` (T, n + 1): next-frame joint position targets (last frame repeated) and the gripper command
+        in [0, 1] (0 open; zeros when the trajectory has none); ``gripper`` (T,) [0, 1]; ``ee_pos`` (T, 3) [m]
+        and ``ee_quat`` (T, 4) (w, x, y, z) TCP pose in the canonical frame (NaN when the trajectory has no
+        EE poses); ``object_pos`` (T, 3) [m] and ``object_quat`` (T, 4) of the demo's first object (NaN where
+        invalid or absent).
+    """
+    tr = ep.trajectory
+    n = tr.num_frames
+    q = tr.q
+    nxt = np.concatenate([q[1:], q[-1:]], axis=0)
+    grip = np.zeros(n) if tr.gripper is None else tr.gripper
+    out: dict[str, NDArray[np.float64]] = {"timestamps": tr.timestamps, "q": q, "gripper": grip}
+    out["action"] = np.concatenate([nxt, grip[:, None]], axis=1)
+    out["ee_pos"], out["ee_quat"] = _pos_quat(tr.ee_poses, n)
+    obj = ep.demo.objects[0] if ep.demo.objects else None
+    poses = None if obj is None else np.where(obj.valid[:, None, None], obj.poses, np.nan)
+    out["object_pos"], out["object_quat"] = _pos_quat(poses, n)
+    return out
+
+
+def _pos_quat(poses: NDArray[np.float64] | None, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(T, 3) positions and (T, 4) (w, x, y, z) quaternions of (T, 4, 4) poses; NaN rows where a pose is NaN."""
+    pos, quat = np.full((n, 3), np.nan), np.full((n, 4), np.nan)
+    if poses is None:
+        return pos, quat
+    ok = np.isfinite(poses).all(axis=(1, 2))
+    pos[ok] = poses[ok, :3, 3]
+    for i in np.flatnonzero(ok):
+        quat[i] = matrix_to_quat(poses[i, :3, :3])
+    return pos, quat
+
+
+UNITS = {
+    "timestamps": "s",
+    "q": "rad (revolute) / m (prismatic), per joint_names",
+    "action": "next-frame joint targets as q, last column gripper command [0 open, 1 closed]",
+    "gripper": "[0 open, 1 closed]",
+    "ee_pos": "m, canonical frame",
+    "ee_quat": "(w, x, y, z), canonical frame",
+    "object_pos": "m, canonical frame",
+    "object_quat": "(w, x, y, z), canonical frame",
+}
+
+
+def joint_units(ep: Episode) -> list[str]:
+    """Unit of each column of ``q``: ``rad`` (revolute / hinge) or ``m`` (prismatic / slide), from the model files.
+
+    ``ep.metadata["joint_units"]`` wins when set. Otherwise the embodiment's model file (URDF or MJCF joint
+    ``type``) is parsed, plus the gripper MJCF its spec names (the ``[gripper] source`` contract of rwsdk-mujoco)
+    when the gripper is not in the model file. A joint no file declares is ``"unknown"`` with a warning.
+    """
+    given = ep.metadata.get("joint_units")
+    names = ep.trajectory.joint_names
+    if isinstance(given, (list, tuple)) and len(given) == len(names):
+        return [str(u) for u in given]
+    return list(_units_of(ep.trajectory.embodiment, tuple(names)))
+
+
+@functools.lru_cache(maxsize=64)
+def _units_of(embodiment: str, names: tuple[str, ...]) -> tuple[str, ...]:
+    import xml.etree.ElementTree as ET
+
+    from rwsdk.retargeting import get_embodiment
+
+    emb = get_embodiment(embodiment)
+    files = [Path(emb.model.source_path)]
+    gripper = getattr(getattr(emb, "spec", None), "gripper", None)
+    if gripper is not None:
+        try:
+            from rwsdk_mujoco.gripper_mjcf import gripper_file
+        except ImportError:
+            gripper_file = None
+        extra = gripper_file(gripper) if gripper_file is not None else None
+        if extra is not None:
+            files.append(Path(extra))
+    types: dict[str | None, str] = {}
+    for f in files:
+        types.update({j.get("name"): j.get("type", "hinge") for j in ET.parse(f).getroot().iter("joint")})
+    out = []
+    for n in names:
+        t = types.get(n)
+        if t is None:
+            warnings.warn(
+                f"joint {n!r} of {embodiment} is not declared in {[str(f) for f in files]}: unit unknown",
+                UserWarning,
+                stacklevel=3,
+            )
+            out.append("unknown")
+        else:
+            out.append("m" if t in ("prismatic", "slide") else "rad")
+    return tuple(out)

@@ -1,0 +1,136 @@
+"""``PIPELINE.toml``: the validated configuration of a batch run.
+
+Example::
+
+    [input]
+    folder = "demos"              # relative to the TOML file
+    pattern = "*.npz"
+    reader = ""                   # reader plugin; empty: sniffed
+    [retarget]
+    embodiments = ["panda", "ur5e"]   # names or groups such as "all-arms"
+    [[augment]]
+    name = "hand_mirror"
+    options = { screw_threshold = 0.5 }
+    [replay]
+    simulator = "mujoco"
+    mode = "auto"
+    keep_failed = false           # also export episodes whose replay failed (flagged)
+    [render]                      # optional: frames for the video features
+    cameras = ["third_person"]
+    width = 64
+    height = 48
+    [export]
+    formats = ["npz", "hdf5", "lerobot"]
+    out = "out"
+    [run]
+    workers = 2
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from rwsdk.errors import FileFormatError
+
+SECTIONS = ("input", "retarget", "augment", "replay", "render", "export", "run")
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """A parsed PIPELINE.toml; paths are absolute."""
+
+    source: Path
+    folder: Path
+    pattern: str
+    reader: str | None
+    embodiments: tuple[str, ...]
+    augment: tuple[tuple[str, dict[str, Any]], ...]
+    simulator: str
+    mode: str
+    keep_failed: bool
+    out: Path
+    formats: tuple[str, ...]
+    workers: int
+    render: dict[str, Any] | None = None
+    raw: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Picklable, JSON-ready form handed to the workers."""
+        return {
+            "folder": str(self.folder),
+            "reader": self.reader,
+            "augment": [list(a) for a in self.augment],
+            "simulator": self.simulator,
+            "mode": self.mode,
+            "keep_failed": self.keep_failed,
+            "render": self.render,
+        }
+
+
+def _get(path: Path, table: dict[str, Any], key: str, kind: type | tuple[type, ...], default: Any = ...) -> Any:
+    if key not in table:
+        if default is ...:
+            raise FileFormatError(path, f"missing key {key!r}")
+        return default
+    val = table[key]
+    if not isinstance(val, kind) or (kind is int and isinstance(val, bool)):
+        raise FileFormatError(path, f"key {key!r}: expected {getattr(kind, '__name__', kind)}, got {type(val).__name__} {val!r}")
+    return val
+
+
+def load_config(path: str | Path) -> PipelineConfig:
+    """Parse and validate ``path``; FileFormatError naming the key for anything wrong."""
+    from rwsdk.retargeting import expand_embodiments
+
+    path = Path(path).resolve()
+    try:
+        doc = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise FileFormatError(path, f"not a readable TOML file: {exc}") from exc
+    unknown = sorted(set(doc) - set(SECTIONS))
+    if unknown:
+        raise FileFormatError(path, f"unknown sections {unknown}; known: {list(SECTIONS)}")
+    base = path.parent
+    inp = _get(path, doc, "input", dict)
+    ret = _get(path, doc, "retarget", dict)
+    rep = _get(path, doc, "replay", dict, {})
+    exp = _get(path, doc, "export", dict)
+    run = _get(path, doc, "run", dict, {})
+    augs = []
+    for i, a in enumerate(_get(path, doc, "augment", list, [])):
+        if not isinstance(a, dict):
+            raise FileFormatError(path, f"augment[{i}]: expected a table")
+        augs.append((_get(path, a, "name", str), dict(_get(path, a, "options", dict, {}))))
+    formats = tuple(_get(path, exp, "formats", list, ["npz"]))
+    render = doc.get("render")
+    if render is not None:
+        render = {
+            "cameras": tuple(_get(path, render, "cameras", list, ["third_person"])),
+            "width": _get(path, render, "width", int, 64),
+            "height": _get(path, render, "height", int, 48),
+        }
+    workers = _get(path, run, "workers", int, 1)
+    if workers < 1:
+        raise FileFormatError(path, f"run.workers: expected >= 1, got {workers}")
+    names = _get(path, ret, "embodiments", list)
+    if not names:
+        raise FileFormatError(path, "retarget.embodiments: expected at least one name")
+    return PipelineConfig(
+        source=path,
+        folder=(base / _get(path, inp, "folder", str)).resolve(),
+        pattern=_get(path, inp, "pattern", str, "*.npz"),
+        reader=_get(path, inp, "reader", str, "") or None,
+        embodiments=tuple(expand_embodiments(names)),
+        augment=tuple(augs),
+        simulator=_get(path, rep, "simulator", str, "mujoco"),
+        mode=_get(path, rep, "mode", str, "auto"),
+        keep_failed=_get(path, rep, "keep_failed", bool, False),
+        out=(base / _get(path, exp, "out", str)).resolve(),
+        formats=formats,
+        workers=workers,
+        render=render,
+        raw=doc,
+    )

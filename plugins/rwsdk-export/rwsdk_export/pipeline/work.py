@@ -1,0 +1,126 @@
+"""One unit of work of a batch run: one demo file on one embodiment, with its augmentations.
+
+A unit's output is a directory ``work/<unit_id>/`` written under a temporary name and renamed when complete
+(atomic): per kept episode ``<episode_id>.demo.npz`` and ``.traj.npz`` (rwsdk native files), optionally
+``<episode_id>.frames.npz``, and ``unit.json`` listing the episodes with their replay reports and the counts.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import traceback
+from pathlib import Path
+from typing import Any
+
+
+def unit_id(demo_path: Path, embodiment: str) -> str:
+    return f"{demo_path.stem}__{embodiment}"
+
+
+class _Stage:
+    """Remembers the stage a failure happened in."""
+
+    name = "read"
+
+
+def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str) -> dict[str, Any]:
+    """Process one unit; returns the manifest record (``status`` ``done`` or ``failed`` with stage and error).
+
+    Any exception is caught and recorded: a bad demo must not stop the run.
+    """
+    stage = _Stage()
+    path = Path(demo_path)
+    uid = unit_id(path, embodiment)
+    try:
+        counts, episodes, tmp = _process(cfg, path, embodiment, Path(work_dir), uid, stage)
+    except Exception as exc:  # recorded with its stage and reason; the run goes on
+        return {
+            "unit": uid,
+            "demo": str(path),
+            "embodiment": embodiment,
+            "status": "failed",
+            "stage": stage.name,
+            "error_type": type(exc).__name__,
+            "error": str(exc).splitlines()[0] if str(exc) else type(exc).__name__,
+            "traceback": traceback.format_exc(limit=3),
+        }
+    final = Path(work_dir) / uid
+    try:
+        os.replace(tmp, final)
+    except OSError:  # another process (an orphaned worker of a killed run) finished this unit first: keep its result
+        if not (final / "unit.json").is_file():
+            raise
+        shutil.rmtree(tmp, ignore_errors=True)
+    return {"unit": uid, "demo": str(path), "embodiment": embodiment, "status": "done", "episodes": episodes, "counts": counts}
+
+
+def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: str, stage: _Stage) -> tuple[dict, list, Path]:
+    from rwsdk_augment.check import AugmentationRejected, acting_hand
+
+    from rwsdk.canonical import canonicalize
+    from rwsdk.io.native import save
+    from rwsdk.loading import load_demo
+    from rwsdk.plugins.registry import get_plugin
+    from rwsdk.retargeting import get_embodiment
+
+    stage.name = "read"
+    demo = load_demo(path, reader=cfg["reader"])
+    stage.name = "canonicalize"
+    demo = demo if demo.frame == "canonical" else canonicalize(demo)[0]
+    emb = get_embodiment(embodiment)
+    sim = get_plugin("simulator", cfg["simulator"])
+    candidates = [("orig", demo)]
+    counts = {"augmented": 0, "rejected": 0, "replay_failed": 0, "kept": 0, "reasons": {}}
+    stage.name = "augment"
+    for name, options in cfg["augment"]:
+        aug = get_plugin("augmenter", name)
+        try:
+            out = aug.augment(demo, **options)
+        except AugmentationRejected as exc:
+            counts["rejected"] += 1
+            counts["reasons"][f"{name}: rejected"] = exc.reason
+            continue
+        candidates += [(f"{name}{i}", d) for i, d in enumerate(out)]
+        counts["augmented"] += len(out)
+    work.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{uid}.", dir=work))
+    episodes = []
+    for tag, d in candidates:
+        stage.name = "retarget"
+        traj = emb.retarget(d, hand=acting_hand(d))
+        stage.name = "replay"
+        if cfg.get("render"):
+            from rwsdk_export.render import replay_with_frames
+
+            r = cfg["render"]
+            rep, frames = replay_with_frames(
+                sim, emb, traj, d, cameras=tuple(r["cameras"]), width=r["width"], height=r["height"], mode=cfg["mode"]
+            )
+        else:
+            rep, frames = sim.replay(emb, traj, d, mode=cfg["mode"]), {}
+        report = rep.to_dict()
+        if not report["success"]:
+            counts["replay_failed"] += 1
+            counts["reasons"][f"{tag}: replay failed"] = report.get("reason", "")
+            if not (cfg["keep_failed"] and tag == "orig"):
+                continue
+        eid = f"{uid}__{tag}"
+        save(d, tmp / f"{eid}.demo.npz")
+        save(traj, tmp / f"{eid}.traj.npz")
+        if frames:
+            import numpy as np
+
+            np.savez_compressed(tmp / f"{eid}.frames.npz", **frames)
+        episodes.append({"episode_id": eid, "augmentation": tag, "success": bool(report["success"]), "report": report})
+        counts["kept"] += 1
+    (tmp / "unit.json").write_text(
+        json.dumps(
+            {"unit": uid, "demo": str(path), "embodiment": embodiment, "episodes": episodes, "counts": counts},
+            indent=2,
+            default=str,
+        )
+    )
+    return counts, [e["episode_id"] for e in episodes], tmp

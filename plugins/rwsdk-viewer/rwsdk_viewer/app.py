@@ -1,0 +1,118 @@
+"""The viewer: a viser server with the demo, the retargeted robots and a time slider.
+
+Time is the demo's clock (or the first trajectory's, without a demo); every robot shows the
+trajectory sample nearest in time, so trajectories at another rate stay in step with the demo.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+
+from rwsdk.conventions import matrix_to_quat
+from rwsdk.errors import ValidationError
+
+ROBOT_TINTS: tuple[tuple[int, int, int] | None, ...] = (None, (120, 170, 255), (255, 170, 90), (200, 120, 255))
+
+
+def nearest_frames(clock: np.ndarray, timestamps: np.ndarray) -> np.ndarray:
+    """(N,) index into ``timestamps`` (M,) [s] nearest each time of ``clock`` (N,) [s] (clipped at the ends)."""
+    idx = np.clip(np.searchsorted(timestamps, clock), 1, max(len(timestamps) - 1, 1))
+    prev = np.clip(idx - 1, 0, len(timestamps) - 1)
+    idx = np.clip(idx, 0, len(timestamps) - 1)
+    return np.where(np.abs(clock - timestamps[prev]) <= np.abs(timestamps[idx] - clock), prev, idx)
+
+
+class Viewer:
+    """Serves ``demo`` (HOIDemo or None) and ``trajectories`` (RobotTrajectory, with ``models``: RobotModel each).
+
+    Args:
+        host, port: where the viser server listens (port 0: a free port the OS picks; see :attr:`port`).
+    """
+
+    def __init__(self, demo: Any, trajectories: list[Any], models: list[Any], host: str = "127.0.0.1", port: int = 8080):
+        import viser
+
+        from rwsdk_viewer.demo_layer import DemoLayer
+        from rwsdk_viewer.robot_visual import RobotVisual
+
+        if demo is None and not trajectories:
+            raise ValidationError("view", "a demo or at least one trajectory", "nothing to show")
+        if len(models) != len(trajectories):
+            raise ValidationError("Viewer.models", f"{len(trajectories)} models (one per trajectory)", str(len(models)))
+        self.clock = np.asarray(demo.timestamps if demo is not None else trajectories[0].timestamps, float)
+        self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        self.server.scene.set_up_direction("+z")
+        self.server.scene.add_grid("/ground", width=2.0, height=2.0, cell_size=0.1, section_size=0.5)
+        self.demo_layer = DemoLayer(self.server, demo) if demo is not None else None
+        self._robots: list[tuple[Any, np.ndarray, list[Any], Any, tuple[int, list[int], list[int]]]] = []
+        for k, (traj, model) in enumerate(zip(trajectories, models)):
+            visual = RobotVisual(model)
+            tint = ROBOT_TINTS[k % len(ROBOT_TINTS)]
+            handles = [
+                self.server.scene.add_mesh_simple(
+                    f"/robots/{k}_{traj.embodiment}/{j}_{p.name}", p.vertices, p.faces, color=tint or p.color
+                )
+                for j, p in enumerate(visual.parts)
+            ]
+            frames = nearest_frames(self.clock, np.asarray(traj.timestamps, float))
+            self._robots.append((traj, frames, handles, visual, visual.joint_index(traj.joint_names)))
+        self._frame_camera(demo)
+        self._lock = threading.Lock()
+        gui = self.server.gui
+        self.slider = gui.add_slider("frame", min=0, max=max(len(self.clock) - 1, 1), step=1, initial_value=0)
+        self.playing = gui.add_checkbox("play", initial_value=False)
+        self.time_text = gui.add_text("time [s]", initial_value=f"{self.clock[0]:.3f}", disabled=True)
+        self.slider.on_update(lambda _event: self._render(int(self.slider.value)))
+        self._render(0)
+
+    def _frame_camera(self, demo: Any) -> None:
+        """Initial camera: looking at the demo's first valid tracks (else the robots' parts) from 1.2 m."""
+        pts = []
+        if demo is not None:
+            pts += [h.keypoints[h.valid].reshape(-1, 3) for h in demo.hands]
+            pts += [o.poses[o.valid][:, :3, 3] for o in demo.objects]
+        if not pts or not np.isfinite(np.concatenate(pts)).any():
+            pts = [visual.poses(traj.q[0], index)[:, :3, 3] for traj, _f, _h, visual, index in self._robots]
+        allp = np.concatenate(pts)
+        target = np.nanmedian(allp[np.isfinite(allp).all(axis=1)], axis=0)
+        self.server.initial_camera.look_at = tuple(target)
+        self.server.initial_camera.position = tuple(target + np.array([0.85, -0.85, 0.6]))
+
+    @property
+    def port(self) -> int:
+        return int(self.server.get_port())
+
+    def show(self, i: int) -> None:
+        """Move the slider to clock frame ``i`` (clipped) and pose the demo and every robot there."""
+        i = int(np.clip(i, 0, len(self.clock) - 1))
+        if int(self.slider.value) != i:
+            self.slider.value = i  # its on_update callback renders the frame, as a drag in the browser does
+        else:
+            self._render(i)
+
+    def _render(self, i: int) -> None:
+        with self._lock, self.server.atomic():
+            if self.demo_layer is not None:
+                self.demo_layer.show(i)
+            for traj, frames, handles, visual, index in self._robots:
+                poses = visual.poses(traj.q[frames[i]], index)
+                for h, T in zip(handles, poses):
+                    h.position, h.wxyz = T[:3, 3], matrix_to_quat(T[:3, :3])
+            self.time_text.value = f"{self.clock[i]:.3f}"
+
+    def play_forever(self, stop: threading.Event | None = None) -> None:
+        """Serve until ``stop`` is set (or Ctrl-C); advances the slider at the demo's rate while "play" is ticked."""
+        stop = stop or threading.Event()
+        dt = float(np.median(np.diff(self.clock))) if len(self.clock) > 1 else 0.1
+        try:
+            while not stop.wait(dt):
+                if self.playing.value:
+                    self.slider.value = (int(self.slider.value) + 1) % len(self.clock)
+        finally:
+            self.server.stop()
+
+    def stop(self) -> None:
+        self.server.stop()

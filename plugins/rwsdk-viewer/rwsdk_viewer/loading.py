@@ -1,0 +1,43 @@
+"""From file paths to a running :class:`~rwsdk_viewer.app.Viewer`: load, canonicalize, look up models."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+
+def _load_path(path: Path, reader: str | None) -> tuple[Any, Any]:
+    """(demo or None, trajectory or None) from ``path``: a native trajectory file, or any demo a reader loads."""
+    from rwsdk.core import RobotTrajectory
+    from rwsdk.io.native import load
+    from rwsdk.loading import load_demo
+
+    if path.suffix == ".npz" and reader is None:
+        obj = load(path)
+        return (None, obj) if isinstance(obj, RobotTrajectory) else (obj, None)
+    return load_demo(path, reader=reader), None
+
+
+def open_viewer(path: str | Path, trajectories: Sequence[str | Path] = (), *, reader: str | None = None,
+                host: str = "127.0.0.1", port: int = 8080) -> Any:  # fmt: skip
+    """A Viewer of the demo at ``path`` (canonicalized, as the trajectories are) and the trajectory files.
+
+    ``path`` may itself be a trajectory file (then it is shown alone, with the others). Each
+    trajectory's robot comes from ``rwsdk.get_embodiment(traj.embodiment).model``.
+
+    Raises:
+        FileFormatError, SchemaVersionError (unreadable files), PluginNotFoundError (unknown embodiment),
+        ValidationError (nothing to show).
+    """
+    from rwsdk.canonical import canonicalize
+    from rwsdk.io.native import load_trajectory
+    from rwsdk.retargeting import get_embodiment
+    from rwsdk_viewer.app import Viewer
+
+    demo, first = _load_path(Path(path), reader)
+    if demo is not None and demo.frame != "canonical":
+        demo = canonicalize(demo)[0]
+    trajs = ([first] if first is not None else []) + [load_trajectory(Path(p)) for p in trajectories]
+    models = [get_embodiment(t.embodiment).model for t in trajs]
+    return Viewer(demo, trajs, models, host=host, port=port)

@@ -1,0 +1,91 @@
+"""Viewer and open_viewer on a real viser server: tracks follow the slider, invalid frames are hidden."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from viewer_testlib import demo, free_port, trajectory, write_files
+
+import rwsdk
+from rwsdk.conventions import matrix_to_quat
+from rwsdk.errors import FileFormatError, ValidationError
+
+pytest.importorskip("viser")
+pytest.importorskip("pinocchio")
+
+
+def _demo_with_gap(gap: int, thumb_lost: int) -> rwsdk.HOIDemo:
+    """The hand lost at frame ``gap``, and only its thumb tip (keypoint 4) lost at frame ``thumb_lost``."""
+    d = rwsdk.canonicalize(demo())[0]
+    h = d.hands[0]
+    valid = np.array(h.valid, bool).copy()
+    valid[gap] = False
+    kp = h.keypoints.copy()
+    kp[gap] = np.nan
+    kp[thumb_lost, 4] = np.nan
+    kv = np.ones(kp.shape[:2], bool)
+    kv[thumb_lost, 4] = False
+    new = dataclasses.replace(h, valid=valid, keypoints=kp, confidence=None, keypoint_valid=kv)
+    return dataclasses.replace(d, hands=(new,))
+
+
+def test_slider_poses_demo_and_robot() -> None:
+    from rwsdk_viewer.app import Viewer
+
+    d = _demo_with_gap(gap=7, thumb_lost=12)
+    traj = trajectory("so100")
+    model = rwsdk.get_embodiment("so100").model
+    viewer = Viewer(d, [traj], [model], port=free_port())
+    try:
+        (h, pts, lines) = viewer.demo_layer._hands[0]
+        (o, obj) = viewer.demo_layer._objects[0]
+        viewer.slider.value = 30  # what a browser's slider drag does on the server
+        np.testing.assert_allclose(pts.points, h.keypoints[30], atol=1e-6)
+        np.testing.assert_allclose(obj.position, o.poses[30][:3, 3], atol=1e-6)
+        np.testing.assert_allclose(np.abs(np.dot(obj.wxyz, matrix_to_quat(o.poses[30][:3, :3]))), 1.0, atol=1e-6)
+        assert pts.visible and lines.visible
+        _, frames, handles, visual, index = viewer._robots[0]
+        expected = visual.poses(traj.q[frames[30]], index)
+        np.testing.assert_allclose([hd.position for hd in handles], expected[:, :3, 3], atol=1e-6)
+        assert float(viewer.time_text.value) == pytest.approx(d.timestamps[30], abs=1e-3)
+        viewer.show(7)
+        assert not pts.visible and not lines.visible  # the tracker lost the hand: nothing is drawn
+        np.testing.assert_allclose(pts.points, h.keypoints[30], atol=1e-6)  # and its NaN never reach the scene
+        viewer.show(8)
+        assert pts.visible
+        viewer.show(12)  # one keypoint missing: it and its bone (3, 4) are left out, the rest drawn
+        assert pts.visible and pts.points.shape == (20, 3) and lines.points.shape == (22, 2, 3)
+        np.testing.assert_allclose(pts.points, np.delete(h.keypoints[12], 4, axis=0), atol=1e-6)
+    finally:
+        viewer.stop()
+
+
+def test_open_viewer_from_files(tmp_path) -> None:
+    from rwsdk_viewer.loading import open_viewer
+
+    demo_path, traj_paths = write_files(tmp_path, ("so100",))
+    viewer = open_viewer(demo_path, traj_paths, port=free_port())
+    try:
+        assert viewer.demo_layer.demo.frame == "canonical"  # the world-frame file was canonicalized, like the trajectory
+        assert len(viewer._robots) == 1 and len(viewer.clock) == demo().num_frames
+    finally:
+        viewer.stop()
+    alone = open_viewer(traj_paths[0], port=0)  # a trajectory file alone: robot only; port 0: the OS picks one
+    try:
+        assert alone.demo_layer is None and len(alone._robots) == 1 and alone.port > 0
+    finally:
+        alone.stop()
+
+
+def test_bad_inputs(tmp_path) -> None:
+    from rwsdk_viewer.app import Viewer
+    from rwsdk_viewer.loading import open_viewer
+
+    with pytest.raises(FileFormatError, match="no such file"):
+        open_viewer(tmp_path / "missing.npz")
+    with pytest.raises(ValidationError, match="nothing to show"):
+        Viewer(None, [], [], port=free_port())
+    with pytest.raises(ValidationError, match="one per trajectory"):
+        Viewer(None, [trajectory("so100")], [], port=free_port())
