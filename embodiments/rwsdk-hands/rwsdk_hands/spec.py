@@ -19,11 +19,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
-from rwsdk.embodiments.model_source import FORMATS, ModelSource, read_toml
+from rwsdk.embodiments.model_source import FORMATS, ModelSource
+from rwsdk.embodiments.robot_dir import open_robot_directory
 from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
 
-REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
 HUMAN_FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 FINGER_KEYPOINTS = {
     "thumb": (1, 2, 3, 4),
@@ -190,16 +190,9 @@ def load_spec(directory: Path) -> HandSpec:
         FileFormatError: a required file or key is missing, or a value has the wrong type/shape.
     """
     directory = Path(directory)
-    for name in REQUIRED_FILES:
-        if not (directory / name).is_file():
-            raise FileFormatError(directory / name, "required file of a hand directory is missing")
-    path = directory / "spec.toml"
-    top = Table(read_toml(path), path, "")
-    rid = req(top, "id", str)
-    if rid != directory.name:
-        raise FileFormatError(path, f"id {rid!r} must equal the directory name {directory.name!r}")
-    if req(top, "kind", str) != "hand":
-        raise FileFormatError(path, f"kind must be 'hand' for rwsdk-hands robots, got {top.data['kind']!r}")
+    top = open_robot_directory(directory, "hand")
+    path = top.path
+    rid = directory.name
     fingers = tuple(req_strs(top, "fingers"))
     if not set(fingers) <= set(HUMAN_FINGERS) or len(set(fingers)) != len(fingers) or "thumb" not in fingers:
         raise FileFormatError(

@@ -8,18 +8,17 @@ the IK weights. Every problem raises :class:`rwsdk.errors.FileFormatError` namin
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.embodiments.model_source import ModelSource, parse_model_source, read_toml
+from rwsdk.embodiments.model_source import ModelSource, parse_model_source
+from rwsdk.embodiments.robot_dir import open_robot_directory, retarget_weights
 from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
 
-REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
 HUMAN_JOINTS = (
     "pelvis", "left_hip", "left_knee", "left_ankle", "left_toe", "right_hip", "right_knee", "right_ankle", "right_toe",
     "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist",
@@ -112,17 +111,6 @@ def _foot(t: Table, side: str) -> FootSpec:
     return FootSpec(side, req(sub, "frame", str), arr)
 
 
-def _retarget(t: Table) -> dict[str, float]:
-    out: dict[str, float] = {}
-    for key, value in t.data.items():
-        if key not in RETARGET_KEYS:
-            raise FileFormatError(t.path, f"[retarget].{key}: unknown key (expected one of {', '.join(RETARGET_KEYS)})")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-            raise FileFormatError(t.path, f"[retarget].{key} must be a finite number >= 0, got {value!r}")
-        out[key] = float(value)
-    return out
-
-
 def load_spec(directory: Path) -> HumanoidSpec:
     """Read and validate ``directory/spec.toml``.
 
@@ -130,16 +118,9 @@ def load_spec(directory: Path) -> HumanoidSpec:
         FileFormatError: a required file or key is missing, or a value has the wrong type/shape.
     """
     directory = Path(directory)
-    for name in REQUIRED_FILES:
-        if not (directory / name).is_file():
-            raise FileFormatError(directory / name, "required file of a robot directory is missing")
-    path = directory / "spec.toml"
-    top = Table(read_toml(path), path, "")
-    rid = req(top, "id", str)
-    if rid != directory.name:
-        raise FileFormatError(path, f"id {rid!r} must equal the directory name {directory.name!r}")
-    if req(top, "kind", str) != "humanoid":
-        raise FileFormatError(path, f"kind must be 'humanoid' for rwsdk-humanoids robots, got {top.data['kind']!r}")
+    top = open_robot_directory(directory, "humanoid")
+    path = top.path
+    rid = directory.name
     kin = top.sub("kinematics")
     home_t = kin.sub("home")
     home = {k: req(home_t, k, float) for k in home_t.data}
@@ -163,5 +144,5 @@ def load_spec(directory: Path) -> HumanoidSpec:
         home=home,
         feet=(_foot(feet_t, "left"), _foot(feet_t, "right")),
         body_map=body_map,
-        retarget=_retarget(top.sub("retarget")),
+        retarget=retarget_weights(top.sub("retarget"), RETARGET_KEYS),
     )

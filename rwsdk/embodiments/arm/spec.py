@@ -9,7 +9,6 @@ Every problem raises :class:`rwsdk.errors.FileFormatError` naming the spec file 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,11 +16,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.embodiments.arm.gripper import GripperSpec, parse_gripper
-from rwsdk.embodiments.model_source import ModelSource, parse_model_source, read_toml
-from rwsdk.embodiments.toml_table import Table, pose_from, req, req_floats, req_strs
+from rwsdk.embodiments.model_source import ModelSource, parse_model_source
+from rwsdk.embodiments.robot_dir import open_robot_directory, retarget_weights
+from rwsdk.embodiments.toml_table import pose_from, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
-
-REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
 
 
 @dataclass(frozen=True)
@@ -78,15 +76,6 @@ class ArmSpec:
         return self.directory / "spec.toml"
 
 
-def _retarget(t: Table) -> dict[str, float]:
-    out: dict[str, float] = {}
-    for key, value in t.data.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-            raise FileFormatError(t.path, f"[retarget].{key} must be a finite number >= 0, got {value!r}")
-        out[key] = float(value)
-    return out
-
-
 def load_spec(directory: Path) -> ArmSpec:
     """Read and validate ``directory/spec.toml``.
 
@@ -94,17 +83,10 @@ def load_spec(directory: Path) -> ArmSpec:
         FileFormatError: a required file or key is missing, or a value has the wrong type/shape.
     """
     directory = Path(directory)
-    for name in REQUIRED_FILES:
-        if not (directory / name).is_file():
-            raise FileFormatError(directory / name, "required file of a robot directory is missing")
-    path = directory / "spec.toml"
-    top = Table(read_toml(path), path, "")
-    rid = req(top, "id", str)
-    if rid != directory.name:
-        raise FileFormatError(path, f"id {rid!r} must equal the directory name {directory.name!r}")
-    kind = req(top, "kind", str)
-    if kind != "arm":
-        raise FileFormatError(path, f"kind must be 'arm' for rwsdk-arms robots, got {kind!r}")
+    top = open_robot_directory(directory, "arm")
+    path = top.path
+    rid = directory.name
+    kind = "arm"
     dof = req(top, "dof", int)
     kin = top.sub("kinematics")
     joints = tuple(req_strs(kin, "joints"))
@@ -140,5 +122,5 @@ def load_spec(directory: Path) -> ArmSpec:
         gripper=gripper,
         base=BasePlacement(pose_from(base_t), req(base_t, "table_z", float), req(base_t, "reach_box", float)),
         continuous_joints=continuous,
-        retarget=_retarget(top.sub("retarget")),
+        retarget=retarget_weights(top.sub("retarget")),
     )
