@@ -110,8 +110,10 @@ def test_template_refuses_bad_names_kinds_and_existing_folders(tmp_path: Path) -
     urdf = _erd() / "ur_description" / "urdf" / "ur10_robot.urdf"
     with pytest.raises(ValidationError, match="NAME"):
         new_embodiment("UR-10", urdf, tmp_path)
-    with pytest.raises(ValidationError, match="kind"):
-        new_embodiment("ur10", urdf, tmp_path, kind="hand")
+    with pytest.raises(ValidationError, match="humanoid template is not written yet"):
+        new_embodiment("ur10", urdf, tmp_path, kind="humanoid")
+    with pytest.raises(ValidationError, match="only with --kind hand"):
+        new_embodiment("ur10", urdf, tmp_path, fingertips=["wrist_3_link"])
     with pytest.raises(ValidationError, match="ee-frame"):
         new_embodiment("ur10", urdf, tmp_path, ee_frame="no_such_link")
     new_embodiment("ur10", urdf, tmp_path)

@@ -14,15 +14,19 @@ def cmd_new(args: argparse.Namespace) -> int:
 
     meta = {k: v for k, v in (("maker", args.maker), ("licence", args.licence), ("model_licence", args.model_licence),
                               ("upstream", args.upstream), ("title", args.title)) if v}  # fmt: skip
+    tips = [t.strip() for t in args.fingertips.split(",") if t.strip()] if args.fingertips else None
     dest = new_embodiment(
-        args.name, args.urdf, args.out, kind=args.kind, ee_frame=args.ee_frame, package_dirs=args.package_dir or [], meta=meta
-    )
+        args.name, args.urdf, args.out, kind=args.kind, ee_frame=args.ee_frame, package_dirs=args.package_dir or [], meta=meta,
+        side=args.side or "right", fingertips=tips,
+    )  # fmt: skip
     if args.json:
         json.dump({"out": str(dest), "name": args.name}, sys.stdout)
         sys.stdout.write("\n")
         return 0
     print(f"wrote {dest}")
     print(f"next: fill robots/{args.name}/LICENSE and the TODO fields of robots/{args.name}/spec.toml, then")
+    if args.kind == "hand":
+        print(f"  check the fingertips, wrist_xyz and wrist_rotation of robots/{args.name}/spec.toml (see its README.md)")
     print(f"  pip install {dest}\n  rwsdk check {args.name}")
     return 0
 
@@ -34,9 +38,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     e = tsub.add_parser("embodiment", help="a robot embodiment from its URDF / xacro")
     e.add_argument("name", help="entry-point name of the robot (lower case, digits, _)")
     e.add_argument("--urdf", type=Path, required=True, help="the robot's .urdf or .xacro")
-    e.add_argument("--kind", choices=("arm", "hand", "humanoid"), default="arm", help="robot kind (only arm is available yet)")
+    e.add_argument("--kind", choices=("arm", "hand", "humanoid"), default="arm", help="robot kind (humanoid: not yet)")
     e.add_argument("--out", type=Path, default=Path("."), help="parent folder of the new distribution (default .)")
     e.add_argument("--ee-frame", help="link the TCP is attached to (default: the deepest link of the actuated chain)")
+    e.add_argument("--side", choices=("right", "left"), help="hand: the side the URDF models (default right)")
+    e.add_argument("--fingertips", metavar="LINK,...", help="hand: fingertip links, thumb first, then index, middle, ring, pinky")
     e.add_argument("--package-dir", action="append", type=Path, metavar="DIR", help="folder resolving package:// URIs")
     e.add_argument("--maker", help="robot maker")
     e.add_argument("--licence", help="SPDX licence id of the plugin")

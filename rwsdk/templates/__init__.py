@@ -17,15 +17,17 @@ from importlib.resources import files
 from pathlib import Path
 
 from rwsdk.errors import FileFormatError, ValidationError
+from rwsdk.templates.hand_scan import scan_hand
 from rwsdk.templates.urdf_scan import Chain, actuated_chain, check_xacro_includes, mesh_uris, parse_urdf, resolve_mesh
 
-KINDS = ("arm",)
+KINDS = ("arm", "hand")
+REFUSED = {"humanoid": "the humanoid template is not written yet: declare a humanoid by hand (see docs/add_your_robot.md)"}
 NAME_RE = re.compile(r"^[a-z][a-z0-9_]{1,40}$")
 PLACEHOLDER = "TODO: fill in"
 
 
-def _render(template: str, values: dict[str, str]) -> str:
-    text = (files("rwsdk.templates") / "embodiment_arm" / template).read_text()
+def _render(template: str, values: dict[str, str], kind: str = "arm") -> str:
+    text = (files("rwsdk.templates") / f"embodiment_{kind}" / template).read_text()
     return string.Template(text).substitute(values)
 
 
@@ -105,6 +107,8 @@ def new_embodiment(
     ee_frame: str | None = None,
     package_dirs: Sequence[str | Path] = (),
     meta: dict[str, str] | None = None,
+    side: str = "right",
+    fingertips: Sequence[str] | None = None,
 ) -> Path:
     """Write the plugin distribution ``out/rwsdk-<name>`` for the robot in ``urdf`` and return its folder.
 
@@ -112,10 +116,12 @@ def new_embodiment(
         name: entry-point name (lower case, digits, ``_``).
         urdf: a .urdf or .xacro file; its meshes are copied into the package.
         out: parent folder of the new distribution.
-        kind: ``"arm"`` (hand and humanoid templates are not written yet).
-        ee_frame: the link the TCP hangs on (default: the deepest link of the actuated chain).
+        kind: ``"arm"`` or ``"hand"`` (an rwsdk-hands spec of one hand side; the humanoid template is not written yet).
+        ee_frame: arm: the link the TCP hangs on (default: the deepest link of the actuated chain).
         package_dirs: folders resolving ``package://`` mesh URIs (the URDF's ancestors are searched too).
         meta: optional ``maker``, ``licence``, ``model_licence``, ``upstream``, ``title`` (else placeholders).
+        side: hand: ``"right"`` or ``"left"``, the side the URDF models.
+        fingertips: hand: fingertip links in the order thumb, index, middle, ring, pinky (default: detected leaves).
 
     Raises:
         ValidationError: bad name / kind / ee_frame, or the destination exists.
@@ -126,18 +132,30 @@ def new_embodiment(
             "rwsdk new embodiment NAME", "lower case letters, digits and _ (2-41 chars, a letter first)", repr(name)
         )
     if kind not in KINDS:
-        raise ValidationError(
-            "--kind", f"one of {', '.join(KINDS)} (hand / humanoid templates are not available yet)", repr(kind)
-        )
+        why = REFUSED.get(kind, "unknown kind")
+        raise ValidationError("--kind", f"one of {', '.join(KINDS)} ({why})", repr(kind))
+    if kind == "hand" and side not in ("right", "left"):
+        raise ValidationError("--side", "right or left (the hand side the URDF models)", repr(side))
+    if kind != "hand" and (fingertips is not None or side != "right"):
+        raise ValidationError("--fingertips / --side", "only with --kind hand", repr(kind))
+    if kind == "hand" and ee_frame is not None:
+        raise ValidationError("--ee-frame", "only with --kind arm (hands declare fingertips: --fingertips)", repr(ee_frame))
     urdf = Path(urdf).resolve()
     dirs = [Path(d).resolve() for d in package_dirs]
     text, renames = _rename_clashing_links(_model_text(urdf, dirs), urdf)
     robot = parse_urdf(text, urdf)
-    chain = actuated_chain(robot, urdf, ee_frame)
+    if kind == "hand":
+        tips = [renames.get(t, t) for t in fingertips] if fingertips is not None else None
+        scan = scan_hand(robot, urdf, tips)
+    chain = actuated_chain(robot, urdf, ee_frame if kind == "arm" else None)
     search = dirs + list(urdf.parent.parents) + [urdf.parent]
     meshes = [resolve_mesh(u, urdf.parent, search, urdf) for u in mesh_uris(robot)]
     values = _values(name, urdf, chain, len(meshes), meta or {})
     values["renames"] = ", ".join(f"`{a}` -> `{b}`" for a, b in renames.items()) or "none"
+    if kind == "hand":
+        from rwsdk.templates.hand import hand_values
+
+        values = hand_values(scan, side, values)
     dest = Path(out).resolve() / values["dist"]
     if dest.exists():
         raise ValidationError("rwsdk new embodiment --out", f"a folder without {dest.name}", f"{dest} exists")
@@ -163,7 +181,7 @@ def new_embodiment(
         }
         for rel, tmpl in writes.items():
             (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
-            (tmp / rel).write_text(_render(tmpl, values))
+            (tmp / rel).write_text(_render(tmpl, values, kind))
         tmp.rename(dest)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
