@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from rwsdk.conventions import UP_AXIS, WRIST, invert_pose, make_pose, transform_points
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.frame import CanonicalFrame, transform_demo
+from rwsdk.core.validation import filled
 from rwsdk.errors import CanonicalFrameError, FrameMismatchError, ValidationError
 
 LEFT_NAMES = ("lefthip", "leftupleg", "l_hip", "left_hip", "lhip")
@@ -92,7 +93,7 @@ def _salient(demo: HOIDemo, contact_radius: float, motion_threshold: float):
     best = None
     for h in demo.hands:
         for o in demo.objects:
-            ok = h.valid & o.valid
+            ok = filled(h.valid, "HandTrack.valid") & filled(o.valid, "ObjectTrack.valid")
             if not ok.any():
                 continue
             d = np.where(ok, np.linalg.norm(h.keypoints[:, WRIST] - o.positions, axis=1), np.inf)
@@ -102,8 +103,10 @@ def _salient(demo: HOIDemo, contact_radius: float, motion_threshold: float):
         return None
     h, o, ok, d = best
     near = np.flatnonzero(d < contact_radius)
-    first_valid = int(np.flatnonzero(o.valid)[0])
-    moved = np.flatnonzero(o.valid & (np.linalg.norm(o.positions - o.positions[first_valid], axis=1) > motion_threshold))
+    first_valid = int(np.flatnonzero(filled(o.valid, "ObjectTrack.valid"))[0])
+    moved = np.flatnonzero(
+        filled(o.valid, "ObjectTrack.valid") & (np.linalg.norm(o.positions - o.positions[first_valid], axis=1) > motion_threshold)
+    )
     candidates = [int(near[0])] if len(near) else []
     candidates += [int(moved[0])] if len(moved) else []
     salient = min(candidates) if candidates else int(np.argmin(d))
@@ -133,8 +136,8 @@ def build_canonical_frame(
     if demo.body is not None:
         b = demo.body
         idx = [_find_joint(b.joint_names, c) for c in (LEFT_NAMES, RIGHT_NAMES, LEFT_SHOULDER, RIGHT_SHOULDER)]
-        if None not in idx and b.valid.any():
-            P = b.positions[b.valid]
+        if None not in idx and filled(b.valid, "BodyTrack.valid").any():
+            P = b.positions[filled(b.valid, "BodyTrack.valid")]
             lateral = (P[:, idx[1]] - P[:, idx[0]]) + (P[:, idx[3]] - P[:, idx[2]])
             x = _horizontal(lateral).mean(axis=0)
             if np.linalg.norm(x) > 1e-6:
@@ -143,7 +146,7 @@ def build_canonical_frame(
                 if sal is not None:
                     origin, frame0, hand, obj = sal[1].positions[sal[2]], sal[2], sal[0].side, sal[1].name
                 else:
-                    f0 = int(np.flatnonzero(b.valid)[0])
+                    f0 = int(np.flatnonzero(filled(b.valid, "BodyTrack.valid"))[0])
                     pelvis = 0.5 * (b.positions[f0, idx[0]] + b.positions[f0, idx[1]])
                     floor = b.positions[f0, :, 2].min()
                     origin, frame0, hand, obj = np.array([pelvis[0], pelvis[1], floor]), f0, None, None
@@ -151,7 +154,12 @@ def build_canonical_frame(
     if sal is not None:
         h, o, s, _ = sal
         t = demo.timestamps
-        phase = np.flatnonzero((t >= t[s] - approach_window) & (t <= t[s]) & h.valid & o.valid)
+        phase = np.flatnonzero(
+            (t >= t[s] - approach_window)
+            & (t <= t[s])
+            & filled(h.valid, "HandTrack.valid")
+            & filled(o.valid, "ObjectTrack.valid")
+        )
         v = o.positions[phase] - h.keypoints[phase, WRIST]
         with np.errstate(invalid="ignore"):
             u = _horizontal(v / np.linalg.norm(v, axis=1, keepdims=True))
@@ -162,16 +170,16 @@ def build_canonical_frame(
             return CanonicalFrame(_frame_from_y(y, origin), "approach", s, h.side, o.name, y)
         y, method = _hand_motion_or_heading(h, min_horizontal)
         return CanonicalFrame(_frame_from_y(y, origin), method, s, h.side, o.name, y)
-    hands = [h for h in demo.hands if h.valid.any()]
+    hands = [h for h in demo.hands if filled(h.valid, "HandTrack.valid").any()]
     if hands:
         h = max(hands, key=lambda h: h.num_valid)
-        f0 = int(np.flatnonzero(h.valid)[0])
+        f0 = int(np.flatnonzero(filled(h.valid, "HandTrack.valid"))[0])
         y, method = _hand_motion_or_heading(h, min_horizontal)
         return CanonicalFrame(_frame_from_y(y, h.keypoints[f0, WRIST]), method, f0, h.side, None, y)
-    objects = [o for o in demo.objects if o.valid.any()]
+    objects = [o for o in demo.objects if filled(o.valid, "ObjectTrack.valid").any()]
     if objects:
         o = objects[0]
-        f0 = int(np.flatnonzero(o.valid)[0])
+        f0 = int(np.flatnonzero(filled(o.valid, "ObjectTrack.valid"))[0])
         y = np.array([0.0, 1.0, 0.0])
         return CanonicalFrame(_frame_from_y(y, o.positions[f0]), "world_heading", f0, None, o.name, y)
     raise CanonicalFrameError("cannot build the canonical frame: the demo has no valid hand, object or body frame")

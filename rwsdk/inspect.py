@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from rwsdk.core.demo import HOIDemo
+from rwsdk.core.validation import filled
 
 
 def summarize(demo: HOIDemo) -> dict[str, Any]:
@@ -20,7 +21,7 @@ def summarize(demo: HOIDemo) -> dict[str, Any]:
             {
                 "name": o.name,
                 "uid": o.uid,
-                "valid_frames": int(o.valid.sum()),
+                "valid_frames": int(filled(o.valid, "ObjectTrack.valid").sum()),
                 "mesh": o.mesh if isinstance(o.mesh, str) else (None if o.mesh is None else "embedded"),
                 "tags": list(o.tags),
             }
@@ -28,7 +29,11 @@ def summarize(demo: HOIDemo) -> dict[str, Any]:
         ],
         "body": None
         if demo.body is None
-        else {"joints": len(demo.body.joint_names), "skeleton": demo.body.skeleton, "valid_frames": int(demo.body.valid.sum())},
+        else {
+            "joints": len(demo.body.joint_names),
+            "skeleton": demo.body.skeleton,
+            "valid_frames": int(filled(demo.body.valid, "BodyTrack.valid").sum()),
+        },
         "segments": [vars(s) for s in demo.segments],
         "provenance": demo.provenance,
     }

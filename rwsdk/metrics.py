@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.core.validation import filled
 from rwsdk.errors import ValidationError
 
 
@@ -72,18 +73,18 @@ def trajectory_report(
     if lower is not None and upper is not None:
         margin, violations = limit_margin(traj.q, lower, upper)
     else:
-        margin, violations = None, int(traj.limit_violation.sum())
+        margin, violations = None, int(filled(traj.limit_violation, "RobotTrajectory.limit_violation").sum())
     return {
         "embodiment": traj.embodiment,
         "frames": traj.num_frames,
-        "converged_frames": int(traj.converged.sum()),
-        "max_pos_err_m": _nanmax(traj.pos_residual),
-        "mean_pos_err_m": _nanmean(traj.pos_residual),
-        "max_rot_err_rad": _nanmax(traj.rot_residual),
-        "mean_rot_err_rad": _nanmean(traj.rot_residual),
+        "converged_frames": int(filled(traj.converged, "RobotTrajectory.converged").sum()),
+        "max_pos_err_m": _nanmax(filled(traj.pos_residual, "RobotTrajectory.pos_residual")),
+        "mean_pos_err_m": _nanmean(filled(traj.pos_residual, "RobotTrajectory.pos_residual")),
+        "max_rot_err_rad": _nanmax(filled(traj.rot_residual, "RobotTrajectory.rot_residual")),
+        "mean_rot_err_rad": _nanmean(filled(traj.rot_residual, "RobotTrajectory.rot_residual")),
         "limit_violations": violations,
         "min_limit_margin": margin,
-        "self_collisions": int(traj.self_collision.sum()),
+        "self_collisions": int(filled(traj.self_collision, "RobotTrajectory.self_collision").sum()),
         "gripper_switches": gripper_switches(traj.gripper),
         "jerk": jerk(traj.q, traj.timestamps),
         "ms_per_frame": traj.metadata.get("ms_per_frame"),

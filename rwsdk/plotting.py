@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.core.validation import filled
 from rwsdk.errors import MissingDependencyError
 from rwsdk.io.atomic import atomic_write
 
@@ -32,7 +33,7 @@ def plot_trajectories(trajectories: Mapping[str, RobotTrajectory], path: str | P
                 ax.plot(t, tr.ee_poses[:, k, 3], color=colour, lw=1.4, label=f"{axis} reached")
             if tr.targets is not None:
                 ax.plot(t, tr.targets[:, k, 3], color=colour, lw=0.9, ls="--", label=f"{axis} target")
-        bad = ~tr.converged
+        bad = ~filled(tr.converged, "RobotTrajectory.converged")
         if bad.any():
             ax.fill_between(t, 0, 1, where=bad, transform=ax.get_xaxis_transform(), color="0.85", label="not converged")
         ax.set_ylabel(f"{name}\nTCP [m]")

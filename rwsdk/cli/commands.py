@@ -115,8 +115,8 @@ def print_report_table(reports: list[dict]) -> None:
             row.append("-" if v is None else fmt.format(v * scale[0] if scale else v))
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(REPORT_COLUMNS))]
-    for r in rows:
-        print("  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
+    for line in rows:
+        print("  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip())
 
 
 def _parse_options(pairs: list[str]) -> dict[str, Any]:

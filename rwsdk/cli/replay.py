@@ -61,7 +61,8 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
 
     sim = get_plugin("simulator", args.simulator)
     names = expand_embodiments(args.embodiment or ["all-arms"])
-    episodes, cells = [], {}
+    episodes: list[dict[str, Any]] = []
+    cells: dict[tuple[str, str], dict[str, Any]] = {}
     for task, eid, demo in _demos(args):
         for name in names:
             cell = cells.setdefault((task, name), {"task": task, "embodiment": name, "successes": 0, "trials": 0, "modes": []})

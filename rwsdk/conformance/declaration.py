@@ -174,7 +174,7 @@ def read_declaration(plugin: Any, kind: str, extra_samples: tuple[Any, ...] = ()
             caps = None
     known = DETECTORS.get(kind, {})
     declared = caps is not None
-    if declared:
+    if caps is not None:
         caps = [str(c) for c in caps]
         bad = sorted(set(caps) - set(known))
         if bad:

@@ -16,6 +16,7 @@ from rwsdk.core.validation import (
     check_poses,
     check_range,
     check_timestamps,
+    filled,
 )
 
 
@@ -91,9 +92,9 @@ class HandTrack:
     @property
     def num_valid(self) -> int:
         """Frames where the tracker produced this hand."""
-        return int(self.valid.sum())
+        return int(filled(self.valid, "HandTrack.valid").sum())
 
     @property
     def complete(self) -> NDArray[np.bool_]:
         """(T,) frames where all 21 keypoints are present."""
-        return self.valid & self.keypoint_valid.all(axis=1)
+        return filled(self.valid, "HandTrack.valid") & filled(self.keypoint_valid, "HandTrack.keypoint_valid").all(axis=1)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -72,7 +72,11 @@ class ObjectTrack:
 
         if self.mesh is None:
             raise ValidationError(f"ObjectTrack({self.name}).mesh", "a mesh path or trimesh", "None")
-        mesh = trimesh.load(self.mesh, force="mesh") if isinstance(self.mesh, str) else self.mesh.copy()
+        if isinstance(self.mesh, str):
+            mesh = trimesh.load(self.mesh, force="mesh")
+        else:
+            # __post_init__ turns a Path into str, so anything else is a trimesh object (untyped).
+            mesh = cast(Any, self.mesh).copy()
         if self.scale != 1.0:
             mesh.apply_scale(self.scale)
         return mesh

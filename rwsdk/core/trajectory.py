@@ -78,15 +78,16 @@ class RobotTrajectory:
         for name in ("gripper", "pos_residual", "rot_residual"):
             val = getattr(self, name)
             default = np.full(n, np.nan) if name != "gripper" else None
-            if val is None and default is None:
+            value = default if val is None else val
+            if value is None:  # gripper stays None when not given
                 continue
-            arr = as_array(f % name, default if val is None else val, (None,), n=n)
+            arr = as_array(f % name, value, (None,), n=n)
             object.__setattr__(self, name, arr)
         if self.gripper is not None:
             check_finite(f % "gripper", self.gripper)
-        for name, default in (("converged", True), ("limit_violation", False), ("self_collision", False)):
+        for name, flag in (("converged", True), ("limit_violation", False), ("self_collision", False)):
             val = getattr(self, name)
-            arr = as_array(f % name, np.full(n, default) if val is None else val, (None,), bool, n=n)
+            arr = as_array(f % name, np.full(n, flag) if val is None else val, (None,), bool, n=n)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "metadata", dict(self.metadata))
 

@@ -8,6 +8,7 @@ core objects are immutable in practice, not only by convention.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,6 +24,18 @@ from rwsdk.errors import (
 )
 
 Dim = int | None  # None: any length
+
+_T = TypeVar("_T")
+
+
+def filled(value: _T | None, field: str) -> _T:
+    """A field typed optional only for the constructor, which ``__post_init__`` always fills.
+
+    Narrows the type for the checker; a None here would be a bug in the owning ``__post_init__``.
+    """
+    if value is None:
+        raise AssertionError(f"{field} is None after construction; __post_init__ always fills it")
+    return value
 
 
 def frozen(arr: NDArray) -> NDArray:
@@ -53,7 +66,7 @@ def as_array(field: str, value: ArrayLike, shape: Sequence[Dim], dtype: type = n
     if n is not None and view.ndim and view.shape[0] != n:
         raise LengthMismatchError(field, f"{n} frames (the length of timestamps)", f"{view.shape[0]} frames")
     try:
-        arr = np.array(view, dtype=dtype, copy=True)
+        arr: NDArray = np.array(view, dtype=dtype, copy=True)
     except (TypeError, ValueError) as exc:
         raise ShapeError(field, f"an array of {np.dtype(dtype).name}", f"{view.dtype} ({exc})") from None
     return frozen(arr)

@@ -15,7 +15,7 @@ import json
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -71,7 +71,8 @@ def _write(path: str | Path, header: dict, arrays: dict[str, np.ndarray]) -> Pat
     header = {"schema_version": SCHEMA_VERSION, "units": UNITS, "quaternion_order": QUATERNION_ORDER, **header}
     arrays[HEADER_KEY] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
     with atomic_write(path) as fh:
-        np.savez_compressed(fh, **arrays)
+        # numpy's stub lets **kwds bind allow_pickle: bool; the keys here are array names only.
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
     return path
 
 
@@ -88,8 +89,9 @@ def save_demo(demo: HOIDemo, path: str | Path) -> Path:
         if isinstance(o.mesh, str):
             mesh = {"path": o.mesh}
         elif o.mesh is not None:
-            arrays[f"object{i}/mesh_vertices"] = np.asarray(o.mesh.vertices, dtype=float)
-            arrays[f"object{i}/mesh_faces"] = np.asarray(o.mesh.faces, dtype=np.int64)
+            tm = cast(Any, o.mesh)  # not a str, and __post_init__ turns a Path into str: a trimesh object (untyped)
+            arrays[f"object{i}/mesh_vertices"] = np.asarray(tm.vertices, dtype=float)
+            arrays[f"object{i}/mesh_faces"] = np.asarray(tm.faces, dtype=np.int64)
             mesh = {"embedded": True}
         objects.append({"name": o.name, "scale": o.scale, "tags": list(o.tags), "uid": o.uid, "mesh": mesh})
     body = None
@@ -215,7 +217,7 @@ def load_trajectory(path: str | Path) -> RobotTrajectory:
 def _load_demo(header: dict, npz: Any, path: Path) -> HOIDemo:
     hands = []
     for i, h in enumerate(header["hands"]):
-        kw = {n: _get(npz, f"hand{i}/{n}", path) for n in _HAND_ARRAYS}
+        kw: dict[str, Any] = {n: _get(npz, f"hand{i}/{n}", path) for n in _HAND_ARRAYS}
         hands.append(HandTrack(side=h["side"], **kw))
     objects = []
     for i, o in enumerate(header["objects"]):
@@ -254,7 +256,7 @@ def _load_demo(header: dict, npz: Any, path: Path) -> HOIDemo:
 
 
 def _load_trajectory(header: dict, npz: Any, path: Path) -> RobotTrajectory:
-    kw = {n: _get(npz, n, path) for n in _TRAJ_ARRAYS}
+    kw: dict[str, Any] = {n: _get(npz, n, path) for n in _TRAJ_ARRAYS}
     if kw["q"] is None or kw["timestamps"] is None:
         raise FileFormatError(path, "trajectory file lacks 'q' or 'timestamps'")
     return RobotTrajectory(

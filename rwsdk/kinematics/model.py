@@ -10,12 +10,15 @@ import copy
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from rwsdk.errors import KinematicsError, NonFiniteError, ShapeError
 from rwsdk.kinematics.chain import SerialChain, chain_fk_numpy, compile_chain
+
+if TYPE_CHECKING:
+    from rwsdk.kinematics.collision import CollisionChecker
 
 
 def _pose(value: Any, field: str) -> np.ndarray:
@@ -42,6 +45,20 @@ class RobotModel:
     velocity_limit: np.ndarray
     source_path: str
     source_format: str
+    urdf_xml: str | None
+    package_dirs: tuple[str, ...]
+    ee_frame: str
+    tcp_offset: np.ndarray
+    base_pose: np.ndarray
+    locked_values: dict[str, float]
+    pin_model: Any  # pinocchio.Model (pinocchio ships no type stubs)
+    pin_data: Any  # pinocchio.Data
+    tcp_frame_id: int
+    backend_cache: dict[str, Any]
+    collision_info: str
+    _pin_index: np.ndarray
+    _collision: CollisionChecker | None
+    _build_args: dict[str, Any]
 
     @classmethod
     def from_file(
@@ -101,7 +118,7 @@ class RobotModel:
         self.pin_model = parts.pin_model
         self.pin_data = parts.pin_model.createData()
         self.tcp_frame_id = parts.tcp_frame_id
-        self.backend_cache: dict[str, Any] = {}  # IK backends' expensive set-up (MuJoCo / placo models), filled lazily
+        self.backend_cache = {}  # IK backends' expensive set-up (MuJoCo / placo models), filled lazily
         self._pin_index = parts.pin_index
         self._collision, self.collision_info = None, loaded.geometry_error or "no collision geometry"
         if parts.geometry is not None:

@@ -179,9 +179,9 @@ def new_embodiment(
             f"{values['package']}/robots/{name}/LICENSE": "LICENSE.tmpl",
             f"tests/test_{name}_conformance.py": "test_conformance.py.tmpl",
         }
-        for rel, tmpl in writes.items():
-            (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
-            (tmp / rel).write_text(_render(tmpl, values, kind))
+        for rel_name, tmpl in writes.items():
+            (tmp / rel_name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp / rel_name).write_text(_render(tmpl, values, kind))
         tmp.rename(dest)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
