@@ -49,6 +49,32 @@ def _statuses(doc: dict) -> dict[str, str]:
     return {r["check"]: r["status"] for r in doc["reports"][0]["results"]}
 
 
+def finish_walkthrough(name: str, site: Path, dirs: tuple[Path, ...], spec: str, licence: str, dist: Path, cwd: Path) -> str:
+    """The last steps of docs/add_your_robot.md, shared by every template's walk-through.
+
+    ``spec`` has its licence filled: the declared expected failure now passes, which fails the run
+    (strict); removing the declaration makes it pass; then the generated distribution's own tests run.
+    Returns their pytest output.
+    """
+    for d in dirs:
+        (d / "LICENSE").write_text(licence)
+        (d / "spec.toml").write_text(spec)
+    code, doc = _check(name, site, "embodiment.licence_provenance")
+    assert code == 1 and _statuses(doc)["embodiment.licence_provenance"] == "xpass", doc
+    spec = re.sub(r"\nexpected_failures = \{[^}]*\}\n", "\n", spec)
+    for d in dirs:
+        (d / "spec.toml").write_text(spec)
+    code, doc = _check(name, site, "embodiment.licence_provenance", "common.declaration")
+    assert code == 0 and _statuses(doc)["embodiment.licence_provenance"] == "pass", doc
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    p = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(dist / "tests")],
+        capture_output=True, text=True, timeout=300, env=env, cwd=str(cwd),
+    )  # fmt: skip
+    assert p.returncode == 0, p.stdout[-3000:]
+    return p.stdout
+
+
 def test_walkthrough_add_a_ur10(tmp_path: Path) -> None:
     urdf = _erd() / "ur_description" / "urdf" / "ur10_robot.urdf"
     assert "ur10" not in {ep.name for ep in metadata.entry_points(group="rwsdk.embodiments")}
@@ -82,26 +108,7 @@ def test_walkthrough_add_a_ur10(tmp_path: Path) -> None:
     spec = spec.replace(
         'upstream = "TODO: fill in"', 'upstream = "https://github.com/Gepetto/example-robot-data (ur_description)"'
     )
-    for d in (robot, installed):
-        (d / "LICENSE").write_text(text)
-        (d / "spec.toml").write_text(spec)
-    code, doc = _check("ur10", site, "embodiment.licence_provenance")
-    assert code == 1 and _statuses(doc)["embodiment.licence_provenance"] == "xpass", doc
-
-    # step 3: remove the declaration; the check passes
-    spec = re.sub(r"\nexpected_failures = \{[^}]*\}\n", "\n", spec)
-    for d in (robot, installed):
-        (d / "spec.toml").write_text(spec)
-    code, doc = _check("ur10", site, "embodiment.licence_provenance", "common.declaration")
-    assert code == 0 and _statuses(doc)["embodiment.licence_provenance"] == "pass", doc
-
-    # the generated distribution's own tests call the suite
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
-    p = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(dist / "tests")],
-        capture_output=True, text=True, timeout=300, env=env, cwd=str(tmp_path),
-    )  # fmt: skip
-    assert p.returncode == 0, p.stdout[-3000:]
+    finish_walkthrough("ur10", site, (robot, installed), spec, text, dist, tmp_path)
 
 
 def test_template_refuses_bad_names_kinds_and_existing_folders(tmp_path: Path) -> None:

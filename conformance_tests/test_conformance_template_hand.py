@@ -7,16 +7,13 @@ first-party rwsdk-hands spec, and the hand-specific refusals."""
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
-import sys
 import tomllib
 from importlib import metadata
 from pathlib import Path
 
 import pytest
-from test_conformance_template import _check, _erd, _install, _statuses
+from test_conformance_template import _check, _erd, _install, _statuses, finish_walkthrough
 
 from rwsdk.cli.main import main as rwsdk_main
 from rwsdk.errors import FileFormatError, ValidationError
@@ -94,24 +91,8 @@ def test_walkthrough_add_a_two_finger_hand(tmp_path: Path, twofinger: Path) -> N
     lic = "The two-finger test hand model was written for rwsdk's tests and is dedicated to the public domain (CC0-1.0).\n"
     text = text.replace('licence = "TODO: fill in"', 'licence = "CC0-1.0"')
     text = text.replace('upstream = "TODO: fill in"', 'upstream = "rwsdk conformance_tests/test_conformance_template_hand.py"')
-    for d in (robot, installed):
-        (d / "LICENSE").write_text(lic)
-        (d / "spec.toml").write_text(text)
-    code, doc = _check("pincer", site, "embodiment.licence_provenance")
-    assert code == 1 and _statuses(doc)["embodiment.licence_provenance"] == "xpass", doc
-    text = re.sub(r"\nexpected_failures = \{[^}]*\}\n", "\n", text)
-    for d in (robot, installed):
-        (d / "spec.toml").write_text(text)
-    code, doc = _check("pincer", site, "embodiment.licence_provenance", "common.declaration")
-    assert code == 0 and _statuses(doc)["embodiment.licence_provenance"] == "pass", doc
-
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
-    p = subprocess.run(
-        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(dist / "tests")],
-        capture_output=True, text=True, timeout=300, env=env, cwd=str(tmp_path),
-    )  # fmt: skip
-    assert p.returncode == 0, p.stdout[-3000:]
-    assert "2 passed" in p.stdout
+    out = finish_walkthrough("pincer", site, (robot, installed), text, lic, dist, tmp_path)
+    assert "2 passed" in out
 
 
 def test_hand_fingertips_detected_on_allegro_match_the_first_party_spec(tmp_path: Path) -> None:
