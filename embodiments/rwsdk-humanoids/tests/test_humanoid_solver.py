@@ -11,17 +11,44 @@ from humanoid_helpers import embodiment
 
 
 @pytest.mark.parametrize("rid", ["g1", "talos"])
+def test_compiled_forward_kinematics_matches_pinocchio(rid: str) -> None:
+    import pinocchio as pin
+
+    from rwsdk_humanoids.flat import from_state, to_state
+    from rwsdk_humanoids.kernels import forward
+
+    hm = embodiment(rid).model
+    ik = WholeBodyIK(hm, embodiment(rid).solver_weights())
+    parents, prot, ptrans, axes, _, fjoint, frot, ftrans = ik.flat.kin
+    frames = [*hm.point_ids, *np.ravel(hm.corner_ids).tolist(), *hm.foot_ids, hm.base_id, hm.torso_id]
+    for seed in range(3):
+        np.random.seed(seed)
+        q = pin.randomConfiguration(hm.model, np.r_[-np.ones(7), hm.lower], np.r_[np.ones(7), hm.upper])
+        p, R, qj = to_state(q)
+        _, _, _, Rf, pf = forward(p, R, qj, parents, prot, ptrans, axes, fjoint, frot, ftrans)
+        pin.framesForwardKinematics(hm.model, hm.data, q)
+        for i, f in enumerate(frames):
+            np.testing.assert_allclose(pf[i], hm.data.oMf[f].translation, atol=1e-12)
+            np.testing.assert_allclose(Rf[i], hm.data.oMf[f].rotation, atol=1e-12)
+        back = from_state(p, R, qj)  # the same configuration (quaternion sign may differ)
+        assert np.abs(pin.difference(hm.model, q, back)).max() < 1e-12
+
+
+@pytest.mark.parametrize("rid", ["g1", "talos"])
 def test_stacked_jacobian_matches_finite_differences(rid: str) -> None:
     import pinocchio as pin
+
+    from rwsdk_humanoids.flat import to_state
+    from rwsdk_humanoids.kernels import exp3, stack
 
     emb = embodiment(rid)
     hm = emb.model
     rng = np.random.default_rng(11)
+    np.random.seed(11)
     q = pin.randomConfiguration(hm.model, np.r_[-np.ones(7), hm.lower], np.r_[np.ones(7), hm.upper])
     K = len(hm.point_ids)
-    Rz = pin.exp3(np.array([0.0, 0.0, 0.4]))
     foot = np.eye(4)
-    foot[:3, :3], foot[:3, 3] = Rz, [0.1, 0.2, 0.03]
+    foot[:3, :3], foot[:3, 3] = pin.exp3(np.array([0.0, 0.0, 0.4])), [0.1, 0.2, 0.03]
     t = FrameTargets(
         rng.normal(size=(K, 3)),
         rng.uniform(0.5, 2.0, K),
@@ -30,13 +57,13 @@ def test_stacked_jacobian_matches_finite_differences(rid: str) -> None:
         (foot, None),
     )
     ik = WholeBodyIK(hm, emb.solver_weights())
-    q_ref = q.copy()  # the smoothness rows use d difference(q_ref, q) / dq = I, exact at q = q_ref
-    e0, J, cz0, cJ = ik._stack(q, t, q_ref)
+    e0, J, cz0, cJ = ik.stack(q, t)
+    p, R, qj = to_state(q)
     h = 1e-7
-    for i in rng.choice(hm.model.nv, 8, replace=False):
+    for i in range(hm.model.nv):  # the kernels' tangent: p += dp, R = exp(dtheta) R, q += dq
         dv = np.zeros(hm.model.nv)
         dv[i] = h
-        e1, _, cz1, _ = ik._stack(pin.integrate(hm.model, q, dv), t, q_ref)
+        e1, _, cz1, _ = stack(p + dv[:3], exp3(dv[3:6]) @ R, qj + dv[6:], *ik._args(t), ik._W)
         np.testing.assert_allclose((e1 - e0) / h, J[:, i], atol=2e-4 * max(1.0, np.abs(J[:, i]).max()))
         np.testing.assert_allclose((cz1 - cz0) / h, cJ[:, i], atol=1e-4)
 

@@ -1,0 +1,81 @@
+"""A humanoid's Pinocchio model flattened into the arrays the compiled solver (:mod:`rwsdk_humanoids.kernels`) reads.
+
+Built once per model: the actuated joints (1-DoF revolute, Pinocchio order) with their parent, fixed
+placement and axis, the ancestor table, and the frames the solver uses (body points, sole corners,
+feet, base, torso) as (joint, placement) pairs. Conversions between Pinocchio configurations (nq,) =
+[root xyz, root quaternion (x, y, z, w), joints] and the solver state (p, R, q) live here too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.errors import UnsupportedJointError
+from rwsdk_humanoids.kernels import matrix_to_quat, quat_to_matrix
+from rwsdk_humanoids.model import HumanoidModel
+
+WEIGHT_FIELDS = ("base_rot", "torso_rot", "foot", "ground", "posture", "smooth", "flat", "ground_margin",
+                 "damping", "error_damping", "max_step", "tol")  # fmt: skip
+_AXES = {"RX": (1.0, 0.0, 0.0), "RY": (0.0, 1.0, 0.0), "RZ": (0.0, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class FlatHumanoid:
+    """Arrays of one humanoid (J actuated joints, F = K + 2 C + 4 frames).
+
+    Attributes:
+        kin: (parents (J,), joint rotations (J, 3, 3), joint translations (J, 3) in the parent joint
+            frame (the root body's for -1), axes (J, 3), ancestors (J, J) bool, frame joint (F,),
+            frame rotations (F, 3, 3), frame translations (F, 3) in that joint's frame): the tuple
+            every kernel takes.
+        K: body points; C: corners per sole.
+    """
+
+    kin: tuple[NDArray, ...]
+    K: int
+    C: int
+
+
+def _axis(joint, name: str) -> NDArray[np.float64]:
+    short = joint.shortname()
+    if short.startswith("JointModelR") and len(short) == len("JointModelRX") and short[-1] in "XYZ":
+        return np.array(_AXES[short[-2:]])
+    if short == "JointModelRevoluteUnaligned":
+        a = np.asarray(joint.extract().axis, dtype=float)
+        return a / np.linalg.norm(a)
+    raise UnsupportedJointError(name, short, "the humanoid solver handles 1-DoF revolute joints")
+
+
+def flatten(hm: HumanoidModel) -> FlatHumanoid:
+    """Flatten ``hm``: joints 2.. of its Pinocchio model (joint 1 is the free-flyer root)."""
+    m = hm.model
+    J = m.njoints - 2
+    parents = np.array([m.parents[j] - 2 for j in range(2, m.njoints)], dtype=np.int64)
+    prot = np.array([m.jointPlacements[j].rotation for j in range(2, m.njoints)]).reshape(J, 3, 3)
+    ptrans = np.array([m.jointPlacements[j].translation for j in range(2, m.njoints)]).reshape(J, 3)
+    axes = np.array([_axis(m.joints[j], m.names[j]) for j in range(2, m.njoints)]).reshape(J, 3)
+    anc = np.zeros((J, J), dtype=np.bool_)
+    for j in range(J):
+        a = j
+        while a >= 0:
+            anc[j, a] = True
+            a = parents[a]
+    frames = [*hm.point_ids, *np.ravel(hm.corner_ids).tolist(), *hm.foot_ids, hm.base_id, hm.torso_id]
+    fjoint = np.array([m.frames[int(f)].parentJoint - 2 for f in frames], dtype=np.int64)
+    frot = np.array([m.frames[int(f)].placement.rotation for f in frames])
+    ftrans = np.array([m.frames[int(f)].placement.translation for f in frames])
+    kin = tuple(np.ascontiguousarray(a) for a in (parents, prot, ptrans, axes, anc, fjoint, frot, ftrans))
+    return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1])
+
+
+def to_state(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
+    """Pinocchio configuration (nq,) -> (root position (3,), root rotation (3, 3), joints (J,))."""
+    return q[:3].copy(), quat_to_matrix(q[3], q[4], q[5], q[6]), q[7:].copy()
+
+
+def from_state(p: NDArray, R: NDArray, qj: NDArray) -> NDArray[np.float64]:
+    """(root position, root rotation, joints) -> Pinocchio configuration (nq,)."""
+    return np.concatenate([p, matrix_to_quat(R), qj])
