@@ -40,7 +40,7 @@ BASE_COLUMNS = (
 )
 _WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "foot_weight": "foot", "foot_flat": "flat",
             "ground_weight": "ground", "posture_weight": "posture", "smooth_weight": "smooth",
-            "max_iters": "max_iters"}  # fmt: skip
+            "max_iters": "max_iters", "self_collision_weight": "self_collision"}  # fmt: skip
 
 
 class HumanoidEmbodiment:
@@ -57,7 +57,7 @@ class HumanoidEmbodiment:
     def __getstate__(self) -> dict[str, Any]:
         """Pickle the spec only: the lazily built Pinocchio model and collision geometry (not picklable
         for every source, e.g. H1's MJCF and coal's GeometryData) are rebuilt on first use."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("model", "collision_geometry")}
+        return {k: v for k, v in self.__dict__.items() if k not in ("model", "collision_geometry", "self_spheres")}
 
     @functools.cached_property
     def model(self) -> HumanoidModel:
@@ -113,7 +113,7 @@ class HumanoidEmbodiment:
 
         contact_opts = {k: options.pop(k) for k in ("height", "speed", "min_frames") if k in options}
         res = solve_sequence(self.spec, self.model, np.asarray(keypoints, float), np.asarray(timestamps, float),
-                             self.solver_weights(**options), **contact_opts)  # fmt: skip
+                             self.solver_weights(**options), self.self_spheres, **contact_opts)  # fmt: skip
         return self._trajectory(res, np.asarray(timestamps, float), hand)
 
     def retarget(self, demo: HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any) -> RobotTrajectory:
@@ -145,7 +145,8 @@ class HumanoidEmbodiment:
         place = {k: options.pop(k) for k in ("floor_z", "stand_off") if k in options}
         targets, w, active = upper_body_targets(self.spec, self.model, demo, **place)
         ts = np.asarray(demo.timestamps, float)
-        res = solve_targets(self.spec, self.model, targets, w, ts, self.solver_weights(**options), {}, use_torso=False)
+        res = solve_targets(self.spec, self.model, targets, w, ts, self.solver_weights(**options), {}, use_torso=False,
+                            spheres=self.self_spheres)  # fmt: skip
         traj = self._trajectory(res, ts, hand, active)
         traj.metadata["mode"] = "upper_body"
         return traj
@@ -196,8 +197,17 @@ class HumanoidEmbodiment:
         srdf = None if self.spec.collision_srdf is None else wheel_root(self.spec.model.wheel) / self.spec.collision_srdf
         return collision_model(self.model, path, package_dirs, self.spec.model.format, srdf)
 
+    @functools.cached_property
+    def self_spheres(self):
+        """Sphere proxies of the collision geometry the IK keeps apart (:mod:`rwsdk_humanoids.spheres`),
+        or None when the model has no collision geometry (self-collision then only checked, not avoided)."""
+        from rwsdk_humanoids.spheres import self_spheres
+
+        geometry = self.collision_geometry
+        return None if geometry is None else self_spheres(self.model, geometry)
+
     def _self_collisions(self, qs: np.ndarray) -> np.ndarray | None:
-        """(T,) self-collision flags of configurations (T, nq) (checked, not avoided), None without geometry."""
+        """(T,) self-collision flags of configurations (T, nq) by coal on the model's own geometry, None without it."""
         from rwsdk_humanoids.collision import self_collision_frames
 
         geometry = self.collision_geometry

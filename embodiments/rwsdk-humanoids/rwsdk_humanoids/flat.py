@@ -16,9 +16,10 @@ from numpy.typing import NDArray
 from rwsdk.errors import UnsupportedJointError
 from rwsdk_humanoids.kernels import matrix_to_quat, quat_to_matrix
 from rwsdk_humanoids.model import HumanoidModel
+from rwsdk_humanoids.spheres import SelfSpheres
 
 WEIGHT_FIELDS = ("base_rot", "torso_rot", "foot", "ground", "posture", "smooth", "flat", "ground_margin",
-                 "damping", "error_damping", "max_step", "tol")  # fmt: skip
+                 "damping", "error_damping", "max_step", "tol", "self_collision")  # fmt: skip
 _AXES = {"RX": (1.0, 0.0, 0.0), "RY": (0.0, 1.0, 0.0), "RZ": (0.0, 0.0, 1.0)}
 
 
@@ -29,8 +30,8 @@ class FlatHumanoid:
     Attributes:
         kin: (parents (J,), joint rotations (J, 3, 3), joint translations (J, 3) in the parent joint
             frame (the root body's for -1), axes (J, 3), ancestors (J, J) bool, frame joint (F,),
-            frame rotations (F, 3, 3), frame translations (F, 3) in that joint's frame): the tuple
-            every kernel takes.
+            frame rotations (F, 3, 3), frame translations (F, 3) in that joint's frame, self-collision
+            sphere pairs (P, 2) as frame indices, their radius sums (P,) [m]): the tuple every kernel takes.
         K: body points; C: corners per sole.
     """
 
@@ -49,8 +50,9 @@ def _axis(joint, name: str) -> NDArray[np.float64]:
     raise UnsupportedJointError(name, short, "the humanoid solver handles 1-DoF revolute joints")
 
 
-def flatten(hm: HumanoidModel) -> FlatHumanoid:
-    """Flatten ``hm``: joints 2.. of its Pinocchio model (joint 1 is the free-flyer root)."""
+def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumanoid:
+    """Flatten ``hm``: joints 2.. of its Pinocchio model (joint 1 is the free-flyer root), plus the
+    self-collision ``spheres`` as frames after the torso (none: no self-collision rows)."""
     m = hm.model
     J = m.njoints - 2
     parents = np.array([m.parents[j] - 2 for j in range(2, m.njoints)], dtype=np.int64)
@@ -64,10 +66,22 @@ def flatten(hm: HumanoidModel) -> FlatHumanoid:
             anc[j, a] = True
             a = parents[a]
     frames = [*hm.point_ids, *np.ravel(hm.corner_ids).tolist(), *hm.foot_ids, hm.base_id, hm.torso_id]
-    fjoint = np.array([m.frames[int(f)].parentJoint - 2 for f in frames], dtype=np.int64)
-    frot = np.array([m.frames[int(f)].placement.rotation for f in frames])
-    ftrans = np.array([m.frames[int(f)].placement.translation for f in frames])
-    kin = tuple(np.ascontiguousarray(a) for a in (parents, prot, ptrans, axes, anc, fjoint, frot, ftrans))
+    fjoint = [m.frames[int(f)].parentJoint - 2 for f in frames]
+    frot = [m.frames[int(f)].placement.rotation for f in frames]
+    ftrans = [m.frames[int(f)].placement.translation for f in frames]
+    pairs, pair_d = np.zeros((0, 2), np.int64), np.zeros(0)
+    if spheres is not None:
+        base = len(frames)
+        fjoint += [int(j) - 2 for j in spheres.joint]
+        frot += [np.eye(3)] * len(spheres.joint)
+        ftrans += list(spheres.center)
+        pairs = spheres.pairs + base
+        pair_d = spheres.distances()
+    kin = tuple(
+        np.ascontiguousarray(a)
+        for a in (parents, prot, ptrans, axes, anc, np.array(fjoint, np.int64), np.array(frot), np.array(ftrans),
+                  np.asarray(pairs, np.int64).reshape(-1, 2), np.asarray(pair_d, float))
+    )  # fmt: skip
     return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1])
 
 

@@ -6,11 +6,17 @@ and the joint angles ``q`` (J,) [rad]. Its tangent (nv = 6 + J) is ``[dp (world)
 with the update ``p += dp, R = exp(dtheta) R, q += dq``. ``tests/test_humanoid_solver.py`` checks FK
 against Pinocchio and every Jacobian against finite differences of this update.
 
-Frame layout of the flattened model (F = K + 2 C + 4 frames): the K body points, the sole corners of
-the left then the right foot (C each), the left and right foot frames, the base frame, the torso frame.
+Frame layout of the flattened model (F = K + 2 C + 4 + S frames): the K body points, the sole corners of
+the left then the right foot (C each), the left and right foot frames, the base frame, the torso frame,
+then the S self-collision sphere centres.
 
 Weights vector ``W`` (see :data:`rwsdk_humanoids.flat.WEIGHT_FIELDS` for the order): base_rot,
-torso_rot, foot, ground, posture, smooth, flat, ground_margin, damping, error_damping, max_step, tol.
+torso_rot, foot, ground, posture, smooth, flat, ground_margin, damping, error_damping, max_step, tol,
+self_collision.
+
+Self-collision: the frames after the torso are sphere centres (S of them) bounding the model's
+collision geometry; ``pairs`` (P, 2) index those frames and ``pair_d`` (P,) [m] is the distance they must keep
+(:meth:`rwsdk_humanoids.spheres.SelfSpheres.distances`). A pair closer than that gives the one-sided residual ``self_collision * (|c_a - c_b| - d)``.
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-_BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL = range(12)
+_BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
 
 
 @njit(cache=True)
@@ -198,13 +204,23 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     (minus the margin for a swing foot) (2 C,) and their Jacobian rows (2 C, nv).
 
     Tasks: weighted point positions, base and torso orientation, contact feet (position, yaw held,
-    roll and pitch softer by ``flat``). Smoothness and posture are diagonal and added by the solve.
+    roll and pitch softer by ``flat``), self-collision sphere pairs closer than their radii (one row
+    each). Smoothness and posture are diagonal and added by the solve.
     """
-    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans = kin
+    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans, pairs, pair_d = kin
     J = q.shape[0]
     nv = 6 + J
     Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans)
-    m = 0
+    close = np.zeros(pairs.shape[0], np.bool_)
+    n_close = 0
+    if W[_SELF] > 0.0:
+        for k in range(pairs.shape[0]):
+            a, b = pairs[k, 0], pairs[k, 1]
+            d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
+            if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
+                close[k] = True
+                n_close += 1
+    m = n_close
     for k in range(K):
         if wts[k] > 0.0:
             m += 3
@@ -249,6 +265,20 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
             _jac(c, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
             cz[s * C + i] = pf[c, 2] - floor - margin
             cJ[s * C + i] = lin[2]
+    if n_close:
+        lin_b = np.empty((3, nv))
+        for k in range(pairs.shape[0]):
+            if close[k]:
+                a, b = pairs[k, 0], pairs[k, 1]
+                u = pf[a] - pf[b]
+                dist = max(np.sqrt(u @ u), 1e-9)
+                u /= dist
+                _jac(a, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+                _jac(b, pf, p0, pj, zj, fjoint, anc, nv, lin_b, ang)
+                e[row] = W[_SELF] * (dist - pair_d[k])
+                for i in range(nv):
+                    Jm[row, i] = W[_SELF] * (u[0] * (lin[0, i] - lin_b[0, i]) + u[1] * (lin[1, i] - lin_b[1, i]) + u[2] * (lin[2, i] - lin_b[2, i]))
+                row += 1
     return e, Jm, cz, cJ
 
 
@@ -448,7 +478,7 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
 def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
     """True when a locked foot is off its lock by more than ``foot_tol`` [m] or a sole corner is below
     the floor by more than 1 mm."""
-    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans = kin
+    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans, _, _ = kin
     _, _, _, _, pf = forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans)
     for s in range(2):
         f = K + 2 * C + s
@@ -460,3 +490,21 @@ def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
             if pf[K + s * C + i, 2] < floor - 0.001:
                 return True
     return False
+
+
+@njit(cache=True)
+def pair_hits(qs, kin, first_sphere):
+    """(P,) how many of the joint configurations ``qs`` (N, J) (root at the origin) bring each sphere pair
+    of ``kin`` closer than its radius sum; ``first_sphere``: frame index of the first sphere."""
+    parents, prot, ptrans, axes, _, fjoint, frot, ftrans, pairs, pair_d = kin
+    hits = np.zeros(pairs.shape[0], np.int64)
+    p0 = np.zeros(3)
+    R0 = np.eye(3)
+    for n in range(qs.shape[0]):
+        _, _, _, _, pf = forward(p0, R0, qs[n], parents, prot, ptrans, axes, fjoint, frot, ftrans)
+        for k in range(pairs.shape[0]):
+            a, b = pairs[k, 0], pairs[k, 1]
+            d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
+            if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
+                hits[k] += 1
+    return hits

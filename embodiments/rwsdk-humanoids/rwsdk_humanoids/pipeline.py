@@ -21,6 +21,7 @@ from rwsdk_humanoids.contacts import detect_contacts
 from rwsdk_humanoids.model import HumanoidModel, frame_positions
 from rwsdk_humanoids.solver import FrameTargets, SolverWeights, WholeBodyIK
 from rwsdk_humanoids.spec import HumanoidSpec
+from rwsdk_humanoids.spheres import SelfSpheres
 from rwsdk_humanoids.targets import SequenceTargets, body_rotations, foot_locks
 
 
@@ -99,29 +100,20 @@ def _initial(hm: HumanoidModel, t: SequenceTargets) -> NDArray[np.float64]:
     return _placed_home(hm, t.points[0, 0], t.base_rot[0])
 
 
-def _hard(hm: HumanoidModel, ft: FrameTargets, q: NDArray, foot_tol: float = 0.005) -> bool:
-    """True when a locked foot is off its lock by more than ``foot_tol`` [m] or a swing sole corner is
-    below the floor by more than 1 mm (keypoint errors alone never trigger the fallback)."""
-    import pinocchio as pin
-
-    pin.framesForwardKinematics(hm.model, hm.data, q)
-    for s in (0, 1):
-        pose = ft.feet[s]
-        if pose is not None:
-            if np.linalg.norm(hm.data.oMf[hm.foot_ids[s]].translation - pose[:3, 3]) > foot_tol:
-                return True
-        if min(hm.data.oMf[int(c)].translation[2] for c in hm.corner_ids[s]) < ft.floor - 0.001:
-            return True
-    return False
-
-
 def solve_sequence(
-    spec: HumanoidSpec, hm: HumanoidModel, human: NDArray, timestamps: NDArray, weights: SolverWeights, **contact_options: Any
+    spec: HumanoidSpec,
+    hm: HumanoidModel,
+    human: NDArray,
+    timestamps: NDArray,
+    weights: SolverWeights,
+    spheres: SelfSpheres | None = None,
+    **contact_options: Any,
 ) -> SequenceResult:
-    """Retarget the whole sequence; ``human`` (T, K, 3) [m] canonical keypoints in ``spec.body_map`` order."""
+    """Retarget the whole sequence; ``human`` (T, K, 3) [m] canonical keypoints in ``spec.body_map`` order;
+    ``spheres``: self-collision proxies kept apart by the IK (None: self-collision not avoided)."""
     targets, scales = build_targets(spec, hm, human, timestamps, **contact_options)
     w = np.tile([p.weight for p in spec.body_map], (len(timestamps), 1))
-    return solve_targets(spec, hm, targets, w, timestamps, weights, scales)
+    return solve_targets(spec, hm, targets, w, timestamps, weights, scales, spheres=spheres)
 
 
 def solve_targets(
@@ -133,16 +125,18 @@ def solve_targets(
     weights: SolverWeights,
     scales: dict[str, float],
     use_torso: bool = True,
+    spheres: SelfSpheres | None = None,
 ) -> SequenceResult:
     """Solve prepared targets frame by frame; ``point_weights`` (T, K) per-frame position-task weights."""  # fmt: skip
-    ik = WholeBodyIK(hm, weights)
+    ik = WholeBodyIK(hm, weights, spheres)
     names = tuple(p.human for p in spec.body_map)
     foot_pts = {i for i, n in enumerate(names) if n.endswith(("_ankle", "_toe"))}
     n = len(timestamps)
     qs = np.empty((n, hm.model.nq))
     locks = targets.foot_poses.copy()
     q = _initial(hm, targets)
-    total = 0
+    ik.solve(FrameTargets(targets.points[0], point_weights[0], None, None, (None, None), targets.floor), q, None, 1)
+    total = 0  # (that call compiled or loaded the kernels: not part of the timed loop)
     start = time.perf_counter()
     for t in range(n):
         wt = point_weights[t].copy()
@@ -160,10 +154,10 @@ def solve_targets(
         dt = None if t == 0 else float(timestamps[t] - timestamps[t - 1])
         q_prev = q
         q, it = ik.solve(ft, q_prev, dt, max_iters=60 if t == 0 else None)
-        if _hard(hm, ft, q):  # not converged in the usual iterations: more, then a fresh start
+        if ik.foot_miss(q, ft):  # not converged in the usual iterations: more, then a fresh start
             q, more = ik.solve(ft, q, dt, max_iters=40, q_ref=q_prev)
             it += more
-            if _hard(hm, ft, q):
+            if ik.foot_miss(q, ft):
                 fresh = _placed_home(hm, ft.points[0], ft.base_rot)
                 q2, more = ik.solve(ft, fresh, None, max_iters=60, q_ref=q_prev)
                 it += more

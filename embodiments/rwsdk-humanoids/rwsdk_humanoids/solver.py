@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk_humanoids.model import HumanoidModel
+from rwsdk_humanoids.spheres import SelfSpheres
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class SolverWeights:
     error_damping: float = 1e-4
     max_step: float = 0.3
     tol: float = 1e-3
+    self_collision: float = 5.0
 
 
 class WholeBodyIK:
@@ -73,11 +75,11 @@ class WholeBodyIK:
     this class converts Pinocchio configurations and :class:`FrameTargets` to the kernels' arrays.
     """
 
-    def __init__(self, hm: HumanoidModel, weights: SolverWeights):
+    def __init__(self, hm: HumanoidModel, weights: SolverWeights, spheres: SelfSpheres | None = None):
         from rwsdk_humanoids.flat import WEIGHT_FIELDS, flatten
 
         self.hm, self.w = hm, weights
-        self.flat = flatten(hm)
+        self.flat = flatten(hm, spheres)
         self.nv = hm.model.nv
         self._W = np.array([float(getattr(weights, f)) for f in WEIGHT_FIELDS])
 

@@ -25,7 +25,7 @@ HUMAN_JOINTS = (
 )  # fmt: skip
 RETARGET_KEYS = (
     "pelvis_rot_weight", "torso_rot_weight", "foot_weight", "foot_flat", "ground_weight", "posture_weight",
-    "smooth_weight", "max_iters",
+    "smooth_weight", "max_iters", "self_collision_weight",
 )  # fmt: skip
 
 

@@ -13,7 +13,14 @@ from humanoid_helpers import HUMANOIDS, cmu_demo, cmu_trajectory, embodiment
 # Measured bounds per robot (see docs/embodiments/humanoids.md): largest sole-centre step within a
 # contact phase [m], deepest sole corner [m], mean keypoint error [m]. H1 has no ankle roll joint, so
 # its locked feet cannot always lie flat: its bounds are looser, and that is reported as not done.
-BOUNDS = {"g1": (0.005, 0.006, 0.03), "talos": (0.003, 0.003, 0.06), "h1": (0.035, 0.02, 0.06)}
+# Self-collision avoidance costs keypoint accuracy where the human's arms pass where the robot's hips
+# or torso are (Talos most: 51 mm without avoidance, 59 mm with).
+BOUNDS = {"g1": (0.005, 0.006, 0.03), "talos": (0.003, 0.003, 0.07), "h1": (0.035, 0.02, 0.06)}
+# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 15 / 124 / 411;
+# without avoidance, self_collision_weight = 0: 440 / 864 / 498). Talos and H1 keep pairs that already nearly
+# touch at the standing posture (arms beside the torso, the two hip yaw links), which the sphere
+# proxies leave out.
+SELF_COLLISION_FRAMES = {"g1": 30, "talos": 200, "h1": 450}
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:
@@ -75,6 +82,20 @@ def test_root_is_sensible(rid: str) -> None:
     travel_h = np.linalg.norm(human[-1, :2] - human[0, :2])
     travel_r = np.linalg.norm(base[-1, :2] - base[0, :2])
     assert travel_r == pytest.approx(s * travel_h, rel=0.15)
+
+
+@pytest.mark.parametrize("rid", HUMANOIDS)
+def test_self_collision_is_avoided(rid: str) -> None:
+    traj = cmu_trajectory(rid)
+    assert traj.self_collision is not None
+    assert traj.metadata["humanoid_metrics"]["self_collision_frames"] == int(traj.self_collision.sum())
+    assert traj.self_collision.sum() <= SELF_COLLISION_FRAMES[rid]
+
+
+def test_self_collision_rows_change_the_solution() -> None:
+    """The avoidance is what removes the collisions: off, the same walk collides on many frames."""
+    off = embodiment("g1").retarget(cmu_demo(), self_collision_weight=0.0)
+    assert off.self_collision.sum() > 10 * max(1, cmu_trajectory("g1").self_collision.sum())
 
 
 def test_retarget_is_deterministic() -> None:

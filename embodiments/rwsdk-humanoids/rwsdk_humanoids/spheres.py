@@ -1,0 +1,149 @@
+"""Sphere proxies of a humanoid's collision geometry, for self-collision avoidance inside the IK.
+
+Each collision geometry (mesh, box, cylinder or sphere, as Pinocchio loaded it with coal) becomes a
+few spheres that together contain every vertex (see :func:`_fit`): the vertices are binned in a grid
+aligned with their principal axes and each occupied cell's sphere reaches its farthest vertex. The
+spheres cover the vertices, so they are somewhat fatter than the meshes (by up to about half a cell).
+
+Pairs: every sphere of geometry a against every sphere of geometry b for the collision pairs the
+self-collision check uses (:mod:`rwsdk_humanoids.collision`: non-adjacent links, SRDF exclusions,
+pairs touching at the standing posture removed), minus sphere pairs already overlapping at the
+standing posture (the proxies cannot separate those).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk_humanoids.model import HumanoidModel
+
+
+@dataclass(frozen=True)
+class SelfSpheres:
+    """S spheres: ``joint`` (S,) Pinocchio joint ids, ``center`` (S, 3) [m] in that joint's frame,
+    ``radius`` (S,) [m]; ``pairs`` (P, 2) sphere indices to keep apart, by their radius sum less
+    ``allowance`` [m] (the spheres are fatter than the meshes)."""
+
+    joint: NDArray[np.int64]
+    center: NDArray[np.float64]
+    radius: NDArray[np.float64]
+    pairs: NDArray[np.int64]
+    allowance: float = 0.0
+
+    def distances(self) -> NDArray[np.float64]:
+        """(P,) [m] the centre distance each pair must keep."""
+        return self.radius[self.pairs].sum(axis=1) - self.allowance
+
+
+def _vertices(geometry) -> NDArray[np.float64] | None:
+    """Vertices (n, 3) of a coal geometry in its own frame (primitive shapes sampled on their surface)."""
+    name = type(geometry).__name__
+    if name.startswith("BVHModel"):
+        return np.asarray(geometry.vertices(), float)
+    if name == "Sphere":
+        return np.zeros((1, 3))
+    if name == "Box":
+        h = np.asarray(geometry.halfSide, float)
+        return np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+    if name in ("Cylinder", "Capsule"):
+        a = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        ring = np.c_[geometry.radius * np.cos(a), geometry.radius * np.sin(a)]
+        z = geometry.halfLength + (geometry.radius if name == "Capsule" else 0.0)
+        return np.vstack([np.c_[ring, np.full(16, -z)], np.c_[ring, np.full(16, z)]])
+    return None
+
+
+def _fit(points: NDArray[np.float64], extra: float, cell: float) -> tuple[NDArray, NDArray]:
+    """Centres (n, 3) and radii (n,) of spheres covering ``points`` (n, 3): the points are binned in a grid
+    of ``cell`` [m] aligned with their principal axes (at most 4 cells along an axis) and each occupied
+    cell gets a sphere at its points' centroid with the radius of its farthest point (``extra`` [m] is
+    added to every radius: a sphere primitive's own radius)."""
+    mean = points.mean(axis=0)
+    if len(points) < 4:
+        return mean[None], np.array([extra + float(np.linalg.norm(points - mean, axis=1).max())])
+    _, _, vt = np.linalg.svd(points - mean, full_matrices=False)
+    local = (points - mean) @ vt.T
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    n = np.clip(np.ceil((hi - lo) / cell), 1, 4).astype(int)
+    idx = np.minimum(((local - lo) / np.maximum(hi - lo, 1e-9) * n).astype(int), n - 1)
+    key = (idx[:, 0] * n[1] + idx[:, 1]) * n[2] + idx[:, 2]
+    centres, radii = [], []
+    for k in np.unique(key):
+        sel = points[key == k]
+        c = sel.mean(axis=0)
+        centres.append(c)
+        radii.append(extra + float(np.linalg.norm(sel - c, axis=1).max()))
+    return np.array(centres), np.array(radii)
+
+
+def self_spheres(
+    hm: HumanoidModel,
+    geometry,
+    cell: float = 0.06,
+    slack: float = 0.03,
+    allowance: float = 0.01,
+    samples: int = 500,
+    seed: int = 0,
+) -> SelfSpheres:
+    """Sphere proxies and pairs from ``geometry`` = (coal geometry model, data) of
+    :func:`rwsdk_humanoids.collision.collision_model` (see the module docstring for the parameters)."""
+    import pinocchio as pin
+
+    geom, _ = geometry
+    colliding = _colliding_pairs(hm, geometry, samples, seed)
+    first: dict[int, list[int]] = {}
+    joint, centre, radius = [], [], []
+    for g, go in enumerate(geom.geometryObjects):
+        verts = _vertices(go.geometry)
+        if verts is None:
+            continue
+        extra = float(go.geometry.radius) if type(go.geometry).__name__ == "Sphere" else 0.0
+        local = verts @ go.placement.rotation.T + go.placement.translation  # in the parent joint's frame
+        c, r = _fit(local, extra, cell)
+        first[g] = list(range(len(radius), len(radius) + len(r)))
+        joint += [int(go.parentJoint)] * len(r)
+        centre += list(c)
+        radius += list(r)
+    joint_a, centre_a, radius_a = np.array(joint, np.int64), np.array(centre).reshape(-1, 3), np.array(radius)
+    data = hm.model.createData()
+    pin.forwardKinematics(hm.model, data, hm.q_home)
+    world = np.array([data.oMi[int(j)].act(c) for j, c in zip(joint_a, centre_a, strict=True)]).reshape(-1, 3)
+    pairs = []
+    for cp in colliding:
+        for a in first.get(cp.first, []):
+            for b in first.get(cp.second, []):
+                if np.linalg.norm(world[a] - world[b]) > radius_a[a] + radius_a[b] + slack:
+                    pairs.append((a, b))
+    spheres = SelfSpheres(joint_a, centre_a, radius_a, np.array(pairs, np.int64).reshape(-1, 2), allowance)
+    return _reachable(hm, spheres, 4 * samples, seed)
+
+
+def _colliding_pairs(hm: HumanoidModel, geometry, samples: int, seed: int) -> list:
+    """The collision pairs of ``geometry`` that collide (coal, exact meshes) in at least one of ``samples``
+    uniform random joint configurations."""
+    import pinocchio as pin
+
+    geom, gdata = geometry
+    data = hm.model.createData()
+    hit = np.zeros(len(geom.collisionPairs), bool)
+    q = hm.q_home.copy()
+    for qj in np.random.default_rng(seed).uniform(hm.lower, hm.upper, size=(samples, hm.dof)):
+        q[7:] = qj
+        pin.computeCollisions(hm.model, data, geom, gdata, q, False)
+        hit |= np.array([r.isCollision() for r in gdata.collisionResults])
+    return [cp for cp, h in zip(geom.collisionPairs, hit, strict=True) if h]
+
+
+def _reachable(hm: HumanoidModel, spheres: SelfSpheres, samples: int, seed: int) -> SelfSpheres:
+    """``spheres`` keeping only the pairs some of ``samples`` uniform random joint configurations overlap."""
+    from rwsdk_humanoids.flat import flatten
+    from rwsdk_humanoids.kernels import pair_hits
+
+    flat = flatten(hm, spheres)
+    first = flat.kin[5].shape[0] - len(spheres.radius)
+    qs = np.random.default_rng(seed).uniform(hm.lower, hm.upper, size=(samples, hm.dof))
+    hits = pair_hits(qs, flat.kin, first)
+    return SelfSpheres(spheres.joint, spheres.center, spheres.radius, spheres.pairs[hits > 0], spheres.allowance)
