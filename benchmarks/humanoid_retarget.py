@@ -11,7 +11,11 @@ integrates until the task error stops improving by 1 mm or 10 iterations. Its Mu
 from the same URDF (mesh paths resolved, a free joint added; the MJCF's own free joint for H1), with one
 site per body point at the spec's offsets. It has no contact handling: like GMR it follows the human feet.
 
-Measured here with one Pinocchio FK for both outputs (:func:`rwsdk_humanoids.metrics.humanoid_metrics`):
+Three rows: ``rwsdk`` (the default: feet locked during contact, floor, self-collision avoided),
+``rwsdk-free`` (the same solver with those three off, i.e. the same problem the mink loop solves:
+track the points) and ``mink-2stage``.
+
+Measured here with one Pinocchio FK for every output (:func:`rwsdk_humanoids.metrics.humanoid_metrics`):
 ms/frame (fastest of ``--repeats`` passes), keypoint error against the scaled targets, foot sliding on
 the contact frames detected from the human, ground penetration. Nothing is hard-coded: every number comes
 from this run.
@@ -121,6 +125,8 @@ def main() -> None:
         traj = emb.retarget(canon)
         best = min(best, traj.metadata["ms_per_frame"])
     ours = configurations(hm, traj.q)
+    free = emb.retarget(canon, foot_contacts=False, ground_weight=0.0, self_collision_weight=0.0)
+    unconstrained = configurations(hm, free.q)
     kp = body_keypoints(canon.body, tuple(p.human for p in emb.spec.body_map))
     targets, _ = build_targets(emb.spec, hm, kp, ts)
     active = np.array([p.weight > 0 for p in emb.spec.body_map])
@@ -129,15 +135,19 @@ def main() -> None:
         q_mink, sec = mink_loop(emb, targets, fps)
         mink_best = min(mink_best, 1e3 * sec / len(ts))
     rows = {}
-    for name, qs, ms in (("rwsdk", ours, best), ("mink-2stage", q_mink, mink_best)):
+    for name, qs, ms in (("rwsdk", ours, best), ("rwsdk-free", unconstrained, free.metadata["ms_per_frame"]),
+                         ("mink-2stage", q_mink, mink_best)):  # fmt: skip
         m, _ = humanoid_metrics(hm, qs, targets.points, active, targets.contact, ts, targets.floor)
         rows[name] = {"ms_per_frame": ms, **m}
-    r, k = rows["rwsdk"], rows["mink-2stage"]
+    r, f, k = rows["rwsdk"], rows["rwsdk-free"], rows["mink-2stage"]
     result = {
         "robot": args.robot, "sequence": str(args.bvh.name), "frames": len(ts), "rows": rows,
         "speedup": k["ms_per_frame"] / r["ms_per_frame"],
         "keypoint_error_ratio": r["keypoint_error_mean_m"] / k["keypoint_error_mean_m"],
         "foot_sliding_ratio": r["foot_sliding_m_per_contact_frame"] / max(k["foot_sliding_m_per_contact_frame"], 1e-12),
+        "free_speedup": k["ms_per_frame"] / f["ms_per_frame"],
+        "free_keypoint_error_ratio": f["keypoint_error_mean_m"] / k["keypoint_error_mean_m"],
+        "free_foot_sliding_ratio": f["foot_sliding_m_per_contact_frame"] / max(k["foot_sliding_m_per_contact_frame"], 1e-12),
     }  # fmt: skip
     print(f"{'':12s} {'ms/frame':>9s} {'kp mean[mm]':>12s} {'kp max[mm]':>11s} {'slide[mm/f]':>12s} {'pen[mm]':>8s}")
     for name, row in rows.items():
@@ -146,8 +156,10 @@ def main() -> None:
             f"{name:12s} {row['ms_per_frame']:9.2f} {mm['keypoint_error_mean_m']:12.1f} {mm['keypoint_error_max_m']:11.1f} "
             f"{mm['foot_sliding_m_per_contact_frame']:12.2f} {1e3 * row['max_ground_penetration_m']:8.1f}"
         )
-    print(f"speedup {result['speedup']:.2f}x, keypoint error ratio {result['keypoint_error_ratio']:.2f}, "
+    print(f"rwsdk vs mink: speedup {result['speedup']:.2f}x, keypoint error ratio {result['keypoint_error_ratio']:.2f}, "
           f"foot sliding ratio {result['foot_sliding_ratio']:.3f}")  # fmt: skip
+    print(f"rwsdk-free vs mink: speedup {result['free_speedup']:.2f}x, keypoint error ratio "
+          f"{result['free_keypoint_error_ratio']:.2f}, foot sliding ratio {result['free_foot_sliding_ratio']:.3f}")  # fmt: skip
     if args.out:
         args.out.write_text(json.dumps(result, indent=2))
 

@@ -111,7 +111,7 @@ class HumanoidEmbodiment:
         """Retarget canonical human keypoints (T, K, 3) [m], z up, in ``spec.body_map`` order."""
         from rwsdk_humanoids.pipeline import solve_sequence
 
-        contact_opts = {k: options.pop(k) for k in ("height", "speed", "min_frames") if k in options}
+        contact_opts = {k: options.pop(k) for k in ("height", "speed", "min_frames", "foot_contacts") if k in options}
         res = solve_sequence(self.spec, self.model, np.asarray(keypoints, float), np.asarray(timestamps, float),
                              self.solver_weights(**options), self.self_spheres, **contact_opts)  # fmt: skip
         return self._trajectory(res, np.asarray(timestamps, float), hand)

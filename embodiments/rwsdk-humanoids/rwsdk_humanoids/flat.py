@@ -31,7 +31,9 @@ class FlatHumanoid:
         kin: (parents (J,), joint rotations (J, 3, 3), joint translations (J, 3) in the parent joint
             frame (the root body's for -1), axes (J, 3), ancestors (J, J) bool, frame joint (F,),
             frame rotations (F, 3, 3), frame translations (F, 3) in that joint's frame, self-collision
-            sphere pairs (P, 2) as frame indices, their radius sums (P,) [m]): the tuple every kernel takes.
+            sphere pairs (P, 2) as frame indices and the distances they keep (P,) [m], then the broad
+            phase: geometry bounding-sphere pairs (Q, 2) as frame indices, their distances (Q,) [m]
+            and each one's [start, stop) range of sphere pairs (Q, 2)): the tuple every kernel takes.
         K: body points; C: corners per sole.
     """
 
@@ -70,6 +72,7 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
     frot = [m.frames[int(f)].placement.rotation for f in frames]
     ftrans = [m.frames[int(f)].placement.translation for f in frames]
     pairs, pair_d = np.zeros((0, 2), np.int64), np.zeros(0)
+    gpairs, gpair_d, granges = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros((0, 2), np.int64)
     if spheres is not None:
         base = len(frames)
         fjoint += [int(j) - 2 for j in spheres.joint]
@@ -77,10 +80,19 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
         ftrans += list(spheres.center)
         pairs = spheres.pairs + base
         pair_d = spheres.distances()
+        g_joint, g_centre, g_radius, g_pairs, granges = spheres.groups()
+        gbase = len(fjoint)
+        fjoint += [int(j) - 2 for j in g_joint]
+        frot += [np.eye(3)] * len(g_joint)
+        ftrans += list(g_centre)
+        gpairs = g_pairs + gbase
+        gpair_d = g_radius[g_pairs].sum(axis=1) - spheres.allowance
     kin = tuple(
         np.ascontiguousarray(a)
         for a in (parents, prot, ptrans, axes, anc, np.array(fjoint, np.int64), np.array(frot), np.array(ftrans),
-                  np.asarray(pairs, np.int64).reshape(-1, 2), np.asarray(pair_d, float))
+                  np.asarray(pairs, np.int64).reshape(-1, 2), np.asarray(pair_d, float),
+                  np.asarray(gpairs, np.int64).reshape(-1, 2), np.asarray(gpair_d, float),
+                  np.asarray(granges, np.int64).reshape(-1, 2))
     )  # fmt: skip
     return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1])
 

@@ -15,7 +15,8 @@ torso_rot, foot, ground, posture, smooth, flat, ground_margin, damping, error_da
 self_collision.
 
 Self-collision: the frames after the torso are sphere centres (S of them) bounding the model's
-collision geometry; ``pairs`` (P, 2) index those frames and ``pair_d`` (P,) [m] is the distance they must keep
+collision geometry, then one bounding sphere per geometry (the broad phase: a geometry pair's sphere
+pairs are looked at only when their bounding spheres overlap); ``pairs`` (P, 2) index those frames and ``pair_d`` (P,) [m] is the distance they must keep
 (:meth:`rwsdk_humanoids.spheres.SelfSpheres.distances`). A pair closer than that gives the one-sided residual ``self_collision * (|c_a - c_b| - d)``.
 """
 
@@ -207,19 +208,24 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     roll and pitch softer by ``flat``), self-collision sphere pairs closer than their radii (one row
     each). Smoothness and posture are diagonal and added by the solve.
     """
-    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans, pairs, pair_d = kin
+    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
     J = q.shape[0]
     nv = 6 + J
     Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans)
     close = np.zeros(pairs.shape[0], np.bool_)
     n_close = 0
     if W[_SELF] > 0.0:
-        for k in range(pairs.shape[0]):
-            a, b = pairs[k, 0], pairs[k, 1]
+        for g in range(gpairs.shape[0]):  # broad phase: the geometries' bounding spheres
+            a, b = gpairs[g, 0], gpairs[g, 1]
             d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
-            if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
-                close[k] = True
-                n_close += 1
+            if d0 * d0 + d1 * d1 + d2 * d2 >= gpair_d[g] * gpair_d[g]:
+                continue
+            for k in range(granges[g, 0], granges[g, 1]):
+                a, b = pairs[k, 0], pairs[k, 1]
+                d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
+                if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
+                    close[k] = True
+                    n_close += 1
     m = n_close
     for k in range(K):
         if wts[k] > 0.0:
@@ -478,7 +484,7 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
 def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
     """True when a locked foot is off its lock by more than ``foot_tol`` [m] or a sole corner is below
     the floor by more than 1 mm."""
-    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans, _, _ = kin
+    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans = kin[:8]
     _, _, _, _, pf = forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans)
     for s in range(2):
         f = K + 2 * C + s
@@ -496,7 +502,7 @@ def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
 def pair_hits(qs, kin, first_sphere):
     """(P,) how many of the joint configurations ``qs`` (N, J) (root at the origin) bring each sphere pair
     of ``kin`` closer than its radius sum; ``first_sphere``: frame index of the first sphere."""
-    parents, prot, ptrans, axes, _, fjoint, frot, ftrans, pairs, pair_d = kin
+    parents, prot, ptrans, axes, _, fjoint, frot, ftrans, pairs, pair_d = kin[:10]
     hits = np.zeros(pairs.shape[0], np.int64)
     p0 = np.zeros(3)
     R0 = np.eye(3)

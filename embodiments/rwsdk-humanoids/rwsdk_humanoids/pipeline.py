@@ -42,8 +42,12 @@ def human_floor(keypoints: NDArray[np.float64], names: tuple[str, ...]) -> float
     return float(np.percentile(keypoints[:, feet, 2].min(axis=1), 2))
 
 
-def build_targets(spec: HumanoidSpec, hm: HumanoidModel, human: NDArray, timestamps: NDArray, **contact_options: float):
-    """SequenceTargets and scale factors from canonical human keypoints (T, K, 3) in ``spec.body_map`` order."""
+def build_targets(
+    spec: HumanoidSpec, hm: HumanoidModel, human: NDArray, timestamps: NDArray, foot_contacts: bool = True,
+    **contact_options: float,
+):  # fmt: skip
+    """SequenceTargets and scale factors from canonical human keypoints (T, K, 3) in ``spec.body_map`` order;
+    ``foot_contacts=False``: no contact detected (the feet follow the human feet, nothing is locked)."""
     from rwsdk_humanoids.scaling import scale_keypoints
 
     names = tuple(p.human for p in spec.body_map)
@@ -58,6 +62,8 @@ def build_targets(spec: HumanoidSpec, hm: HumanoidModel, human: NDArray, timesta
         [detect_contacts(human[:, names.index(f"{s}_ankle")], human[:, names.index(f"{s}_toe")], timestamps, **contact_options)
          for s in ("left", "right")]
     )  # fmt: skip
+    if not foot_contacts:
+        contact[:] = False
     locks = np.stack(
         [foot_locks(pts[:, names.index(f"{f.side}_ankle")], pts[:, names.index(f"{f.side}_toe")], contact[i], f,
                     spec.point(f"{f.side}_ankle").offset if spec.point(f"{f.side}_ankle").link == f.frame else np.zeros(3), floor)

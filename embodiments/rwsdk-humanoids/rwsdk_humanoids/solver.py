@@ -111,12 +111,13 @@ class WholeBodyIK:
 
     def foot_miss(self, q: NDArray, t: FrameTargets, foot_tol: float = 0.005) -> bool:
         """True when a locked foot is off its lock by more than ``foot_tol`` [m] or a sole corner is
-        more than 1 mm below the floor."""
+        more than 1 mm below the floor (when the floor is a task: ``ground`` > 0)."""
         from rwsdk_humanoids.flat import to_state
         from rwsdk_humanoids.kernels import foot_miss
 
         a = self._args(t)
-        return bool(foot_miss(*to_state(q), a[0], a[1], a[2], a[9], a[10], a[11], foot_tol))
+        floor = a[11] if self.w.ground > 0 else -np.inf  # no floor task: the floor is not a failure criterion
+        return bool(foot_miss(*to_state(q), a[0], a[1], a[2], a[9], a[10], floor, foot_tol))
 
     def solve(
         self,

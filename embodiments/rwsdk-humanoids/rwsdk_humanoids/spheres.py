@@ -13,6 +13,7 @@ standing posture (the proxies cannot separate those).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,17 +26,41 @@ from rwsdk_humanoids.model import HumanoidModel
 class SelfSpheres:
     """S spheres: ``joint`` (S,) Pinocchio joint ids, ``center`` (S, 3) [m] in that joint's frame,
     ``radius`` (S,) [m]; ``pairs`` (P, 2) sphere indices to keep apart, by their radius sum less
-    ``allowance`` [m] (the spheres are fatter than the meshes)."""
+    ``allowance`` [m] (the spheres are fatter than the meshes); ``group`` (S,): the geometry each
+    sphere covers (the solver checks a bounding sphere per geometry first)."""
 
     joint: NDArray[np.int64]
     center: NDArray[np.float64]
     radius: NDArray[np.float64]
     pairs: NDArray[np.int64]
     allowance: float = 0.0
+    group: NDArray[np.int64] | None = None  # (S,) the collision geometry each sphere covers
 
     def distances(self) -> NDArray[np.float64]:
         """(P,) [m] the centre distance each pair must keep."""
         return self.radius[self.pairs].sum(axis=1) - self.allowance
+
+    def groups(self) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+        """Broad phase: per geometry a bounding sphere of its spheres, ``(joint (G,), centre (G, 3),
+        radius (G,), group pairs (Q, 2), ranges (Q, 2))``; ``ranges[k]`` is the [start, stop) of group
+        pair k's sphere pairs in :attr:`pairs`, which must be sorted by group pair (:func:`self_spheres`
+        sorts them)."""
+        group = np.zeros(len(self.radius), np.int64) if self.group is None else self.group
+        ids, inverse = np.unique(group, return_inverse=True)
+        joint = np.empty(len(ids), np.int64)
+        centre = np.empty((len(ids), 3))
+        radius = np.empty(len(ids))
+        for g in range(len(ids)):
+            sel = inverse == g
+            joint[g] = self.joint[sel][0]
+            centre[g] = self.center[sel].mean(axis=0)
+            radius[g] = float((np.linalg.norm(self.center[sel] - centre[g], axis=1) + self.radius[sel]).max())
+        gp = inverse[self.pairs] if len(self.pairs) else np.zeros((0, 2), np.int64)
+        keys, start = np.unique(gp[:, 0] * len(ids) + gp[:, 1], return_index=True)
+        if len(keys) and not (np.diff(gp[:, 0] * len(ids) + gp[:, 1]) >= 0).all():
+            raise ValueError("SelfSpheres.pairs must be sorted by group pair")
+        stop = np.r_[start[1:], len(gp)]
+        return joint, centre, radius, np.c_[keys // len(ids), keys % len(ids)].astype(np.int64), np.c_[start, stop]
 
 
 def _vertices(geometry) -> NDArray[np.float64] | None:
@@ -95,7 +120,7 @@ def self_spheres(
     geom, _ = geometry
     colliding = _colliding_pairs(hm, geometry, samples, seed)
     first: dict[int, list[int]] = {}
-    joint, centre, radius = [], [], []
+    joint, centre, radius, group = [], [], [], []
     for g, go in enumerate(geom.geometryObjects):
         verts = _vertices(go.geometry)
         if verts is None:
@@ -105,6 +130,7 @@ def self_spheres(
         c, r = _fit(local, extra, cell)
         first[g] = list(range(len(radius), len(radius) + len(r)))
         joint += [int(go.parentJoint)] * len(r)
+        group += [g] * len(r)
         centre += list(c)
         radius += list(r)
     joint_a, centre_a, radius_a = np.array(joint, np.int64), np.array(centre).reshape(-1, 3), np.array(radius)
@@ -117,7 +143,11 @@ def self_spheres(
             for b in first.get(cp.second, []):
                 if np.linalg.norm(world[a] - world[b]) > radius_a[a] + radius_a[b] + slack:
                     pairs.append((a, b))
-    spheres = SelfSpheres(joint_a, centre_a, radius_a, np.array(pairs, np.int64).reshape(-1, 2), allowance)
+    group_a = np.array(group, np.int64)
+    pairs_a = np.array(pairs, np.int64).reshape(-1, 2)
+    gp = group_a[pairs_a]
+    pairs_a = pairs_a[np.lexsort((pairs_a[:, 1], pairs_a[:, 0], gp[:, 1], gp[:, 0]))]  # by group pair
+    spheres = SelfSpheres(joint_a, centre_a, radius_a, pairs_a, allowance, group_a)
     return _reachable(hm, spheres, 4 * samples, seed)
 
 
@@ -146,4 +176,4 @@ def _reachable(hm: HumanoidModel, spheres: SelfSpheres, samples: int, seed: int)
     first = flat.kin[5].shape[0] - len(spheres.radius)
     qs = np.random.default_rng(seed).uniform(hm.lower, hm.upper, size=(samples, hm.dof))
     hits = pair_hits(qs, flat.kin, first)
-    return SelfSpheres(spheres.joint, spheres.center, spheres.radius, spheres.pairs[hits > 0], spheres.allowance)
+    return dataclasses.replace(spheres, pairs=spheres.pairs[hits > 0])  # (keeps their order)

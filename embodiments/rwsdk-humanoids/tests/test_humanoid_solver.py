@@ -19,7 +19,7 @@ def test_compiled_forward_kinematics_matches_pinocchio(rid: str) -> None:
 
     hm = embodiment(rid).model
     ik = WholeBodyIK(hm, embodiment(rid).solver_weights())
-    parents, prot, ptrans, axes, _, fjoint, frot, ftrans, _, _ = ik.flat.kin
+    parents, prot, ptrans, axes, _, fjoint, frot, ftrans = ik.flat.kin[:8]
     frames = [*hm.point_ids, *np.ravel(hm.corner_ids).tolist(), *hm.foot_ids, hm.base_id, hm.torso_id]
     for seed in range(3):
         np.random.seed(seed)
