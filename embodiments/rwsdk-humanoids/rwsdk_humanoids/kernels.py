@@ -410,6 +410,8 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
     J = q0.shape[0]
     nv = 6 + J
     p, R, q = p0.copy(), R0.copy(), q0.copy()
+    for i in range(J):  # the start projected into the box: every returned state is within [lo, hi]
+        q[i] = min(hi[i], max(lo[i], q[i]))
     g2 = W[_GROUND] * W[_GROUND]
     s2 = W[_SMOOTH] * W[_SMOOTH]
     p2 = W[_POSTURE] * W[_POSTURE]

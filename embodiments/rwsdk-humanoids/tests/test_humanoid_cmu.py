@@ -84,6 +84,21 @@ def test_root_is_sensible(rid: str) -> None:
     assert travel_r == pytest.approx(s * travel_h, rel=0.15)
 
 
+# Frames solved by the fresh-start fallback may jump past the velocity limits (measured 3 / 5 / 15 of
+# 994); holding them to the velocity window instead makes the feet slide up to 2 cm and lets a limb
+# stuck in a bad posture recover only over tens of frames (Talos: 0.5 m mean error at frame 568).
+VELOCITY_JUMPS = {"g1": 6, "talos": 10, "h1": 25}
+
+
+@pytest.mark.parametrize("rid", HUMANOIDS)
+def test_joint_velocity_limits_hold_except_on_fallback_frames(rid: str) -> None:
+    emb, traj = embodiment(rid), cmu_trajectory(rid)
+    dof = emb.info()["dof"]
+    speed = np.abs(np.diff(traj.q[:, :dof], axis=0)) / np.diff(traj.timestamps)[:, None]
+    over = (speed > emb.model.velocity * (1 + 1e-6) + 1e-9).any(axis=1)
+    assert over.sum() <= VELOCITY_JUMPS[rid]
+
+
 @pytest.mark.parametrize("rid", HUMANOIDS)
 def test_self_collision_is_avoided(rid: str) -> None:
     traj = cmu_trajectory(rid)
