@@ -3,6 +3,7 @@
 Written as real distributions into a temporary site directory by the meta-tests. ``BASE`` is a conforming
 UR5e (MJCF, so the MuJoCo checks run too): the first-party embodiment plus the two fixes it lacks
 (pickling by name, a typed error for a non-GraspAction). Every broken embodiment derives from it.
+``HAND_BASE`` is a conforming Allegro right hand, checked through the ``frame_kinematics`` capability.
 """
 
 BASE = '''
@@ -119,6 +120,56 @@ EMBODIMENTS = {
     ),
 }
 
+HAND_BASE = '''
+import dataclasses
+import numpy as np
+from rwsdk_hands import load_embodiment
+from rwsdk_hands.embodiment import HandEmbodiment
+
+
+def make(cls):
+    e = load_embodiment("allegro-right")
+    return cls(e.spec, e.side)
+
+
+class GoodHand(HandEmbodiment):
+    """A conforming Allegro right hand (``frame_kinematics`` capability) under another entry-point name."""
+
+    entry = "good_hand"
+
+    def __init__(self, spec, side):
+        super().__init__(spec, side)
+        self.name = self.entry
+
+    def __reduce__(self):
+        return (make, (type(self),))
+
+    def info(self):
+        return {**super().info(), "id": self.name}
+'''
+
+HANDS = {
+    "good_hand": ("class Plugin(GoodHand):\n    entry = 'good_hand'\n", None),
+    "hand_wrong_jacobian": (
+        "class Plugin(GoodHand):\n    entry = 'hand_wrong_jacobian'\n"
+        "    def conformance_kinematics(self):\n"
+        "        fk = super().conformance_kinematics()\n"
+        "        jac = fk.frame_jacobians\n"
+        "        fk.frame_jacobians = lambda q: -jac(q)  # sign flipped\n"
+        "        return fk\n",
+        "embodiment.jacobian_fd",
+    ),
+    "hand_misses_targets": (
+        "class Plugin(GoodHand):\n    entry = 'hand_misses_targets'\n"
+        "    def retarget(self, demo, **kw):\n"
+        "        t = super().retarget(demo, **kw)\n"
+        "        q = t.q.copy()\n"
+        "        q[:, :4] = self.rest_pose()[:4]  # one finger never follows its target\n"
+        "        return dataclasses.replace(t, q=q)\n",
+        "embodiment.ik_roundtrip",
+    ),
+}
+
 READER = '''
 """A tiny CSV hand format: header 't,x0,y0,z0,...,x20,y20,z20'; an empty row after the time is a missing frame."""
 import numpy as np
@@ -220,6 +271,18 @@ ESTIMATORS = {
         "        return Closure(np.clip(c + np.random.default_rng().uniform(0, 1e-3, len(c)), 0, 1))\n",
         "estimator.deterministic",
     ),
+    "batch_est": (
+        "class Plugin(Base):\n    name = 'batch_est'\n"
+        "    def estimate_batch(self, demos, **options):\n"
+        "        return [self.estimate(d, **options) for d in demos]\n",
+        None,
+    ),
+    "batch_reversed": (
+        "class Plugin(Base):\n    name = 'batch_reversed'\n"
+        "    def estimate_batch(self, demos, **options):\n"
+        "        return [self.estimate(d, **options) for d in demos][::-1]  # outputs in the wrong order\n",
+        "estimator.batch_equals_single",
+    ),
     "short_output": (
         "class Plugin(Base):\n    name = 'short_output'\n"
         "    def estimate(self, demo, side='right', **options):\n"
@@ -227,6 +290,19 @@ ESTIMATORS = {
         "estimator.output_schema",
     ),
 }
+
+
+VIDEO_ESTIMATOR = """
+class Plugin:
+    name = "video_unavailable"
+    conformance = {"capabilities": ["sample_input", "batch"], "samples": [], "unavailable": "its runtime is not installed here"}
+
+    def estimate(self, source, **options):
+        raise RuntimeError("never called: the plugin says it cannot run here")
+
+    def estimate_batch(self, sources, **options):
+        return [self.estimate(s) for s in sources]
+"""
 
 
 def sample_csv(frames: int = 10, gaps: tuple[int, ...] = (3, 4), seed: int = 0) -> str:

@@ -118,3 +118,21 @@ def reader_samples(tmp: str) -> dict[str, list[dict]]:
 KNOWN_DIST_FAILURES: dict[tuple[str, str], str] = {}
 """(distribution, check id) -> reason, for every plugin of a distribution (non-strict xfail: results that depend on
 what else ran in the process)."""
+
+
+@functools.cache
+def _first_party_report(kind: str, name: str, tmp: str):
+    from rwsdk.conformance import run_checks
+    from rwsdk.errors import PluginError
+
+    samples = reader_samples(tmp).get(name, []) if kind == "reader" else []
+    try:
+        return run_checks(name, kind, samples=samples, seed=0, samples_n=40)
+    except PluginError as exc:  # reported once, by test_first_party_plugin_loads
+        return exc
+
+
+def first_party_report(kind: str, name: str, tmp: str):
+    """The Report of a first-party plugin (seed 0, 40 samples), computed once per session; a PluginError when it
+    does not load. ``tmp`` (the folder for the readers' gappy samples) only matters to readers."""
+    return _first_party_report(kind, name, tmp if kind == "reader" else "")

@@ -27,9 +27,15 @@ def _site(root: str) -> Path:
     for k in bp.EMBODIMENTS:  # entry points name a zero-argument factory
         with (site / f"rwtest_arm_{k}.py").open("a") as fh:
             fh.write("\n\ndef _factory():\n    return make(Plugin)\n")
+    _dist(site, "rwtest-broken-hands", "rwtest_hand_", bp.HAND_BASE, bp.HANDS, "rwsdk.embodiments", "_factory")
+    for k in bp.HANDS:
+        with (site / f"rwtest_hand_{k}.py").open("a") as fh:
+            fh.write("\n\ndef _factory():\n    return make(Plugin)\n")
     _dist(site, "rwtest-broken-readers", "rwtest_csv_", bp.READER, bp.READERS, "rwsdk.readers", "Plugin")
     (site / "csv_hands_sample.csv").write_text(bp.sample_csv())
     _dist(site, "rwtest-broken-estimators", "rwtest_est_", bp.ESTIMATOR, bp.ESTIMATORS, "rwsdk.estimators", "Plugin")
+    helpers.make_dist(site, "rwtest-video-estimator", {"rwtest_video_est": bp.VIDEO_ESTIMATOR},
+                      {"rwsdk.estimators": {"video_unavailable": "rwtest_video_est:Plugin"}})  # fmt: skip
     return site
 
 
@@ -49,6 +55,7 @@ def _report(site: Path, kind: str, name: str, enforce: bool = False):
 
 
 CASES = [("embodiment", k, v[1]) for k, v in bp.EMBODIMENTS.items()]
+CASES += [("embodiment", k, v[1]) for k, v in bp.HANDS.items()]
 CASES += [("reader", k, v[1]) for k, v in bp.READERS.items()]
 CASES += [("estimator", k, v[1]) for k, v in bp.ESTIMATORS.items()]
 
@@ -76,6 +83,13 @@ def test_detected_capabilities_gate_checks(site: Path) -> None:
     """An estimator without estimate_batch skips batch_equals_single with the capability named."""
     r = _report(site, "estimator", "closure_est").result("estimator.batch_equals_single")
     assert r.status == "skip" and "batch" in r.reason
+
+
+def test_an_unavailable_sample_input_estimator_skips_with_its_reason(site: Path) -> None:
+    report = _report(site, "estimator", "video_unavailable")
+    r = report.result("estimator.batch_equals_single")
+    assert r.status == "skip" and "its runtime is not installed here" in r.reason
+    assert report.ok
 
 
 def test_cli_check_on_broken_plugins_outside_the_project(site: Path) -> None:

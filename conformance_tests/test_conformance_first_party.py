@@ -5,12 +5,10 @@ Models load once per session (the default registry caches plugins); each plugin'
 
 from __future__ import annotations
 
-import functools
-
 import conformance_helpers as helpers
 import pytest
 
-from rwsdk.conformance import checks_for, run_checks
+from rwsdk.conformance import checks_for
 from rwsdk.errors import PluginError
 from rwsdk.plugins.registry import default_registry
 
@@ -22,13 +20,8 @@ def _first_party() -> list[tuple[str, str, str]]:
     )
 
 
-@functools.cache
 def _report(kind: str, name: str, tmp: str):
-    samples = helpers.reader_samples(tmp).get(name, []) if kind == "reader" else []
-    try:
-        return run_checks(name, kind, samples=samples, seed=0, samples_n=40)
-    except PluginError as exc:  # reported once, by test_first_party_plugin_loads
-        return exc
+    return helpers.first_party_report(kind, name, tmp)
 
 
 def _checked(kind: str, name: str, tmp: str):

@@ -7,11 +7,13 @@ Three ways to run the same checks::
     report = rwsdk.conformance.run_checks("panda")             # structured results
 
 Checks are plain functions with stable ids (``embodiment.fk_deterministic``), selected by the plugin's
-kind and capabilities (see :mod:`rwsdk.conformance.declaration`). Importing this package is light:
+kind and capabilities (see :mod:`rwsdk.conformance.declaration`; hands and humanoids: the
+:class:`FrameKinematics` adapter of :mod:`rwsdk.conformance.frames`). Importing this package is light:
 robot and simulation libraries load inside the checks.
 """
 
 from rwsdk.conformance.declaration import DETECTORS, Declaration, Sample, read_declaration
+from rwsdk.conformance.frames import FrameKinematics
 from rwsdk.conformance.registry import Check, CheckFailed, CheckSkipped, all_checks, check, checks_for
 from rwsdk.conformance.results import STATUSES, CheckResult, Report
 from rwsdk.conformance.runner import find_kind, run_checks
@@ -24,6 +26,7 @@ __all__ = [
     "CheckResult",
     "CheckSkipped",
     "Declaration",
+    "FrameKinematics",
     "Report",
     "Sample",
     "all_checks",

@@ -32,6 +32,11 @@ def _same_behaviour(ctx: Context, a: Any, b: Any) -> None:
         q = np.clip(m1.neutral() + 0.1, m1.lower, m1.upper)
         if not np.allclose(m1.fk(q), m2.fk(q), atol=1e-12):
             raise CheckFailed("unpickled embodiment's FK differs from the original's")
+    elif ctx.kind == "embodiment" and "frame_kinematics" in ctx.declaration.capabilities:
+        f1, f2 = ctx.frames(), b.conformance_kinematics()
+        q = np.clip(f1.neutral() + 0.1, f1.lower, f1.upper)
+        if not np.allclose(f1.frame_positions(q), f2.frame_positions(q), atol=1e-12):
+            raise CheckFailed("unpickled embodiment's frame kinematics differ from the original's")
     if ctx.kind == "reader" and a.describe() != b.describe():
         raise CheckFailed("unpickled reader's describe() differs from the original's")
 
@@ -41,6 +46,8 @@ def pickling(ctx: Context) -> str:
     """The plugin (as used, e.g. with its model loaded) pickles and unpickles to an equivalent object (process pools)."""
     if ctx.kind == "embodiment" and "kinematics" in ctx.declaration.capabilities:
         ctx.model()
+    elif ctx.kind == "embodiment" and "frame_kinematics" in ctx.declaration.capabilities:
+        ctx.frames()
     try:
         blob = pickle.dumps(ctx.plugin)
         other = pickle.loads(blob)
@@ -66,6 +73,18 @@ def _measure(ctx: Context) -> dict[str, float]:
             t0 = time.perf_counter()
             p.retarget_actions(fixtures.grasp_from_poses(poses))
             out["retarget_ms_per_frame"] = 1e3 * (time.perf_counter() - t0) / 10
+    elif ctx.kind == "embodiment" and "frame_kinematics" in caps:
+        fk = ctx.frames()
+        Q = np.random.default_rng([ctx.seed, 7]).uniform(fk.lower, fk.upper, (20, len(fk.lower)))
+        fk.frame_positions(Q[0])  # compiled / warmed up once, as in use
+        t0 = time.perf_counter()
+        for q in Q:
+            fk.frame_positions(q)
+        out["fk_ms"] = 1e3 * (time.perf_counter() - t0) / len(Q)
+        targets = np.stack([fk.frame_positions(q) for q in fk.sample_configurations(ctx.rng(7), 10)])
+        t0 = time.perf_counter()
+        fk.retarget_frames(targets)
+        out["retarget_ms_per_frame"] = 1e3 * (time.perf_counter() - t0) / 10
     elif ctx.kind == "reader" and ctx.declaration.samples:
         t0 = time.perf_counter()
         for s in ctx.declaration.samples:

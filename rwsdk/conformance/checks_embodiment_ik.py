@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from rwsdk.conformance import checks_embodiment_frames as frames
 from rwsdk.conformance.checks_embodiment_model import _pose_err
 from rwsdk.conformance.context import Context
 from rwsdk.conformance.fixtures import arm_columns, canonical_demo, grasp_from_poses, random_configurations, world_demo
@@ -17,10 +18,12 @@ POS_OK, ROT_OK = 1e-3, 1e-2  # [m], [rad]: a reached pose
 RESIDUAL_TOL = 1e-6  # reported residual vs independent FK
 
 
-@check("embodiment.ik_roundtrip", "embodiment", requires=("kinematics", "ik"))
+@check("embodiment.ik_roundtrip", "embodiment", requires=("kinematics|frame_kinematics", "ik|frame_kinematics"))
 def ik_roundtrip(ctx: Context) -> tuple[str, dict]:
     """retarget_actions reaches >= 95% of random reachable poses (FK of seeded collision-free q) within 1 mm / 0.01 rad,
     and its reported residuals equal an independent FK."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.ik_roundtrip(ctx)
     m = ctx.model()
     Q = random_configurations(m, ctx.rng(5), ctx.samples_n)
     targets = m.fk_batch(Q)
@@ -52,9 +55,11 @@ def _unreachable(m: Any, rng: np.random.Generator, n: int) -> np.ndarray:
     return T
 
 
-@check("embodiment.unreachable_within_limits", "embodiment", requires=("kinematics", "ik"))
+@check("embodiment.unreachable_within_limits", "embodiment", requires=("kinematics|frame_kinematics", "ik|frame_kinematics"))
 def unreachable_within_limits(ctx: Context) -> str:
     """For targets 5 m away (and an invalid NaN frame) q stays finite and within limits, and no frame claims convergence."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.unreachable_within_limits(ctx)
     m = ctx.model()
     T = _unreachable(m, ctx.rng(6), 6)
     T[3] = np.nan
@@ -91,9 +96,11 @@ def _typed(label: str, fn: Callable[[], Any], allow: tuple[type, ...], problems:
     problems.append(f"{label}: accepted without an error")
 
 
-@check("embodiment.typed_errors", "embodiment", requires=("kinematics",))
+@check("embodiment.typed_errors", "embodiment", requires=("kinematics|frame_kinematics",))
 def typed_errors(ctx: Context) -> str:
     """Bad input (NaN / wrong-shape q, a grasp or demo in the wrong frame, a wrong type) raises a typed rwsdk error."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.typed_errors(ctx)
     m, p, n = ctx.model(), ctx.plugin, ctx.model().nq
     problems: list[str] = []
     _typed("fk(NaN q)", lambda: m.fk(np.full(n, np.nan)), (), problems)
@@ -114,9 +121,11 @@ def typed_errors(ctx: Context) -> str:
     return "every bad input raised a typed error"
 
 
-@check("embodiment.trajectory_roundtrip", "embodiment", requires=("kinematics", "ik"))
+@check("embodiment.trajectory_roundtrip", "embodiment", requires=("kinematics|frame_kinematics", "ik|frame_kinematics"))
 def trajectory_roundtrip(ctx: Context) -> str:
     """A retargeted trajectory (8 frames, and the bundled demo) saves with rwsdk.save and reloads identical."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.trajectory_roundtrip(ctx)
     from rwsdk.conformance.compare import differences
     from rwsdk.io.native import load_trajectory, save
 

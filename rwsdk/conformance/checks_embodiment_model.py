@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from rwsdk.conformance import checks_embodiment_frames as frames
 from rwsdk.conformance.context import Context
 from rwsdk.conformance.fixtures import random_configurations
 from rwsdk.conformance.registry import CheckFailed, CheckSkipped, check
@@ -27,14 +28,31 @@ def _file_model(m: Any) -> Any:
 
 
 def _full_q(full: Any, m: Any, q: np.ndarray) -> np.ndarray:
+    """Pinocchio q of the file's full model: controlled and locked joints at their values, continuous
+    joints (nq 2) as (cos, sin) of their angle, every other joint neutral."""
     import pinocchio as pin
 
     qf = np.array(pin.neutral(full))
     values = {**m.locked_values, **dict(zip(m.joint_names, q))}
     for name, v in values.items():
         if full.existJointName(name):
-            qf[full.joints[full.getJointId(name)].idx_q] = v
+            j = full.joints[full.getJointId(name)]
+            qf[j.idx_q : j.idx_q + j.nq] = (np.cos(v), np.sin(v)) if j.nq == 2 else v
     return qf
+
+
+def _one_coordinate(full: Any, name: str, continuous: bool) -> bool:
+    """The joint exists and has one coordinate: nq 1, or nq 2 / nv 1 for a continuous joint."""
+    if not full.existJointName(name):
+        return False
+    j = full.joints[full.getJointId(name)]
+    return j.nv == 1 and j.nq == (2 if continuous else 1)
+
+
+def _continuous(m: Any) -> np.ndarray:
+    """(n,) bool: the model's continuous (unbounded revolute) joints; none when the model does not say."""
+    c = getattr(m, "continuous", None)
+    return np.zeros(len(m.joint_names), bool) if c is None else np.asarray(c, bool)
 
 
 def _pose_err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
@@ -52,9 +70,10 @@ def pinocchio_model(ctx: Context) -> tuple[str, dict]:
 
     m = ctx.model()
     full = _file_model(m)
-    missing = [j for j in m.joint_names if not full.existJointName(j) or full.joints[full.getJointId(j)].nq != 1]
+    continuous = _continuous(m)
+    missing = [j for j, c in zip(m.joint_names, continuous) if not _one_coordinate(full, j, bool(c))]
     if missing:
-        raise CheckFailed(f"joints {missing} are not 1-DoF joints of {m.source_path}")
+        raise CheckFailed(f"joints {missing} are not 1-DoF (or continuous, as the model says) joints of {m.source_path}")
     if not full.existFrame(m.ee_frame):
         raise CheckFailed(f"ee frame {m.ee_frame!r} is not a frame of {m.source_path}")
     data, fid = full.createData(), full.getFrameId(m.ee_frame)
@@ -123,14 +142,21 @@ def mujoco_agreement(ctx: Context) -> tuple[str, dict]:
     return f"MuJoCo {mujoco.__version__}: {mj.njnt} joints, FK max err {worst:.2g}", {"max_err": worst}
 
 
-@check("embodiment.neutral_within_limits", "embodiment", requires=("kinematics",))
+@check("embodiment.neutral_within_limits", "embodiment", requires=("kinematics|frame_kinematics",))
 def neutral_within_limits(ctx: Context) -> str:
-    """lower < upper, finite; the neutral pose and the declared home pose lie within the limits."""
+    """lower < upper, finite (continuous joints: exactly -inf / +inf); neutral and home pose within the limits."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.neutral_within_limits(ctx)
     m = ctx.model()
     lo, hi = np.asarray(m.lower, float), np.asarray(m.upper, float)
-    bad = [m.joint_names[i] for i in np.flatnonzero(~(np.isfinite(lo) & np.isfinite(hi) & (lo < hi)))]
+    cont = _continuous(m)
+    finite = np.isfinite(lo) & np.isfinite(hi) & (lo < hi)
+    bad = [m.joint_names[i] for i in np.flatnonzero(~finite & ~cont)]
     if bad:
         raise CheckFailed(f"joints {bad} have no finite range lower < upper")
+    fake = [m.joint_names[i] for i in np.flatnonzero(cont & ~(np.isneginf(lo) & np.isposinf(hi)))]
+    if fake:
+        raise CheckFailed(f"continuous joints {fake} have limits: a joint without end stops must report -inf / +inf")
     problems = []
     for label, q in (("neutral()", m.neutral()), ("info()['home']", ctx.plugin.info().get("home"))):
         if q is None:
@@ -148,12 +174,14 @@ def neutral_within_limits(ctx: Context) -> str:
             problems.append("joint_limits() differs from the model's lower / upper")
     if problems:
         raise CheckFailed("; ".join(problems))
-    return f"{m.nq} joints, neutral and home inside limits"
+    return f"{m.nq} joints ({int(cont.sum())} continuous), neutral and home inside limits"
 
 
-@check("embodiment.fk_deterministic", "embodiment", requires=("kinematics",))
+@check("embodiment.fk_deterministic", "embodiment", requires=("kinematics|frame_kinematics",))
 def fk_deterministic(ctx: Context) -> str:
     """fk(q) is bit-identical when repeated (interleaved with other q), fk_batch = fk, poses are proper SE(3)."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.fk_deterministic(ctx)
     m = ctx.model()
     Q = random_configurations(m, ctx.rng(3), 10, collision_free=False)
     first = np.stack([m.fk(q) for q in Q])
@@ -174,9 +202,11 @@ def fk_deterministic(ctx: Context) -> str:
     return "10 configurations, repeated calls bit-identical"
 
 
-@check("embodiment.jacobian_fd", "embodiment", requires=("kinematics",))
+@check("embodiment.jacobian_fd", "embodiment", requires=("kinematics|frame_kinematics",))
 def jacobian_fd(ctx: Context) -> tuple[str, dict]:
     """jacobian(q) (6, n) [linear; angular, world axes] = central differences of fk, rotation perturbed on SO(3)."""
+    if "kinematics" not in ctx.declaration.capabilities:
+        return frames.jacobian_fd(ctx)
     from scipy.spatial.transform import Rotation
 
     m, eps = ctx.model(), 1e-6

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -79,20 +80,35 @@ def deterministic(ctx: Context) -> str:
     return "identical output on repeat and on a fresh instance"
 
 
-@check("estimator.batch_equals_single", "estimator", requires=("demo_input", "batch"))
+@check("estimator.batch_equals_single", "estimator", requires=("demo_input|sample_input", "batch"))
 def batch_equals_single(ctx: Context) -> str:
-    """estimate_batch([d0, d1]) equals [estimate(d0), estimate(d1)]."""
-    from rwsdk.canonical import canonicalize
-    from rwsdk.synthetic import generate_pick_and_place
+    """estimate_batch([d0, d1]) equals [estimate(d0), estimate(d1)] (demos, or the plugin's sample inputs)."""
+    if "demo_input" in ctx.declaration.capabilities:
+        from rwsdk.canonical import canonicalize
+        from rwsdk.synthetic import generate_pick_and_place
 
-    demos = [_demo(ctx), canonicalize(generate_pick_and_place(ctx.seed + 1))[0]]
-    batch = list(ctx.plugin.estimate_batch(demos))
-    if len(batch) != len(demos):
-        raise CheckFailed(f"estimate_batch returned {len(batch)} outputs for {len(demos)} demos")
-    for i, d in enumerate(demos):
-        diff = differences(ctx.plugin.estimate(d), batch[i], f"output[{i}]", ignore_timing=True)
+        inputs: list[Any] = [_demo(ctx), canonicalize(generate_pick_and_place(ctx.seed + 1))[0]]
+    else:
+        if ctx.declaration.unavailable:
+            raise CheckSkipped(f"the estimator cannot run here: {ctx.declaration.unavailable}")
+        paths = [s.path for s in ctx.declaration.samples]
+        missing = [str(p) for p in paths if not p.exists()]
+        if missing:
+            raise CheckFailed(f"declared sample inputs do not exist: {missing}")
+        if not paths:
+            raise CheckSkipped("no sample input: the plugin declares none (not installed with it?); pass --sample PATH")
+        inputs = [paths[0], paths[-1]] if len(paths) > 1 else [paths[0], paths[0]]  # the same input twice: no state kept
+    batch = list(ctx.plugin.estimate_batch(inputs))
+    if len(batch) != len(inputs):
+        raise CheckFailed(f"estimate_batch returned {len(batch)} outputs for {len(inputs)} inputs")
+    single: dict[str, Any] = {}  # one estimate per distinct sample input (an estimate can take seconds)
+    for i, d in enumerate(inputs):
+        key = str(d) if isinstance(d, (str, Path)) else str(i)
+        if key not in single:
+            single[key] = ctx.plugin.estimate(d)
+        diff = differences(single[key], batch[i], f"output[{i}]", ignore_timing=True)
         if diff:
             raise CheckFailed("batch differs from single: " + "; ".join(diff))
-    if not demos:
-        raise CheckSkipped("no demos")
-    return f"{len(demos)} demos, batch = single"
+    names = ", ".join(Path(p).name for p in inputs) if "demo_input" not in ctx.declaration.capabilities else ""
+    kind = f"sample inputs ({names})" if names else "demos"
+    return f"{len(inputs)} {kind}, batch = single"

@@ -78,6 +78,20 @@ class Context:
                 raise
         return self.cache["model"]
 
+    def frames(self) -> Any:
+        """The embodiment's :class:`~rwsdk.conformance.frames.FrameKinematics` adapter, built once (same failure rule)."""
+        from rwsdk.conformance.frames import frame_kinematics
+
+        if "frames_error" in self.cache:
+            raise ModelLoadFailed(self.cache["frames_error"])
+        if "frames" not in self.cache:
+            try:
+                self.cache["frames"] = frame_kinematics(self.plugin)
+            except Exception as exc:
+                self.cache["frames_error"] = f"{type(exc).__name__}: {exc}"
+                raise
+        return self.cache["frames"]
+
     def close(self) -> None:
         if self._tmp is not None:
             self._tmp.cleanup()

@@ -7,6 +7,7 @@ A plugin object may carry a ``conformance`` attribute: a mapping, or a zero-argu
         "expected_failures": {"embodiment.mujoco_agreement": "MJCF and URDF differ by 1 mm at the wrist"},
         "samples": ["data/sample.csv", {"path": "data/gappy.csv", "frames": 10, "valid_frames": {"hand:right": 8}}],
         "budget": {"retarget_ms_per_frame": 20.0},
+        "unavailable": "",   # a reason when the plugin cannot run here (e.g. its environment is not built)
     }
 
 Embodiments may instead (or as well) put ``"capabilities"`` in ``info()``. Without a declaration the
@@ -26,7 +27,7 @@ from typing import Any
 
 from rwsdk.errors import ValidationError
 
-KEYS = ("capabilities", "expected_failures", "samples", "budget")
+KEYS = ("capabilities", "expected_failures", "samples", "budget", "unavailable")
 
 
 def _has(obj: Any, *names: str) -> bool:
@@ -62,6 +63,12 @@ def _has_model(p: Any, api: tuple[str, ...] = KINEMATICS_API) -> bool:
     )
 
 
+def _has_frame_kinematics(p: Any) -> bool:
+    from rwsdk.conformance.frames import has_frame_kinematics
+
+    return has_frame_kinematics(p)
+
+
 def _mjcf(p: Any) -> bool:
     try:
         fmt = str(p.info().get("model", {}).get("format", ""))
@@ -88,10 +95,12 @@ DETECTORS: dict[str, dict[str, Callable[[Any], bool]]] = {
         "model_file": lambda p: _has_model(p, MODEL_FILE_API),
         "mujoco": _mjcf,
         "ik": lambda p: _has(p, "retarget_actions"),
+        "frame_kinematics": _has_frame_kinematics,
     },
     "reader": {},
     "estimator": {
         "demo_input": _demo_input,
+        "sample_input": lambda p: _has(p, "estimate") and not _demo_input(p),
         "batch": lambda p: _has(p, "estimate_batch"),
     },
     "simulator": {
@@ -123,6 +132,7 @@ class Declaration:
     samples: tuple[Sample, ...]
     budget: dict[str, float]
     problems: tuple[str, ...]
+    unavailable: str = ""
 
 
 def _raw(plugin: Any) -> Mapping[str, Any]:
@@ -195,7 +205,13 @@ def read_declaration(plugin: Any, kind: str, extra_samples: tuple[Any, ...] = ()
             problems.append(f"budget.{k} must be a number > 0, got {v!r}")
         else:
             budget[str(k)] = float(v)
-    return Declaration(tuple(caps), declared, {str(k): str(v) for k, v in xf.items()}, tuple(samples), budget, tuple(problems))
+    unavailable = raw.get("unavailable") or ""
+    if not isinstance(unavailable, str):
+        problems.append(f"unavailable must be a reason (str), got {type(unavailable).__name__}")
+        unavailable = ""
+    return Declaration(
+        tuple(caps), declared, {str(k): str(v) for k, v in xf.items()}, tuple(samples), budget, tuple(problems), unavailable
+    )
 
 
 def check_known(declaration: Declaration, check_ids: set[str]) -> list[str]:

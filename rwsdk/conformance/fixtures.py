@@ -39,8 +39,12 @@ def grasp_from_poses(
 def random_configurations(
     model: Any, rng: np.random.Generator, n: int, margin: float = 0.05, collision_free: bool = True
 ) -> np.ndarray:
-    """(n, nq) configurations uniform inside the limits shrunk by ``margin`` of each range; self-colliding ones resampled."""
-    lo, hi = np.asarray(model.lower, float), np.asarray(model.upper, float)
+    """(n, nq) configurations uniform inside the limits shrunk by ``margin`` of each range; self-colliding ones resampled.
+
+    Continuous joints (``model.sampling_bounds()``, when the model has it) are sampled over one turn [-pi, pi].
+    """
+    bounds = model.sampling_bounds() if callable(getattr(model, "sampling_bounds", None)) else (model.lower, model.upper)
+    lo, hi = (np.asarray(b, float) for b in bounds)
     span = hi - lo
     out: list[np.ndarray] = []
     tries = 0

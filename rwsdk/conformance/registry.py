@@ -35,7 +35,8 @@ class CheckSkipped(Exception):
 class Check:
     """One check: ``func(ctx)`` returns a pass detail (str, or (str, details dict)) or raises CheckFailed / CheckSkipped.
 
-    ``kinds``: plugin kinds it applies to (``"*"`` for all); ``requires``: capabilities it needs.
+    ``kinds``: plugin kinds it applies to (``"*"`` for all); ``requires``: capabilities it needs, each entry
+    one capability or alternatives ``"kinematics|frame_kinematics"`` (any one of them is enough).
     """
 
     check_id: str

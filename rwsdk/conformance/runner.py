@@ -29,7 +29,8 @@ def find_kind(name: str, registry: Any) -> str:
 
 
 def _run_one(c: Check, ctx: Context) -> CheckResult:
-    missing = [cap for cap in c.requires if cap not in ctx.declaration.capabilities]
+    have = ctx.declaration.capabilities
+    missing = [cap.replace("|", " or ") for cap in c.requires if not any(a in have for a in cap.split("|"))]
     if missing:
         how = "declared" if ctx.declaration.declared else "detected"
         return CheckResult(c.check_id, "skip", f"needs capability {', '.join(missing)}, not {how} by the plugin")

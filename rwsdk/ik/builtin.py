@@ -66,7 +66,7 @@ class _Problem:
 
     def resolve_collision_free(self, model: RobotModel, t: int, q_prev: np.ndarray) -> bool:
         """Try restarts at frame t; keep the converged collision-free one closest to q_prev."""
-        from rwsdk.ik.builtin_kernels import solve_frame, workspace
+        from rwsdk.ik.builtin_kernels import nearest_turn, solve_frame, workspace
 
         o = self.o
         lo, hi = self.box(t)
@@ -79,6 +79,7 @@ class _Problem:
                 q, self.targets[t], lo, hi, self.w, *self.chain, o.max_iters, o.pos_tol, o.rot_tol, pull, 0.0, ws
             )
             self.it[t] += it
+            nearest_turn(q, np.asarray(q_prev, float), self.lower, self.upper)
             d = float(np.sum((q - q_prev) ** 2))
             if pos < o.pos_tol and rot < o.rot_tol and d < best_d and not model.self_collision(q):
                 best, best_d, best_err = q, d, (pos, rot)

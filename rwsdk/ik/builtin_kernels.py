@@ -132,13 +132,23 @@ def solve_frame(q, target, lo, hi, w, P, A, types, qidx, tip, max_iters, pos_tol
 
 
 @njit(cache=True)
+def nearest_turn(q, prev, lower, upper):
+    """Shift each unbounded joint of q (lower -inf, upper +inf: a continuous joint) by whole turns to the angle
+    nearest prev (same pose, no 2 pi jump in the trajectory)."""
+    for i in range(q.shape[0]):
+        if lower[i] == -np.inf and upper[i] == np.inf:
+            q[i] -= 2.0 * np.pi * np.round((q[i] - prev[i]) / (2.0 * np.pi))
+
+
+@njit(cache=True)
 def solve_range(targets, start, stop, q_prev, seeds, lower, upper, vstep, w, P, A, types, qidx, tip,
                 max_iters, pos_tol, rot_tol, posture, posture_gain, smooth_gain, restart_interval,
                 out_q, out_pos, out_rot, out_it):  # fmt: skip
     """Frames [start, stop) warm-started from q_prev (n,); restarts from ``seeds`` (S, n) where a frame fails.
 
     vstep (n,): max |q_t - q_{t-1}| (inf = no velocity limit; frame 0 ignores it). A frame whose warm start
-    fails tries every seed (clipped into its box) and keeps the converged solution closest to q_prev; if
+    fails tries every seed (clipped into its box) and keeps the converged solution closest to q_prev (continuous
+    joints moved by whole turns next to q_prev first, see nearest_turn); if
     none converges the warm-started best effort is kept (continuity on unreachable stretches), except on
     frame 0 (q_prev = the caller's q_init) where the smallest residual wins. After a frame whose restarts
     all fail, failing frames skip restarts for ``restart_interval`` frames unless their residual cost is
@@ -178,6 +188,7 @@ def solve_range(targets, start, stop, q_prev, seeds, lower, upper, vstep, w, P, 
                     qs, targets[t], lo, hi, w, P, A, types, qidx, tip, max_iters, pos_tol, rot_tol, pull, gain, ws
                 )
                 it += i2
+                nearest_turn(qs, prev, lower, upper)
                 ok2 = p2 < pos_tol and a2 < rot_tol
                 d2 = 0.0
                 for i in range(n):

@@ -28,9 +28,11 @@ QP_SOLVER = "daqp"
 
 
 def unsupported(model: RobotModel) -> str | None:
-    """mink needs URDF text (to compile with MuJoCo) or an MJCF file."""
+    """mink needs URDF text (to compile with MuJoCo) or an MJCF file, and no continuous joints."""
     if model.source_format == "urdf" and not model.urdf_xml:
         return "no URDF text to compile with MuJoCo"
+    if model.continuous.any():  # unbounded angles: this backend wraps / bounds them (builtin keeps turns)
+        return f"continuous joints {[n for n, c in zip(model.joint_names, model.continuous) if c]}: use backend 'builtin'"
     return None
 
 

@@ -78,9 +78,9 @@ class IKOptions:
             raise ValidationError("IKOptions.dt", "None or a positive frame period [s]", repr(self.dt))
 
     def restart_seeds(self, model: RobotModel) -> np.ndarray:
-        """(seeds, n) deterministic restart configurations, uniform inside the joint limits."""
+        """(seeds, n) deterministic restart configurations, uniform inside the joint limits (continuous joints: one turn)."""
         rng = np.random.default_rng(self.seed)
-        return rng.uniform(model.lower, model.upper, size=(self.seeds, model.nq))
+        return rng.uniform(*model.sampling_bounds(), size=(self.seeds, model.nq))
 
 
 @dataclass(frozen=True)

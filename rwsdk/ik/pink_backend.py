@@ -27,7 +27,9 @@ QP_SOLVER = "daqp"
 
 
 def unsupported(model: RobotModel) -> str | None:
-    """pink runs on any RobotModel's Pinocchio model."""
+    """pink runs on a RobotModel's Pinocchio model, without continuous joints."""
+    if model.continuous.any():  # unbounded angles: this backend wraps / bounds them (builtin keeps turns)
+        return f"continuous joints {[n for n, c in zip(model.joint_names, model.continuous) if c]}: use backend 'builtin'"
     return None
 
 

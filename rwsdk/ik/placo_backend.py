@@ -34,9 +34,11 @@ INFO = BackendInfo(
 
 
 def unsupported(model: RobotModel) -> str | None:
-    """placo needs URDF text or an MJCF file."""
+    """placo needs URDF text or an MJCF file, and no continuous joints."""
     if model.source_format == "urdf" and not model.urdf_xml:
         return f"no URDF text for {model.name} ({model.source_path})"
+    if model.continuous.any():  # unbounded angles: this backend wraps / bounds them (builtin keeps turns)
+        return f"continuous joints {[n for n, c in zip(model.joint_names, model.continuous) if c]}: use backend 'builtin'"
     return None
 
 

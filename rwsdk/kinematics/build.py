@@ -2,7 +2,12 @@
 
 Steps: pick the controlled joints (default: the 1-DoF joints on the chain root -> ee_frame), lock
 every other joint at its ``locked`` value or neutral (``pin.buildReducedModel``), add a TCP frame
-(``ee_frame @ tcp_offset``), read limits, and prepare self-collision pairs.
+(``ee_frame @ tcp_offset``), read limits, and prepare self-collision pairs. A model whose link and joint
+share a name is refused first with a FileFormatError naming them (Pinocchio cannot reduce it).
+
+A URDF ``continuous`` joint is a Pinocchio revolute-unbounded joint (``RUBX`` / ``RUBY`` / ``RUBZ``,
+nq = 2 (cos, sin), nv = 1). It is controlled (and locked) by its angle [rad] like a revolute joint,
+with limits -inf / +inf: it has no end stops, so none are invented.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from rwsdk.errors import FrameNotFoundError, JointNotFoundError, KinematicsError, UnsupportedJointError
-from rwsdk.kinematics.loading import LoadedModel
+from rwsdk.kinematics.loading import LoadedModel, frame_name_clashes, name_clash_error
 
 TCP_FRAME = "rwsdk_tcp"
 UNBOUNDED_LIMIT = 2.0 * np.pi
@@ -29,6 +34,7 @@ class ReducedParts:
     tcp_frame_id: int
     joint_names: tuple[str, ...]
     pin_index: np.ndarray
+    continuous: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
     velocity_limit: np.ndarray
@@ -39,26 +45,38 @@ def _one_dof(model: Any, jid: int) -> bool:
     return model.joints[jid].nq == 1 and model.joints[jid].nv == 1
 
 
+def is_continuous(model: Any, jid: int) -> bool:
+    """True for a revolute joint without end stops (Pinocchio ``RUB*`` / ``RevoluteUnbounded*``: q = (cos, sin))."""
+    j = model.joints[jid]
+    short = j.shortname()
+    return j.nq == 2 and j.nv == 1 and ("RUB" in short or "RevoluteUnbounded" in short)
+
+
+def _controllable(model: Any, jid: int) -> bool:
+    """One angle or length per joint: 1-DoF joints and continuous revolute joints."""
+    return _one_dof(model, jid) or is_continuous(model, jid)
+
+
 def choose_joints(model: Any, ee_frame: str, joints: Sequence[str] | None, path: str) -> tuple[str, ...]:
-    """The controlled joint names, validated (default: 1-DoF joints on the root -> ee_frame chain)."""
+    """The controlled joint names, validated (default: the 1-DoF and continuous joints on the root -> ee_frame chain)."""
     if not model.existFrame(ee_frame):
         raise FrameNotFoundError(ee_frame, [f.name for f in model.frames], path)
     parent = model.frames[model.getFrameId(ee_frame)].parentJoint
     names = list(model.names)
     if joints is None:
         chain = [int(j) for j in model.supports[parent] if j != 0]
-        bad = [names[j] for j in chain if not _one_dof(model, j)]
+        bad = [names[j] for j in chain if not _controllable(model, j)]
         if bad:
             j = names.index(bad[0])
             raise UnsupportedJointError(bad[0], model.joints[j].shortname(), "pass joints= to lock it or choose another model")
         return tuple(names[j] for j in chain)
-    available = [names[j] for j in range(1, model.njoints) if _one_dof(model, j)]
+    available = [names[j] for j in range(1, model.njoints) if _controllable(model, j)]
     for name in joints:
         if name not in names[1:]:
             raise JointNotFoundError(name, available, path)
         jid = names.index(name)
-        if not _one_dof(model, jid):
-            raise UnsupportedJointError(name, model.joints[jid].shortname(), "only 1-DoF joints can be controlled")
+        if not _controllable(model, jid):
+            raise UnsupportedJointError(name, model.joints[jid].shortname(), "only 1-DoF and continuous joints can be controlled")
     if len(set(joints)) != len(joints):
         raise KinematicsError(f"joints lists a joint twice: {list(joints)}")
     return tuple(joints)
@@ -77,6 +95,9 @@ def reduce_model(
     import pinocchio as pin
 
     full = loaded.model
+    clashes = frame_name_clashes(full)
+    if clashes:
+        raise name_clash_error(path, sorted(clashes))
     controlled = choose_joints(full, ee_frame, joints, path)
     names = list(full.names)
     locked = dict(locked or {})
@@ -98,8 +119,14 @@ def reduce_model(
             value = float(locked.get(names[jid], np.clip(q_ref[i], lo, hi) if lo <= hi else q_ref[i]))
             q_ref[i] = value
             locked_values[names[jid]] = value
+        elif is_continuous(full, jid):
+            i, angle = full.idx_qs[jid], float(locked.get(names[jid], 0.0))
+            q_ref[i], q_ref[i + 1] = np.cos(angle), np.sin(angle)
+            locked_values[names[jid]] = angle
         elif names[jid] in locked:
-            raise UnsupportedJointError(names[jid], full.joints[jid].shortname(), "only 1-DoF joints can be locked at a value")
+            raise UnsupportedJointError(
+                names[jid], full.joints[jid].shortname(), "only 1-DoF and continuous joints can be locked at a value"
+            )
     if loaded.geometry is not None:
         reduced, geometry = pin.buildReducedModel(full, loaded.geometry, lock_ids, q_ref)
     else:
@@ -109,10 +136,15 @@ def reduce_model(
     tcp_id = reduced.addFrame(
         pin.Frame(TCP_FRAME, ee.parentJoint, ee_id, ee.placement * pin.SE3(tcp_offset), pin.FrameType.OP_FRAME)
     )
-    pin_index = np.array([reduced.idx_qs[reduced.getJointId(n)] for n in controlled], dtype=np.int64)
+    jids = [reduced.getJointId(n) for n in controlled]
+    pin_index = np.array([reduced.idx_qs[j] for j in jids], dtype=np.int64)
+    continuous = np.array([is_continuous(reduced, j) for j in jids], dtype=bool)
     lower = np.array(reduced.lowerPositionLimit[pin_index], dtype=float)
     upper = np.array(reduced.upperPositionLimit[pin_index], dtype=float)
-    unbounded = ~np.isfinite(lower) | ~np.isfinite(upper) | (np.abs(lower) > 1e6) | (np.abs(upper) > 1e6) | (lower >= upper)
+    lower[continuous], upper[continuous] = -np.inf, np.inf
+    unbounded = ~continuous & (
+        ~np.isfinite(lower) | ~np.isfinite(upper) | (np.abs(lower) > 1e6) | (np.abs(upper) > 1e6) | (lower >= upper)
+    )
     if unbounded.any():
         warnings.warn(
             f"{path}: joints {[controlled[i] for i in np.flatnonzero(unbounded)]} have no finite position limits; "
@@ -123,7 +155,7 @@ def reduce_model(
         lower[unbounded], upper[unbounded] = -UNBOUNDED_LIMIT, UNBOUNDED_LIMIT
         reduced.lowerPositionLimit[pin_index[unbounded]] = lower[unbounded]
         reduced.upperPositionLimit[pin_index[unbounded]] = upper[unbounded]
-    vel = np.array(reduced.velocityLimit[pin_index], dtype=float)
+    vel = np.array(reduced.velocityLimit[[reduced.idx_vs[j] for j in jids]], dtype=float)
     vel[~np.isfinite(vel) | (vel <= 0)] = np.inf
     for name, value in (velocity_limits or {}).items():
         if name not in controlled:
@@ -131,4 +163,4 @@ def reduce_model(
         if not (np.isfinite(value) and value > 0):
             raise KinematicsError(f"velocity limit of {name!r} must be a positive finite number, got {value}")
         vel[controlled.index(name)] = float(value)
-    return ReducedParts(reduced, geometry, int(tcp_id), controlled, pin_index, lower, upper, vel, locked_values)
+    return ReducedParts(reduced, geometry, int(tcp_id), controlled, pin_index, continuous, lower, upper, vel, locked_values)

@@ -2,7 +2,8 @@
 
 The chain from the model root to one frame is described by, for each moving joint on it:
 its fixed placement in the parent joint frame, its type (revolute / prismatic) and unit axis in its
-own frame, and the index of its coordinate in the caller's q. The numba kernels in
+own frame, and the index of its coordinate in the caller's q. A continuous joint (Pinocchio
+``RUB*``, q = (cos, sin)) is a revolute entry: the caller's coordinate is its angle. The numba kernels in
 :mod:`rwsdk.kinematics.chain_kernels` evaluate FK and the TCP Jacobian from these arrays; the
 construction is verified against Pinocchio at random configurations before it is returned.
 """
@@ -50,7 +51,7 @@ def compile_chain(pin_model: Any, frame_id: int, pin_index_of_q: np.ndarray, bas
     """Compile the chain from the root of ``pin_model`` to frame ``frame_id``.
 
     Args:
-        pin_model: a reduced ``pinocchio.Model`` whose joints are all 1-DoF (nq == nv == 1).
+        pin_model: a reduced ``pinocchio.Model`` whose joints are 1-DoF (nq == nv == 1) or continuous (nq 2, nv 1).
         frame_id: the TCP frame in ``pin_model``.
         pin_index_of_q: (n,) for each caller coordinate, its index in Pinocchio's q.
         base_pose: (4, 4) robot base in the caller frame.
@@ -58,7 +59,10 @@ def compile_chain(pin_model: Any, frame_id: int, pin_index_of_q: np.ndarray, bas
     Raises:
         UnsupportedJointError: a joint on the chain is neither revolute nor prismatic about a fixed axis.
     """
+    import pinocchio as pin
+
     frame = pin_model.frames[frame_id]
+    q_neutral = np.asarray(pin.neutral(pin_model), dtype=float)
     joint_ids = [int(j) for j in pin_model.supports[frame.parentJoint] if j != 0]
     caller_of_pin = {int(p): i for i, p in enumerate(pin_index_of_q)}
     m = len(joint_ids)
@@ -69,13 +73,15 @@ def compile_chain(pin_model: Any, frame_id: int, pin_index_of_q: np.ndarray, bas
     for k, jid in enumerate(joint_ids):
         jm = pin_model.joints[jid]
         name = pin_model.names[jid]
-        if jm.nq != 1 or jm.nv != 1:
-            raise UnsupportedJointError(name, jm.shortname(), "only 1-DoF revolute / prismatic joints can be controlled")
+        if jm.nv != 1 or jm.nq not in (1, 2):
+            raise UnsupportedJointError(
+                name, jm.shortname(), "only 1-DoF revolute, prismatic or continuous joints can be controlled"
+            )
         jd = jm.createData()
-        jm.calc(jd, np.zeros(pin_model.nq))
+        jm.calc(jd, q_neutral)
         S = np.asarray(jd.S, dtype=float).ravel()
         if np.linalg.norm(_se3(jd.M) - np.eye(4)) > 1e-12:
-            raise UnsupportedJointError(name, jm.shortname(), "joint transform is not identity at q = 0")
+            raise UnsupportedJointError(name, jm.shortname(), "joint transform is not identity at the neutral q")
         lin, ang = S[:3], S[3:]
         if np.linalg.norm(ang) > 1e-9 and np.linalg.norm(lin) < 1e-9:
             types[k], axes[k] = REVOLUTE, ang / np.linalg.norm(ang)

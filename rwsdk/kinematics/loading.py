@@ -153,3 +153,33 @@ def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ())
             stacklevel=3,
         )
     return LoadedModel(model, geometry, "mjcf" if fmt == "mjcf" else "urdf", urdf_xml, geometry_error, dirs)
+
+
+def frame_name_clashes(model: Any) -> dict[str, tuple[str, ...]]:
+    """Frame names Pinocchio holds more than once (a link and a joint of the same name): name -> frame types.
+
+    ``pinocchio.buildReducedModel`` and ``getFrameId`` refuse such a model with an untyped ValueError.
+    """
+    from collections import Counter
+
+    counts = Counter(f.name for f in model.frames)
+    return {n: tuple(str(f.type).rsplit(".", 1)[-1] for f in model.frames if f.name == n) for n, k in counts.items() if k > 1}
+
+
+def name_clash_error(path: str | os.PathLike[str], names: list[str] | tuple[str, ...]) -> FileFormatError:
+    """The typed error for link / joint names shared in a model file, with the fix."""
+    shown = ", ".join(repr(n) for n in names)
+    fix = ", ".join(f'{n} = "{n}_link"' for n in names)
+    return FileFormatError(
+        Path(path),
+        f"a link and a joint share the name {shown}: Pinocchio cannot tell their frames apart (it cannot reduce the model "
+        f"or look the frame up); rename the link in a copy of the file (robot spec: [model] rename_links = {{ {fix} }})",
+    )
+
+
+def typed_frame_clash(exc: BaseException, path: str | os.PathLike[str]) -> FileFormatError | None:
+    """:func:`name_clash_error` for Pinocchio's ambiguous-frame ValueError ("Several frames match the filter"), else None."""
+    import re
+
+    m = re.search(r'Several frames match the filter.*name="([^"]*)"', str(exc))
+    return None if m is None else name_clash_error(path, [m.group(1)])

@@ -35,13 +35,16 @@ def _pose(value: Any, field: str) -> np.ndarray:
 class RobotModel:
     """A robot's controlled joints, limits, TCP and base placement, with FK / Jacobian / self-collision.
 
-    Build with :meth:`from_file`. ``q`` is always (n,) [rad or m] in ``joint_names`` order.
+    Build with :meth:`from_file`. ``q`` is always (n,) [rad or m] in ``joint_names`` order. A continuous
+    (unbounded revolute) joint's coordinate is its angle [rad], any real value (not wrapped); its
+    ``lower`` / ``upper`` are -inf / +inf and ``continuous`` marks it.
     """
 
     name: str
     joint_names: tuple[str, ...]
     lower: np.ndarray
     upper: np.ndarray
+    continuous: np.ndarray
     velocity_limit: np.ndarray
     source_path: str
     source_format: str
@@ -112,7 +115,8 @@ class RobotModel:
         self.tcp_offset = tcp
         self.joint_names = parts.joint_names
         self.lower, self.upper, self.velocity_limit = parts.lower, parts.upper, parts.velocity_limit
-        for a in (self.lower, self.upper, self.velocity_limit, self.tcp_offset):
+        self.continuous = parts.continuous
+        for a in (self.lower, self.upper, self.continuous, self.velocity_limit, self.tcp_offset):
             a.setflags(write=False)
         self.locked_values = dict(parts.locked_values)
         self.pin_model = parts.pin_model
@@ -139,8 +143,9 @@ class RobotModel:
         self.base_pose.setflags(write=False)
         self.chain: SerialChain = compile_chain(self.pin_model, self.tcp_frame_id, self._pin_index, base_pose)
         rng = np.random.default_rng(0)
+        lo, hi = self.sampling_bounds()
         for _ in range(3):
-            q = rng.uniform(self.lower, self.upper)
+            q = rng.uniform(lo, hi) + 2.0 * np.pi * rng.integers(-2, 3, self.nq) * self.continuous
             if np.abs(chain_fk_numpy(self.chain, q) - self.fk(q)).max() > 1e-9:
                 raise KinematicsError(f"{self.name}: compiled chain disagrees with Pinocchio FK (unsupported joint layout)")
 
@@ -162,11 +167,18 @@ class RobotModel:
         """Capability flag: False when the file has no (loadable) collision geometry."""
         return self._collision is not None
 
+    def sampling_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) (n,) each, finite: the limits, with one turn [-pi, pi] for continuous joints (for sampling
+        configurations and IK restart seeds; a continuous joint itself is not bounded)."""
+        lo, hi = np.array(self.lower, dtype=float), np.array(self.upper, dtype=float)
+        lo[self.continuous], hi[self.continuous] = -np.pi, np.pi
+        return lo, hi
+
     def neutral(self) -> np.ndarray:
         """(n,) the model's neutral configuration, replaced by the limit midpoint where it is outside limits."""
         import pinocchio as pin
 
-        q = np.asarray(pin.neutral(self.pin_model))[self._pin_index].astype(float)
+        q = self.from_pin(pin.neutral(self.pin_model))
         outside = (q < self.lower) | (q > self.upper)
         q[outside] = 0.5 * (self.lower[outside] + self.upper[outside])
         return q
@@ -189,11 +201,20 @@ class RobotModel:
         """(n,) caller order -> Pinocchio's q of the reduced model."""
         q_pin = np.empty(self.pin_model.nq)
         q_pin[self._pin_index] = q
+        i = self._pin_index[self.continuous]
+        if i.size:
+            angle = np.asarray(q, dtype=float)[self.continuous]
+            q_pin[i], q_pin[i + 1] = np.cos(angle), np.sin(angle)
         return q_pin
 
     def from_pin(self, q_pin: np.ndarray) -> np.ndarray:
-        """Pinocchio's q of the reduced model -> (n,) caller order."""
-        return np.asarray(q_pin, dtype=float)[self._pin_index].copy()
+        """Pinocchio's q of the reduced model -> (n,) caller order (continuous joints: atan2(sin, cos) in (-pi, pi])."""
+        q_pin = np.asarray(q_pin, dtype=float)
+        q = q_pin[self._pin_index].copy()
+        i = self._pin_index[self.continuous]
+        if i.size:
+            q[self.continuous] = np.arctan2(q_pin[i + 1], q_pin[i])
+        return q
 
     # --- kinematics ----------------------------------------------------------------------------------
 

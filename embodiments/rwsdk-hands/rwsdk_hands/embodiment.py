@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.model_source import wheel_version
-from rwsdk.errors import BackendUnavailableError, MissingDependencyError, ValidationError
+from rwsdk.errors import BackendUnavailableError, MissingDependencyError, RwsdkError, ValidationError
 from rwsdk_hands.contact_solve import contact_metrics, solve_with_contact
 from rwsdk_hands.model import HandKinematics, load_kinematics
 from rwsdk_hands.objectives import OBJECTIVES, Terms, build_terms, human_in_palm, penetration_pairs
@@ -57,8 +57,20 @@ class HandEmbodiment:
 
     @functools.cached_property
     def kinematics(self) -> HandKinematics:
-        """The flattened model (loaded on first use)."""
-        return load_kinematics(self.side_spec)
+        """The flattened model (loaded on first use).
+
+        Raises:
+            FileFormatError: also when a link and a joint of the model share a name (Pinocchio's ambiguous frame).
+        """
+        from rwsdk.kinematics.loading import typed_frame_clash
+
+        try:
+            return load_kinematics(self.side_spec)
+        except ValueError as exc:
+            typed = None if isinstance(exc, RwsdkError) else typed_frame_clash(exc, self.side_spec.model.path)
+            if typed is None:
+                raise
+            raise typed from exc
 
     @property
     def tip_indices(self) -> list[int]:
@@ -105,6 +117,12 @@ class HandEmbodiment:
         """(lower, upper) [rad] of the trajectory columns (the independent joints)."""
         k = self.kinematics
         return k.lower.copy(), k.upper.copy()
+
+    def conformance_kinematics(self) -> Any:
+        """The ``frame_kinematics`` adapter the conformance suite checks (:mod:`rwsdk_hands.conformance_kinematics`)."""
+        from rwsdk_hands.conformance_kinematics import HandFrameKinematics
+
+        return HandFrameKinematics(self)
 
     def rest_pose(self) -> NDArray[np.float64]:
         """(n,) open hand: zero clipped into the limits; the initial guess and posture reference."""
@@ -235,9 +253,11 @@ class HandEmbodiment:
                 half-spaces re-linearised at the reached tips that many times).
 
         Raises:
-            ValidationError: side mismatch, missing hand, unknown objective or wrist mode.
+            ValidationError: not an HOIDemo, side mismatch, missing hand, unknown objective or wrist mode.
             BackendUnavailableError: ``ik_backend`` is not ``"builtin"``.
         """
+        if not isinstance(demo, HOIDemo):
+            raise ValidationError(f"{self.name}.retarget(demo)", "an rwsdk.HOIDemo", type(demo).__name__)
         if hand != self.side:
             raise ValidationError("hand", f"{self.side!r} (the side of embodiment {self.name})", repr(hand))
         if ik_backend != "builtin":

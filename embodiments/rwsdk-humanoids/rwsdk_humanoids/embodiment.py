@@ -61,10 +61,18 @@ class HumanoidEmbodiment:
 
     @functools.cached_property
     def model(self) -> HumanoidModel:
+        from rwsdk.errors import RwsdkError
+        from rwsdk.kinematics.loading import typed_frame_clash
         from rwsdk_humanoids.model import build_model
 
         path, package_dirs = resolve(self.spec.model)
-        return build_model(self.spec, path, package_dirs)
+        try:
+            return build_model(self.spec, path, package_dirs)
+        except ValueError as exc:  # Pinocchio's ambiguous frame (a link and a joint share a name): typed, named
+            typed = None if isinstance(exc, RwsdkError) else typed_frame_clash(exc, path)
+            if typed is None:
+                raise
+            raise typed from exc
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -92,6 +100,12 @@ class HumanoidEmbodiment:
         """(lower, upper) of the actuated columns (the first ``dof`` columns of q)."""
         return self.model.lower.copy(), self.model.upper.copy()
 
+    def conformance_kinematics(self) -> Any:
+        """The ``frame_kinematics`` adapter the conformance suite checks (:mod:`rwsdk_humanoids.conformance_kinematics`)."""
+        from rwsdk_humanoids.conformance_kinematics import HumanoidFrameKinematics
+
+        return HumanoidFrameKinematics(self)
+
     def solver_weights(self, **overrides: float):
         """The spec's IK weights (``[retarget]``) with ``overrides`` (same key names) applied."""
         from rwsdk_humanoids.solver import SolverWeights
@@ -118,8 +132,11 @@ class HumanoidEmbodiment:
 
     def retarget(self, demo: HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any) -> RobotTrajectory:
         """Retarget a canonical demo with a body track (see the module docstring)."""
+        from rwsdk.core.demo import HOIDemo
         from rwsdk_humanoids.sources import body_keypoints
 
+        if not isinstance(demo, HOIDemo):
+            raise ValidationError(f"{self.name}.retarget(demo)", "an rwsdk.HOIDemo", type(demo).__name__)
         if demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
         if ik_backend != "builtin":

@@ -1,8 +1,12 @@
 """Worker run inside the isolated MediaPipe environment (never imports rwsdk).
 
-Usage: ``python -I _worker.py VIDEO OUT.npz PARAMS_JSON``.
+Usage: ``python -I _worker.py VIDEO OUT.npz PARAMS_JSON [VIDEO OUT.npz]...``: extra pairs are more videos of
+a batch, processed in order in the same process, each with a fresh ``Hands`` instance (no tracking state
+carried from one video to the next).
 
 Protocol (version 1), one JSON object per line on stdout:
+
+- ``{"event": "start", "index": i}`` before the i-th video of the command line (0 for the first).
 
 - ``{"event": "opened", "frames": N, "fps": f, "width": w, "height": h}``: N is the container's
   frame count (may be approximate; only used for the progress bar).
@@ -103,4 +107,8 @@ def main(video, out, params):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], json.loads(sys.argv[3]))
+    params = json.loads(sys.argv[3])
+    pairs = [(sys.argv[1], sys.argv[2])] + list(zip(sys.argv[4::2], sys.argv[5::2]))
+    for index, (video, out) in enumerate(pairs):
+        emit(event="start", index=index)
+        main(video, out, params)

@@ -129,6 +129,19 @@ def ensure_environment(
         return _build(env_dir, base, py_tag, plat, pins)
 
 
+def find_environment(
+    cache_dir: str | os.PathLike | None = None, base_python: str | os.PathLike | None = None, pins: tuple[str, ...] = PINS
+) -> IsolatedEnvironment | None:
+    """The environment :func:`ensure_environment` would return when it is already built, else None (never builds).
+
+    Raises:
+        EstimatorEnvironmentError: the base interpreter has no mediapipe wheels.
+    """
+    root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    py_tag, plat = probe_python(str(base_python or sys.executable), root)
+    return _read_marker(root / env_name(py_tag, plat, pins))
+
+
 def _read_marker(env_dir: Path) -> IsolatedEnvironment | None:
     marker = env_dir / MARKER
     if not marker.is_file() or not env_python(env_dir).exists():

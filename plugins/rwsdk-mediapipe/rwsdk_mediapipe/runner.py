@@ -1,7 +1,7 @@
 """Run the MediaPipe worker in the isolated environment and collect its raw detections.
 
 The parent (this module, in rwsdk's environment) starts ``<env python> -I _worker.py VIDEO OUT.npz
-PARAMS`` with a clean environment (no PYTHONPATH / PYTHONHOME, so nothing from rwsdk's numpy 2
+PARAMS [VIDEO OUT.npz]...`` with a clean environment (no PYTHONPATH / PYTHONHOME, so nothing from rwsdk's numpy 2
 stack leaks in), reads the worker's JSON-lines events from stdout to drive a tqdm progress bar,
 keeps stderr (MediaPipe's own logging) in a temporary file for error messages, and loads the
 ``.npz`` handoff file the worker wrote (see ``_worker.py`` for the protocol).
@@ -67,21 +67,33 @@ def _tail(path: Path, n: int = 15) -> str:
 
 
 def run_worker(env: IsolatedEnvironment, video: Path, params: dict[str, Any], progress: bool | None = None) -> RawDetections:
-    """Detect hands on every frame of ``video`` in the isolated environment.
+    """Detect hands on every frame of ``video`` in the isolated environment (see :func:`run_worker_batch`)."""
+    return run_worker_batch(env, [video], params, progress)[0]
+
+
+def run_worker_batch(
+    env: IsolatedEnvironment, videos: list[Path], params: dict[str, Any], progress: bool | None = None
+) -> list[RawDetections]:
+    """Detect hands on every frame of each of ``videos``, in order, in one worker process (MediaPipe loads once;
+    each video gets a fresh ``Hands`` instance).
 
     Raises:
-        FileFormatError: the worker cannot open the file as a video, or it has no frames.
+        FileFormatError: the worker cannot open a file as a video, or it has no frames (naming that file).
         EstimatorRunError: the worker crashed (the message carries its last stderr lines).
     """
     from tqdm.auto import tqdm
 
+    if not videos:
+        return []
     clean_env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
     clean_env["GLOG_minloglevel"] = "2"
     with tempfile.TemporaryDirectory(prefix="rwsdk-mediapipe-") as tmp:
-        out, err_path = Path(tmp) / "detections.npz", Path(tmp) / "stderr.txt"
-        cmd = [str(env.python), "-I", str(WORKER), str(video), str(out), json.dumps(params)]
+        outs, err_path = [Path(tmp) / f"detections_{i}.npz" for i in range(len(videos))], Path(tmp) / "stderr.txt"
+        cmd = [str(env.python), "-I", str(WORKER), str(videos[0]), str(outs[0]), json.dumps(params)]
+        for v, o in zip(videos[1:], outs[1:], strict=True):
+            cmd += [str(v), str(o)]
         error: dict | None = None
-        bar = None
+        bar, current = None, 0
         with (
             open(err_path, "w") as err,
             subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, stdin=subprocess.DEVNULL, text=True, env=clean_env) as proc,
@@ -92,10 +104,14 @@ def run_worker(env: IsolatedEnvironment, video: Path, params: dict[str, Any], pr
                 except ValueError:
                     continue  # a native library printing to stdout; not part of the protocol
                 kind = ev.get("event")
-                if kind == "opened":
+                if kind == "start":
+                    current = int(ev.get("index", 0))
+                elif kind == "opened":
                     total = int(ev.get("frames") or 0)
                     show = total >= PROGRESS_MIN_FRAMES if progress is None else progress
-                    bar = tqdm(total=total or None, unit="frame", desc=f"mediapipe {video.name}", disable=not show)
+                    if bar is not None:
+                        bar.close()
+                    bar = tqdm(total=total or None, unit="frame", desc=f"mediapipe {videos[current].name}", disable=not show)
                 elif kind == "progress" and bar is not None:
                     bar.update(int(ev["done"]) - bar.n)
                 elif kind == "finished" and bar is not None:
@@ -107,19 +123,25 @@ def run_worker(env: IsolatedEnvironment, video: Path, params: dict[str, Any], pr
             bar.close()
         if error is not None:
             what = _ERROR_CODES.get(error.get("code"), "unreadable")
-            raise FileFormatError(video, f"{what}: {error.get('detail')}")
-        if rc != 0 or not out.is_file():
-            raise EstimatorRunError("mediapipe_hands", f"the worker exited with status {rc} on {video}", _tail(err_path))
-        with np.load(out, allow_pickle=False) as z:
-            return RawDetections(
-                image_landmarks=z["image_landmarks"].astype(np.float64),
-                world_landmarks=z["world_landmarks"].astype(np.float64),
-                label=z["label"],
-                score=z["score"].astype(np.float64),
-                pos_msec=z["pos_msec"].astype(np.float64),
-                fps=float(z["fps"]),
-                width=int(z["width"]),
-                height=int(z["height"]),
-                header_frames=int(z["header_frames"]),
-                mediapipe_version=str(z["mediapipe_version"]),
-            )
+            raise FileFormatError(videos[current], f"{what}: {error.get('detail')}")
+        missing = [v for v, o in zip(videos, outs, strict=True) if not o.is_file()]
+        if rc != 0 or missing:
+            where = missing[0] if missing else videos[current]
+            raise EstimatorRunError("mediapipe_hands", f"the worker exited with status {rc} on {where}", _tail(err_path))
+        return [_load(o) for o in outs]
+
+
+def _load(out: Path) -> RawDetections:
+    with np.load(out, allow_pickle=False) as z:
+        return RawDetections(
+            image_landmarks=z["image_landmarks"].astype(np.float64),
+            world_landmarks=z["world_landmarks"].astype(np.float64),
+            label=z["label"],
+            score=z["score"].astype(np.float64),
+            pos_msec=z["pos_msec"].astype(np.float64),
+            fps=float(z["fps"]),
+            width=int(z["width"]),
+            height=int(z["height"]),
+            header_frames=int(z["header_frames"]),
+            mediapipe_version=str(z["mediapipe_version"]),
+        )
