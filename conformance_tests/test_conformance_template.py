@@ -117,8 +117,8 @@ def test_template_refuses_bad_names_kinds_and_existing_folders(tmp_path: Path) -
     urdf = _erd() / "ur_description" / "urdf" / "ur10_robot.urdf"
     with pytest.raises(ValidationError, match="NAME"):
         new_embodiment("UR-10", urdf, tmp_path)
-    with pytest.raises(ValidationError, match="humanoid template is not written yet"):
-        new_embodiment("ur10", urdf, tmp_path, kind="humanoid")
+    with pytest.raises(ValidationError, match="one of arm, hand, humanoid"):
+        new_embodiment("ur10", urdf, tmp_path, kind="quadruped")
     with pytest.raises(ValidationError, match="only with --kind hand"):
         new_embodiment("ur10", urdf, tmp_path, fingertips=["wrist_3_link"])
     with pytest.raises(ValidationError, match="ee-frame"):

@@ -27,6 +27,8 @@ def cmd_new(args: argparse.Namespace) -> int:
     print(f"next: fill robots/{args.name}/LICENSE and the TODO fields of robots/{args.name}/spec.toml, then")
     if args.kind == "hand":
         print(f"  check the fingertips, wrist_xyz and wrist_rotation of robots/{args.name}/spec.toml (see its README.md)")
+    if args.kind == "humanoid":
+        print(f"  check the detected [body_map], [feet] and home of robots/{args.name}/spec.toml (see its README.md)")
     print(f"  pip install {dest}\n  rwsdk check {args.name}")
     return 0
 
@@ -38,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     e = tsub.add_parser("embodiment", help="a robot embodiment from its URDF / xacro")
     e.add_argument("name", help="entry-point name of the robot (lower case, digits, _)")
     e.add_argument("--urdf", type=Path, required=True, help="the robot's .urdf or .xacro")
-    e.add_argument("--kind", choices=("arm", "hand", "humanoid"), default="arm", help="robot kind (humanoid: not yet)")
+    e.add_argument("--kind", choices=("arm", "hand", "humanoid"), default="arm", help="robot kind (humanoid: body map detected)")
     e.add_argument("--out", type=Path, default=Path("."), help="parent folder of the new distribution (default .)")
     e.add_argument("--ee-frame", help="link the TCP is attached to (default: the deepest link of the actuated chain)")
     e.add_argument("--side", choices=("right", "left"), help="hand: the side the URDF models (default right)")

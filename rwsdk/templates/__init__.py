@@ -20,8 +20,7 @@ from rwsdk.errors import FileFormatError, ValidationError
 from rwsdk.templates.hand_scan import scan_hand
 from rwsdk.templates.urdf_scan import Chain, actuated_chain, check_xacro_includes, mesh_uris, parse_urdf, resolve_mesh
 
-KINDS = ("arm", "hand")
-REFUSED = {"humanoid": "the humanoid template is not written yet: declare a humanoid by hand (see docs/add_your_robot.md)"}
+KINDS = ("arm", "hand", "humanoid")
 NAME_RE = re.compile(r"^[a-z][a-z0-9_]{1,40}$")
 PLACEHOLDER = "TODO: fill in"
 
@@ -116,7 +115,8 @@ def new_embodiment(
         name: entry-point name (lower case, digits, ``_``).
         urdf: a .urdf or .xacro file; its meshes are copied into the package.
         out: parent folder of the new distribution.
-        kind: ``"arm"`` or ``"hand"`` (an rwsdk-hands spec of one hand side; the humanoid template is not written yet).
+        kind: ``"arm"``, ``"hand"`` (an rwsdk-hands spec of one hand side) or ``"humanoid"`` (an rwsdk-humanoids
+            spec whose body map is detected from the joint tree, see :mod:`rwsdk.templates.humanoid_scan`).
         ee_frame: arm: the link the TCP hangs on (default: the deepest link of the actuated chain).
         package_dirs: folders resolving ``package://`` mesh URIs (the URDF's ancestors are searched too).
         meta: optional ``maker``, ``licence``, ``model_licence``, ``upstream``, ``title`` (else placeholders).
@@ -125,21 +125,23 @@ def new_embodiment(
 
     Raises:
         ValidationError: bad name / kind / ee_frame, or the destination exists.
-        FileFormatError: the model file or a mesh / include is missing, malformed or escapes its package.
+        FileFormatError: the model file or a mesh / include is missing, malformed or escapes its package; humanoid:
+            a joint rwsdk-humanoids cannot drive or a root frame that is not x forward / y left.
     """
     if not NAME_RE.match(name):
         raise ValidationError(
             "rwsdk new embodiment NAME", "lower case letters, digits and _ (2-41 chars, a letter first)", repr(name)
         )
     if kind not in KINDS:
-        why = REFUSED.get(kind, "unknown kind")
-        raise ValidationError("--kind", f"one of {', '.join(KINDS)} ({why})", repr(kind))
+        raise ValidationError("--kind", f"one of {', '.join(KINDS)}", repr(kind))
     if kind == "hand" and side not in ("right", "left"):
         raise ValidationError("--side", "right or left (the hand side the URDF models)", repr(side))
     if kind != "hand" and (fingertips is not None or side != "right"):
         raise ValidationError("--fingertips / --side", "only with --kind hand", repr(kind))
     if kind == "hand" and ee_frame is not None:
         raise ValidationError("--ee-frame", "only with --kind arm (hands declare fingertips: --fingertips)", repr(ee_frame))
+    if kind == "humanoid" and ee_frame is not None:
+        raise ValidationError("--ee-frame", "only with --kind arm (a humanoid's body map is in spec.toml)", repr(ee_frame))
     urdf = Path(urdf).resolve()
     dirs = [Path(d).resolve() for d in package_dirs]
     text, renames = _rename_clashing_links(_model_text(urdf, dirs), urdf)
@@ -149,13 +151,20 @@ def new_embodiment(
         scan = scan_hand(robot, urdf, tips)
     chain = actuated_chain(robot, urdf, ee_frame if kind == "arm" else None)
     search = dirs + list(urdf.parent.parents) + [urdf.parent]
-    meshes = [resolve_mesh(u, urdf.parent, search, urdf) for u in mesh_uris(robot)]
+    uris = mesh_uris(robot)
+    meshes = [resolve_mesh(u, urdf.parent, search, urdf) for u in uris]
     values = _values(name, urdf, chain, len(meshes), meta or {})
     values["renames"] = ", ".join(f"`{a}` -> `{b}`" for a, b in renames.items()) or "none"
     if kind == "hand":
         from rwsdk.templates.hand import hand_values
 
         values = hand_values(scan, side, values)
+    if kind == "humanoid":
+        from rwsdk.templates.humanoid import humanoid_values
+        from rwsdk.templates.humanoid_scan import scan_humanoid
+
+        sources = dict(zip(uris, (src for src, _ in meshes), strict=True))
+        values = humanoid_values(scan_humanoid(robot, urdf, sources.__getitem__), values)
     dest = Path(out).resolve() / values["dist"]
     if dest.exists():
         raise ValidationError("rwsdk new embodiment --out", f"a folder without {dest.name}", f"{dest} exists")
