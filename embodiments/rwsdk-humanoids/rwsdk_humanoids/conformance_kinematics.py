@@ -76,7 +76,17 @@ class HumanoidFrameKinematics:
 
     def sample_configurations(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
         """(n, dof) a standing robot moving its arms and waist: random amplitudes and phases of 0.6 Hz sines about a
-        point between home and mid-range, within limits; legs at home (a retargeting input with feet in contact)."""
+        point between home and mid-range, within limits; legs at home (a retargeting input with feet in contact).
+        A motion that self-collides on the model's meshes is drawn again (the retargeting avoids self-collision,
+        so such a pose is not a reachable target), up to 50 draws."""
+        for _ in range(50):
+            q = self._draw(rng, n)
+            collide = self.emb._self_collisions(np.hstack([np.tile(self.base, (n, 1)), q]))
+            if collide is None or not collide.any():
+                return q
+        return q
+
+    def _draw(self, rng: np.random.Generator, n: int) -> NDArray[np.float64]:
         hm = self.hm
         t = np.arange(n)[:, None] / FPS
         q = np.tile(hm.q_home[7:], (n, 1))
