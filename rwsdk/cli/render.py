@@ -2,6 +2,8 @@
 
 Panels, left to right: the human demo (hand keypoints + object, with ``--demo``), the third-person
 view and the wrist view. Rendering is offscreen (``--gl egl`` or ``osmesa``, MuJoCo's ``MUJOCO_GL``).
+``--randomize SEED`` renders the robot panels with seeded visual randomization (``rwsdk_mujoco.randomize``:
+textures, lights, distractors, camera jitter); the replay itself is unchanged.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ def register(sub: Any) -> None:
     p.add_argument("--gl", default="egl", choices=("egl", "osmesa"), help="offscreen OpenGL backend (default egl)")
     p.add_argument("--width", type=int, default=320, help="panel width [px], a multiple of 16")
     p.add_argument("--height", type=int, default=240, help="panel height [px], a multiple of 16")
+    p.add_argument("--randomize", type=int, default=None, metavar="SEED",
+                   help="visual randomization seed: textures, lights, distractors, camera jitter (visual only)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true", help="print the replay report as JSON")
     p.set_defaults(func=cmd_render)
@@ -55,6 +59,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     if args.out.suffix.lower() != ".mp4":
         raise ValidationError("--out", "a path ending in .mp4", str(args.out))
+    if args.randomize is not None and args.randomize < 0:
+        raise ValidationError("--randomize", "a seed >= 0", str(args.randomize))
     _set_gl(args.gl)
     traj = load_trajectory(args.trajectory)
     demo = None
@@ -66,6 +72,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         raise ValidationError(f"--simulator {args.simulator}", "a simulator plugin with a render method", "none")
     emb = get_embodiment(traj.embodiment)
     opts = dict(width=args.width, height=args.height, mode=args.mode, progress=not args.no_progress)
+    if args.randomize is not None:
+        opts["randomize"] = args.randomize
     path, report = sim.render(emb, traj, demo, args.out, **opts)
     doc = {"out": str(path), "report": report.to_dict() if hasattr(report, "to_dict") else report}
     if args.json:

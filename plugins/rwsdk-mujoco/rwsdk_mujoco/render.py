@@ -86,11 +86,13 @@ def _pose_demo(dm: Any, dd: Any, demo: Any, k: int) -> None:
 
 def render_replay(
     simulator: Any, embodiment: Any, trajectory: Any, demo: Any, out: str | Path, *,
-    width: int = 320, height: int = 240, mode: str = "auto", progress: bool = True,
+    width: int = 320, height: int = 240, mode: str = "auto", progress: bool = True, randomize: Any = None,
 ) -> tuple[Path, Any]:  # fmt: skip
     """Replay and write ``out`` (.mp4): [demo |] third-person | wrist panels, ``width`` x ``height`` [px] each.
 
-    Returns the output path and the replay report.
+    Returns the output path and the replay report. ``randomize`` (a seed, a dict of options or a
+    :class:`rwsdk_mujoco.randomize.VisualRandomization`) renders the robot panels from a randomized visual copy
+    of the scene (:mod:`rwsdk_mujoco.randomize`); the physics is the same.
 
     Raises:
         MissingDependencyError: imageio / imageio-ffmpeg are not installed (extra ``render``).
@@ -107,6 +109,10 @@ def render_replay(
 
     if width <= 0 or height <= 0 or width % 16 or height % 16:
         raise ValidationError("render size", "positive multiples of 16 px", f"{width} x {height}")
+    if randomize is not None:
+        from rwsdk_mujoco.randomize import RandomizedView, VisualRandomization
+
+        randomize = VisualRandomization.of(randomize)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fps = 1.0 / float(np.median(np.diff(trajectory.timestamps)))
@@ -120,7 +126,8 @@ def render_replay(
     def on_frame(k: int) -> None:
         sc = simulator.last_scene
         if "renderer" not in state:
-            state["renderer"] = mujoco.Renderer(sc.model, height, width)
+            state["view"] = None if randomize is None else RandomizedView(sc, randomize, trajectory, demo)
+            state["renderer"] = mujoco.Renderer(sc.model if state["view"] is None else state["view"].model, height, width)
             if demo is not None:
                 dm, dd = _demo_scene(demo, sc)
                 state["demo"] = (dm, dd, mujoco.Renderer(dm, height, width))
@@ -131,8 +138,10 @@ def render_replay(
             _pose_demo(dm, dd, demo, k)
             dr.update_scene(dd, camera="third_person")
             panels.append(dr.render())
+        if state["view"] is not None:
+            state["view"].sync(sc.data)
         for cam in ("third_person", "wrist"):
-            r.update_scene(sc.data, camera=cam, scene_option=hide_sites)
+            r.update_scene(sc.data if state["view"] is None else state["view"].data, camera=cam, scene_option=hide_sites)
             panels.append(r.render())
         writer.append_data(np.concatenate(panels, axis=1))
         bar.update(1)

@@ -19,6 +19,7 @@ Example::
     cameras = ["third_person"]
     width = 64
     height = 48
+    randomize = 7                 # optional: visual randomization, base seed (or a table of options with seed)
     [export]
     formats = ["npz", "hdf5", "lerobot"]
     out = "out"
@@ -81,6 +82,27 @@ def _get(path: Path, table: dict[str, Any], key: str, kind: type | tuple[type, .
     return val
 
 
+def _randomize(path: Path, value: int | dict[str, Any] | None) -> int | dict[str, Any] | None:
+    """``render.randomize`` checked against ``rwsdk_mujoco.randomize.VisualRandomization`` (a seed or its fields)."""
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise FileFormatError(path, f"key 'randomize': expected a seed (int) or a table, got {value!r}")
+    from rwsdk.errors import ValidationError
+
+    try:
+        from rwsdk_mujoco.randomize import VisualRandomization
+    except ImportError:
+        from rwsdk.errors import MissingDependencyError
+
+        raise MissingDependencyError("rwsdk_mujoco", "render", "rwsdk-mujoco") from None
+    try:
+        VisualRandomization.of(value)
+    except ValidationError as exc:
+        raise FileFormatError(path, f"render.randomize: {exc}") from None
+    return value
+
+
 def load_config(path: str | Path) -> PipelineConfig:
     """Parse and validate ``path``; FileFormatError naming the key for anything wrong."""
     from rwsdk.retargeting import expand_embodiments
@@ -111,7 +133,10 @@ def load_config(path: str | Path) -> PipelineConfig:
             "cameras": tuple(_get(path, render, "cameras", list, ["third_person"])),
             "width": _get(path, render, "width", int, 64),
             "height": _get(path, render, "height", int, 48),
+            "randomize": _randomize(path, _get(path, render, "randomize", (int, dict), None)),
         }
+    if render is None and any(name == "visual" for name, _ in augs):
+        raise FileFormatError(path, "augment 'visual' needs a [render] section (it changes rendered frames only)")
     workers = _get(path, run, "workers", int, 1)
     if workers < 1:
         raise FileFormatError(path, f"run.workers: expected >= 1, got {workers}")

@@ -92,13 +92,20 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
         stage.name = "retarget"
         traj = emb.retarget(d, hand=acting_hand(d))
         stage.name = "replay"
+        visual = None
         if cfg.get("render"):
-            from rwsdk_export.render import replay_with_frames
+            from rwsdk_augment.visual import render_randomization
+
+            from rwsdk_export.render import episode_randomization, replay_with_frames
 
             r = cfg["render"]
+            visual = render_randomization(d)
+            if visual is None and r.get("randomize") is not None:
+                visual = episode_randomization(r["randomize"], f"{uid}__{tag}")
             rep, frames = replay_with_frames(
-                sim, emb, traj, d, cameras=tuple(r["cameras"]), width=r["width"], height=r["height"], mode=cfg["mode"]
-            )
+                sim, emb, traj, d, cameras=tuple(r["cameras"]), width=r["width"], height=r["height"], mode=cfg["mode"],
+                randomize=visual,
+            )  # fmt: skip
         else:
             rep, frames = sim.replay(emb, traj, d, mode=cfg["mode"]), {}
         report = rep.to_dict()
@@ -114,7 +121,8 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
             import numpy as np
 
             np.savez_compressed(tmp / f"{eid}.frames.npz", **frames)
-        episodes.append({"episode_id": eid, "augmentation": tag, "success": bool(report["success"]), "report": report})
+        episodes.append({"episode_id": eid, "augmentation": tag, "success": bool(report["success"]), "report": report,
+                         "render_randomization": visual})  # fmt: skip
         counts["kept"] += 1
     (tmp / "unit.json").write_text(
         json.dumps(
