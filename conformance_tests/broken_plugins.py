@@ -304,6 +304,49 @@ class Plugin:
         return [self.estimate(s) for s in sources]
 """
 
+RECORDING_ESTIMATOR = """
+from pathlib import Path
+
+import numpy as np
+from rwtest_csv_base import CsvHands
+
+HERE = Path(__file__).parent
+
+
+class Base:
+    name = "recording_est"
+    conformance = {"capabilities": ["sample_input"],
+                   "samples": [{"path": str(HERE / "csv_hands_sample.csv"), "frames": 10, "valid_frames": {"hand:right": 8}}]}
+
+    def estimate(self, source, **options):  # the csv sample stands for a recording the estimator turns into a demo
+        return CsvHands().read(source)
+"""
+
+RECORDING_ESTIMATORS = {
+    "recording_est": ("class Plugin(Base):\n    name = 'recording_est'\n", None),
+    "recording_noisy": (
+        "import dataclasses\n"
+        "class Plugin(Base):\n    name = 'recording_noisy'\n"
+        "    def estimate(self, source, **options):\n"
+        "        demo = super().estimate(source)\n"
+        "        h = demo.hands[0]\n"
+        "        kp = h.keypoints + np.random.default_rng().normal(0, 1e-4, h.keypoints.shape)\n"
+        "        return dataclasses.replace(demo, hands=(dataclasses.replace(h, keypoints=kp),))\n",
+        "estimator.deterministic",
+    ),
+    "recording_loses_detections": (
+        "import dataclasses\n"
+        "class Plugin(Base):\n    name = 'recording_loses_detections'\n"
+        "    def estimate(self, source, **options):\n"
+        "        demo = super().estimate(source)\n"
+        "        h = demo.hands[0]\n"
+        "        lost = h.valid.copy()\n"
+        "        lost[np.flatnonzero(lost)[-1]] = False  # the last detection is marked invalid\n"
+        "        return dataclasses.replace(demo, hands=(dataclasses.replace(h, valid=lost),))\n",
+        "estimator.output_schema",
+    ),
+}
+
 
 def sample_csv(frames: int = 10, gaps: tuple[int, ...] = (3, 4), seed: int = 0) -> str:
     """The csv_hands sample: ``frames`` rows, the rows in ``gaps`` empty (missing frames)."""

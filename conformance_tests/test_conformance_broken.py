@@ -36,6 +36,8 @@ def _site(root: str) -> Path:
     _dist(site, "rwtest-broken-estimators", "rwtest_est_", bp.ESTIMATOR, bp.ESTIMATORS, "rwsdk.estimators", "Plugin")
     helpers.make_dist(site, "rwtest-video-estimator", {"rwtest_video_est": bp.VIDEO_ESTIMATOR},
                       {"rwsdk.estimators": {"video_unavailable": "rwtest_video_est:Plugin"}})  # fmt: skip
+    _dist(site, "rwtest-recording-estimators", "rwtest_rec_", bp.RECORDING_ESTIMATOR, bp.RECORDING_ESTIMATORS,
+          "rwsdk.estimators", "Plugin")  # fmt: skip
     return site
 
 
@@ -58,6 +60,7 @@ CASES = [("embodiment", k, v[1]) for k, v in bp.EMBODIMENTS.items()]
 CASES += [("embodiment", k, v[1]) for k, v in bp.HANDS.items()]
 CASES += [("reader", k, v[1]) for k, v in bp.READERS.items()]
 CASES += [("estimator", k, v[1]) for k, v in bp.ESTIMATORS.items()]
+CASES += [("estimator", k, v[1]) for k, v in bp.RECORDING_ESTIMATORS.items()]
 
 
 @pytest.mark.parametrize(("kind", "name", "breaks"), CASES, ids=[c[1] for c in CASES])
