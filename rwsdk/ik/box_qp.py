@@ -13,14 +13,20 @@ from numba import njit
 
 @njit(cache=True)
 def chol_solve(A, b, idx, k, L, x):
-    """x[:k] = A[idx, idx]^-1 b[:k] by Cholesky (A symmetric positive definite on idx[:k])."""
+    """x[:k] = A[idx, idx]^-1 b[:k] by Cholesky; False (x unset) when A[idx, idx] is not positive definite.
+
+    ``L`` (>= k, >= k) and ``x`` (>= k,) are work / output arrays; the hand and humanoid solvers call it with
+    ``idx = arange(n)`` on their whole normal equations.
+    """
     for i in range(k):
         for j in range(i + 1):
             s = A[idx[i], idx[j]]
             for t in range(j):
                 s -= L[i, t] * L[j, t]
             if i == j:
-                L[i, i] = np.sqrt(max(s, 1e-300))
+                if s <= 0.0:
+                    return False
+                L[i, i] = np.sqrt(s)
             else:
                 L[i, j] = s / L[j, j]
     for i in range(k):
@@ -33,6 +39,7 @@ def chol_solve(A, b, idx, k, L, x):
         for t in range(i + 1, k):
             s -= L[t, i] * x[t]
         x[i] = s / L[i, i]
+    return True
 
 
 @njit(cache=True)

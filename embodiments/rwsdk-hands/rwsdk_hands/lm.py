@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rwsdk.ik.box_qp import chol_solve
 from rwsdk_hands.kernels import _cost, points_and_jacobians, points_only
-from rwsdk_hands.normal_eq import _cholesky_solve, _normal_equations
+from rwsdk_hands.normal_eq import _normal_equations
 
 
 @njit(cache=True)
@@ -60,11 +61,12 @@ def solve_frame(
                 g[i] = 0.0
         accepted = False
         step = np.empty(n)
+        idx, L = np.arange(n), np.empty((n, n))
         for _ in range(12):
             Hd = H.copy()
             for i in range(n):
                 Hd[i, i] += lam * (1.0 + H[i, i])
-            if not _cholesky_solve(Hd, g, step):
+            if not chol_solve(Hd, g, idx, n, L, step):
                 lam *= 10.0
                 continue
             q_new = np.minimum(np.maximum(q - step, lower), upper)

@@ -1,4 +1,5 @@
-"""Jitted Gauss-Newton normal equations of the hand cost and a small Cholesky solve (see :mod:`rwsdk_hands.kernels`)."""
+"""Jitted Gauss-Newton normal equations of the hand cost (see :mod:`rwsdk_hands.kernels`); the solve is
+:func:`rwsdk.ik.box_qp.chol_solve`."""
 
 from __future__ import annotations
 
@@ -71,33 +72,3 @@ def _normal_equations(pts, jac, q, q_prev, q_rest, pa, pb, tgt, w, ca, cb, cd, w
         for j in range(i):
             H[i, j] = H[j, i]
     return H, g
-
-
-@njit(cache=True)
-def _cholesky_solve(H, g, out):
-    """out = H^-1 g for symmetric positive definite H (n, n); False when H is not positive definite."""
-    n = H.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        s = H[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        if s <= 0.0:
-            return False
-        L[j, j] = np.sqrt(s)
-        for i in range(j + 1, n):
-            t = H[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / L[j, j]
-    for i in range(n):
-        t = g[i]
-        for k in range(i):
-            t -= L[i, k] * out[k]
-        out[i] = t / L[i, i]
-    for i in range(n - 1, -1, -1):
-        t = out[i]
-        for k in range(i + 1, n):
-            t -= L[k, i] * out[k]
-        out[i] = t / L[i, i]
-    return True

@@ -25,6 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rwsdk.ik.box_qp import chol_solve
+
 _BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
 
 
@@ -316,33 +318,14 @@ def cost(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, f
 
 @njit(cache=True)
 def _spd_solve(A, b):
-    """x with A x = b for a symmetric positive definite A (n, n) (Cholesky, explicit loops: the systems
-    here are small, where LAPACK's call overhead dominates)."""
+    """x with A x = b for the damped (symmetric positive definite) normal equations; more damping if
+    rounding made A indefinite."""
     n = b.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        d = A[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        d = np.sqrt(max(d, 1e-300))
-        L[j, j] = d
-        for i in range(j + 1, n):
-            acc = A[i, j]
-            for k in range(j):
-                acc -= L[i, k] * L[j, k]
-            L[i, j] = acc / d
-    y = np.empty(n)
-    for i in range(n):
-        acc = b[i]
-        for k in range(i):
-            acc -= L[i, k] * y[k]
-        y[i] = acc / L[i, i]
-    x = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        acc = y[i]
-        for k in range(i + 1, n):
-            acc -= L[k, i] * x[k]
-        x[i] = acc / L[i, i]
+    idx, L, x = np.arange(n), np.empty((n, n)), np.empty(n)
+    bump = 1e-9
+    while not chol_solve(A, b, idx, n, L, x):
+        A = A + bump * np.eye(n)
+        bump *= 10.0
     return x
 
 
