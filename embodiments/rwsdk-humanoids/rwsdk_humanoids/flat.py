@@ -28,8 +28,8 @@ class FlatHumanoid:
     """Arrays of one humanoid (J actuated joints, F = K + 2 C + 4 frames).
 
     Attributes:
-        kin: (parents (J,), joint rotations (J, 3, 3), joint translations (J, 3) in the parent joint
-            frame (the root body's for -1), axes (J, 3), ancestors (J, J) bool, frame joint (F,),
+        kin: (parents (J,), joint placements (J, 4, 4) in the parent joint frame (the root body's for
+            -1), axes (J, 3), ancestors (J, J) bool, frame joint (F,),
             frame rotations (F, 3, 3), frame translations (F, 3) in that joint's frame, self-collision
             sphere pairs (P, 2) as frame indices and the distances they keep (P,) [m], then the broad
             phase: geometry bounding-sphere pairs (Q, 2) as frame indices, their distances (Q,) [m]
@@ -58,8 +58,7 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
     m = hm.model
     J = m.njoints - 2
     parents = np.array([m.parents[j] - 2 for j in range(2, m.njoints)], dtype=np.int64)
-    prot = np.array([m.jointPlacements[j].rotation for j in range(2, m.njoints)]).reshape(J, 3, 3)
-    ptrans = np.array([m.jointPlacements[j].translation for j in range(2, m.njoints)]).reshape(J, 3)
+    placements = np.array([m.jointPlacements[j].homogeneous for j in range(2, m.njoints)]).reshape(J, 4, 4)
     axes = np.array([_axis(m.joints[j], m.names[j]) for j in range(2, m.njoints)]).reshape(J, 3)
     anc = np.zeros((J, J), dtype=np.bool_)
     for j in range(J):
@@ -89,7 +88,7 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
         gpair_d = g_radius[g_pairs].sum(axis=1) - spheres.allowance
     kin = tuple(
         np.ascontiguousarray(a)
-        for a in (parents, prot, ptrans, axes, anc, np.array(fjoint, np.int64), np.array(frot), np.array(ftrans),
+        for a in (parents, placements, axes, anc, np.array(fjoint, np.int64), np.array(frot), np.array(ftrans),
                   np.asarray(pairs, np.int64).reshape(-1, 2), np.asarray(pair_d, float),
                   np.asarray(gpairs, np.int64).reshape(-1, 2), np.asarray(gpair_d, float),
                   np.asarray(granges, np.int64).reshape(-1, 2))

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from rwsdk.ik.box_qp import chol_solve
+from rwsdk.kinematics.tree_kernels import joint_frames
 
 _BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
 
@@ -127,32 +128,18 @@ def _compose(Ra, pa, Rb, pb, R_out, p_out):
 
 
 @njit(cache=True)
-def forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans):
+def forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans):
     """World joint rotations (J, 3, 3), joint origins (J, 3), world joint axes (J, 3), frame rotations
     (F, 3, 3) and frame positions (F, 3) [m] of the state (p0, R0, q)."""
+    Rl, pl = joint_frames(q, parents, placements, axes)  # in the root body's frame
     J = q.shape[0]
     Rj = np.empty((J, 3, 3))
     pj = np.empty((J, 3))
     zj = np.empty((J, 3))
-    B = np.empty((3, 3))
     for j in range(J):
-        par = parents[j]
-        if par < 0:
-            _compose(R0, p0, prot[j], ptrans[j], B, pj[j])
-        else:
-            _compose(Rj[par], pj[par], prot[j], ptrans[j], B, pj[j])
-        x, y, z = axes[j, 0], axes[j, 1], axes[j, 2]
-        ca, sa = np.cos(q[j]), np.sin(q[j])
-        C = 1.0 - ca
-        m00, m01, m02 = ca + x * x * C, x * y * C - z * sa, x * z * C + y * sa
-        m10, m11, m12 = y * x * C + z * sa, ca + y * y * C, y * z * C - x * sa
-        m20, m21, m22 = z * x * C - y * sa, z * y * C + x * sa, ca + z * z * C
-        for r in range(3):
-            b0, b1, b2 = B[r, 0], B[r, 1], B[r, 2]
-            Rj[j, r, 0] = b0 * m00 + b1 * m10 + b2 * m20
-            Rj[j, r, 1] = b0 * m01 + b1 * m11 + b2 * m21
-            Rj[j, r, 2] = b0 * m02 + b1 * m12 + b2 * m22
-            zj[j, r] = b0 * x + b1 * y + b2 * z  # the axis is fixed by its own rotation
+        _compose(R0, p0, Rl[j], pl[j], Rj[j], pj[j])
+        for r in range(3):  # the axis is fixed by its own rotation
+            zj[j, r] = Rj[j, r, 0] * axes[j, 0] + Rj[j, r, 1] * axes[j, 1] + Rj[j, r, 2] * axes[j, 2]
     F = fjoint.shape[0]
     Rf = np.empty((F, 3, 3))
     pf = np.empty((F, 3))
@@ -210,10 +197,10 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     roll and pitch softer by ``flat``), self-collision sphere pairs closer than their radii (one row
     each). Smoothness and posture are diagonal and added by the solve.
     """
-    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
+    parents, placements, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
     J = q.shape[0]
     nv = 6 + J
-    Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans)
+    Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans)
     close = np.zeros(pairs.shape[0], np.bool_)
     n_close = 0
     if W[_SELF] > 0.0:
@@ -469,8 +456,8 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
 def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
     """True when a locked foot is off its lock by more than ``foot_tol`` [m] or a sole corner is below
     the floor by more than 1 mm."""
-    parents, prot, ptrans, axes, anc, fjoint, frot, ftrans = kin[:8]
-    _, _, _, _, pf = forward(p0, R0, q, parents, prot, ptrans, axes, fjoint, frot, ftrans)
+    parents, placements, axes, _, fjoint, frot, ftrans = kin[:7]
+    _, _, _, _, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans)
     for s in range(2):
         f = K + 2 * C + s
         if has_foot[s]:
@@ -487,12 +474,12 @@ def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
 def pair_hits(qs, kin, first_sphere):
     """(P,) how many of the joint configurations ``qs`` (N, J) (root at the origin) bring each sphere pair
     of ``kin`` closer than its radius sum; ``first_sphere``: frame index of the first sphere."""
-    parents, prot, ptrans, axes, _, fjoint, frot, ftrans, pairs, pair_d = kin[:10]
+    parents, placements, axes, _, fjoint, frot, ftrans, pairs, pair_d = kin[:9]
     hits = np.zeros(pairs.shape[0], np.int64)
     p0 = np.zeros(3)
     R0 = np.eye(3)
     for n in range(qs.shape[0]):
-        _, _, _, _, pf = forward(p0, R0, qs[n], parents, prot, ptrans, axes, fjoint, frot, ftrans)
+        _, _, _, _, pf = forward(p0, R0, qs[n], parents, placements, axes, fjoint, frot, ftrans)
         for k in range(pairs.shape[0]):
             a, b = pairs[k, 0], pairs[k, 1]
             d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]

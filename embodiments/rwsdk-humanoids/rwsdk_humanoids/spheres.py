@@ -173,7 +173,7 @@ def _reachable(hm: HumanoidModel, spheres: SelfSpheres, samples: int, seed: int)
     from rwsdk_humanoids.kernels import pair_hits
 
     flat = flatten(hm, spheres)
-    first = flat.kin[5].shape[0] - len(spheres.radius)
+    first = flat.kin[4].shape[0] - len(spheres.radius)
     qs = np.random.default_rng(seed).uniform(hm.lower, hm.upper, size=(samples, hm.dof))
     hits = pair_hits(qs, flat.kin, first)
     return dataclasses.replace(spheres, pairs=spheres.pairs[hits > 0])  # (keeps their order)

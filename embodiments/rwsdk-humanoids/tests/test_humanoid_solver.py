@@ -19,13 +19,13 @@ def test_compiled_forward_kinematics_matches_pinocchio(rid: str) -> None:
 
     hm = embodiment(rid).model
     ik = WholeBodyIK(hm, embodiment(rid).solver_weights())
-    parents, prot, ptrans, axes, _, fjoint, frot, ftrans = ik.flat.kin[:8]
+    parents, placements, axes, _, fjoint, frot, ftrans = ik.flat.kin[:7]
     frames = [*hm.point_ids, *np.ravel(hm.corner_ids).tolist(), *hm.foot_ids, hm.base_id, hm.torso_id]
     for seed in range(3):
         np.random.seed(seed)
         q = pin.randomConfiguration(hm.model, np.r_[-np.ones(7), hm.lower], np.r_[np.ones(7), hm.upper])
         p, R, qj = to_state(q)
-        _, _, _, Rf, pf = forward(p, R, qj, parents, prot, ptrans, axes, fjoint, frot, ftrans)
+        _, _, _, Rf, pf = forward(p, R, qj, parents, placements, axes, fjoint, frot, ftrans)
         pin.framesForwardKinematics(hm.model, hm.data, q)
         for i, f in enumerate(frames):
             np.testing.assert_allclose(pf[i], hm.data.oMf[f].translation, atol=1e-12)
