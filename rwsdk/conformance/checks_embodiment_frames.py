@@ -19,6 +19,27 @@ ROUNDTRIP_RATE = 0.95
 ROUNDTRIP_N = 24  # configurations per round trip (one retargeted sequence)
 
 
+def posture_problems(plugin: Any, joint_names: Any, neutral: Any, lo: np.ndarray, hi: np.ndarray, source: str) -> list[str]:
+    """Problems of ``neutral`` and the plugin's ``info()['home']`` against [lo, hi], and of ``joint_limits()``
+    against them (``source`` names where lo / hi come from, for the message)."""
+    problems = []
+    for label, q in (("neutral()", neutral), ("info()['home']", plugin.info().get("home"))):
+        if q is None:
+            continue
+        q = np.asarray(q, float)
+        if q.shape != lo.shape:
+            problems.append(f"{label} has shape {q.shape}, expected {lo.shape}")
+            continue
+        out = [f"{joint_names[i]}={q[i]:.4g} not in [{lo[i]:.4g}, {hi[i]:.4g}]" for i in np.flatnonzero((q < lo) | (q > hi))]
+        if out:
+            problems.append(f"{label}: " + ", ".join(out))
+    if callable(getattr(plugin, "joint_limits", None)):
+        pl, pu = plugin.joint_limits()
+        if not (np.array_equal(pl, lo) and np.array_equal(pu, hi)):
+            problems.append(f"joint_limits() differs from {source} lower / upper")
+    return problems
+
+
 def _uniform(fk: Any, rng: np.random.Generator, n: int, margin: float = 0.05) -> np.ndarray:
     lo, hi = np.asarray(fk.lower, float), np.asarray(fk.upper, float)
     span = hi - lo
@@ -36,22 +57,7 @@ def neutral_within_limits(ctx: Context) -> str:
     bad = [fk.joint_names[i] for i in np.flatnonzero(~(np.isfinite(lo) & np.isfinite(hi) & (lo < hi)))]
     if bad:
         raise CheckFailed(f"joints {bad} have no finite range lower < upper")
-    problems = []
-    home = ctx.plugin.info().get("home")
-    for label, q in (("neutral()", fk.neutral()), ("info()['home']", home)):
-        if q is None:
-            continue
-        q = np.asarray(q, float)
-        if q.shape != lo.shape:
-            problems.append(f"{label} has shape {q.shape}, expected {lo.shape}")
-            continue
-        out = [f"{fk.joint_names[i]}={q[i]:.4g} not in [{lo[i]:.4g}, {hi[i]:.4g}]" for i in np.flatnonzero((q < lo) | (q > hi))]
-        if out:
-            problems.append(f"{label}: " + ", ".join(out))
-    if callable(getattr(ctx.plugin, "joint_limits", None)):
-        pl, pu = ctx.plugin.joint_limits()
-        if not (np.array_equal(pl, lo) and np.array_equal(pu, hi)):
-            problems.append("joint_limits() differs from the frame kinematics' lower / upper")
+    problems = posture_problems(ctx.plugin, fk.joint_names, fk.neutral(), lo, hi, "the frame kinematics'")
     cols = list(getattr(ctx.plugin, "joint_names", fk.joint_names))
     if cols[: len(fk.joint_names)] != list(fk.joint_names):
         problems.append(f"trajectory columns {cols} do not start with the kinematic joints {list(fk.joint_names)}")

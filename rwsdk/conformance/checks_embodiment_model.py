@@ -157,21 +157,7 @@ def neutral_within_limits(ctx: Context) -> str:
     fake = [m.joint_names[i] for i in np.flatnonzero(cont & ~(np.isneginf(lo) & np.isposinf(hi)))]
     if fake:
         raise CheckFailed(f"continuous joints {fake} have limits: a joint without end stops must report -inf / +inf")
-    problems = []
-    for label, q in (("neutral()", m.neutral()), ("info()['home']", ctx.plugin.info().get("home"))):
-        if q is None:
-            continue
-        q = np.asarray(q, float)
-        if q.shape != lo.shape:
-            problems.append(f"{label} has shape {q.shape}, expected {lo.shape}")
-            continue
-        out = [f"{m.joint_names[i]}={q[i]:.4g} not in [{lo[i]:.4g}, {hi[i]:.4g}]" for i in np.flatnonzero((q < lo) | (q > hi))]
-        if out:
-            problems.append(f"{label}: " + ", ".join(out))
-    if callable(getattr(ctx.plugin, "joint_limits", None)):
-        pl, pu = ctx.plugin.joint_limits()
-        if not (np.array_equal(pl, lo) and np.array_equal(pu, hi)):
-            problems.append("joint_limits() differs from the model's lower / upper")
+    problems = frames.posture_problems(ctx.plugin, m.joint_names, m.neutral(), lo, hi, "the model's")
     if problems:
         raise CheckFailed("; ".join(problems))
     return f"{m.nq} joints ({int(cont.sum())} continuous), neutral and home inside limits"
