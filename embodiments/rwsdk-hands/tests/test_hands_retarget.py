@@ -16,8 +16,8 @@ from rwsdk_hands.wrist import in_wrist_frame, wrist_frames
 from hands_testlib import HANDS, RIGHT_HANDS, embodiment, sample_demo
 
 OBJECTIVES = ("position", "vector", "dexpilot")
-# mean fingertip error bounds [m] on the sample (measured 3-20 mm; an unscaled or mis-rotated palm gives > 40 mm)
-MEAN_BOUND = {"allegro": 0.012, "inspire": 0.025, "ability": 0.025, "shadow": 0.012}
+# mean fingertip error bounds [m] on the sample (measured 3-28 mm; an unscaled or mis-rotated palm gives > 40 mm)
+MEAN_BOUND = {"allegro": 0.012, "inspire": 0.025, "ability": 0.025, "shadow": 0.012, "dex3": 0.032}
 
 
 @pytest.fixture(scope="module")

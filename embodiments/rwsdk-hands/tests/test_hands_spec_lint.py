@@ -17,6 +17,7 @@ from hands_testlib import HANDS, embodiment
 
 def test_the_shipped_hands_and_sides() -> None:
     expected = {"allegro-right", "allegro-left", "inspire-right", "inspire-left", "ability-right", "ability-left", "shadow-right"}
+    expected |= {"dex3-right", "dex3-left"}
     assert expected <= set(HANDS)
 
 
@@ -66,7 +67,7 @@ def test_info_declares_fingers_mapping_and_provenance(name: str) -> None:
     assert (
         info["dof"]
         == len(embodiment(name).kinematics.names)
-        == {"allegro": 16, "inspire": 12, "ability": 10, "shadow": 18}[name.split("-")[0]]
+        == {"allegro": 16, "inspire": 12, "ability": 10, "shadow": 18, "dex3": 7}[name.split("-")[0]]
     )
 
 

@@ -57,7 +57,8 @@ class HumanoidEmbodiment:
     def __getstate__(self) -> dict[str, Any]:
         """Pickle the spec only: the lazily built Pinocchio model and collision geometry (not picklable
         for every source, e.g. H1's MJCF and coal's GeometryData) are rebuilt on first use."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("model", "collision_geometry", "self_spheres")}
+        lazy = ("model", "collision_geometry", "self_spheres", "hands", "body_model")
+        return {k: v for k, v in self.__dict__.items() if k not in lazy}
 
     @functools.cached_property
     def model(self) -> HumanoidModel:
@@ -93,7 +94,7 @@ class HumanoidEmbodiment:
                 p.human: {"link": p.link, "offset": p.offset.tolist(), "parent": p.parent, "weight": p.weight}
                 for p in s.body_map
             },
-            "retarget": dict(s.retarget), "spec": str(s.spec_path),
+            "retarget": dict(s.retarget), "spec": str(s.spec_path), "hands": {side: f"{h}-{side}" for side, h in s.hands.items()},
         }  # fmt: skip
 
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
@@ -122,16 +123,21 @@ class HumanoidEmbodiment:
     def retarget_keypoints(
         self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str = "right", **options: Any
     ) -> RobotTrajectory:
-        """Retarget canonical human keypoints (T, K, 3) [m], z up, in ``spec.body_map`` order."""
+        """Retarget canonical human keypoints (T, K, 3) [m], z up, in ``spec.body_map`` order (hand columns: standing posture)."""
+        return self._with_hands(self._solve_keypoints(keypoints, timestamps, hand=hand, **options), None)
+
+    def _solve_keypoints(self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str, **options: Any) -> RobotTrajectory:
         from rwsdk_humanoids.pipeline import solve_sequence
 
         contact_opts = {k: options.pop(k) for k in ("height", "speed", "min_frames", "foot_contacts") if k in options}
-        res = solve_sequence(self.spec, self.model, np.asarray(keypoints, float), np.asarray(timestamps, float),
+        res = solve_sequence(self.spec, self.body_model, np.asarray(keypoints, float), np.asarray(timestamps, float),
                              self.solver_weights(**options), self.self_spheres, **contact_opts)  # fmt: skip
         return self._trajectory(res, np.asarray(timestamps, float), hand)
 
     def retarget(self, demo: HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any) -> RobotTrajectory:
-        """Retarget a canonical demo with a body track (see the module docstring)."""
+        """Retarget a canonical demo with a body track (see the module docstring); a demo without one goes to
+        :meth:`retarget_upper_body`. With a ``[hands]`` table the finger columns come from the hand
+        retargeting (:mod:`rwsdk_humanoids.hands`; option ``hand_objective``, default ``"vector"``)."""
         from rwsdk.core.demo import HOIDemo
         from rwsdk_humanoids.sources import body_keypoints
 
@@ -152,7 +158,8 @@ class HumanoidEmbodiment:
             raise ValidationError(
                 f"{self.name}.retarget demo.body.valid", "every frame valid", f"{int((~demo.body.valid).sum())} invalid"
             )
-        return self.retarget_keypoints(kp, demo.body.timestamps, hand=hand, **options)
+        objective = options.pop("hand_objective", "vector")
+        return self._with_hands(self._solve_keypoints(kp, demo.body.timestamps, hand=hand, **options), demo, objective)
 
     def retarget_upper_body(self, demo: HOIDemo, *, hand: str = "right", **options: Any) -> RobotTrajectory:
         """Retarget a canonical hands-only demo: standing robot, wrist targets (:mod:`rwsdk_humanoids.upper_body`)."""
@@ -160,13 +167,45 @@ class HumanoidEmbodiment:
         from rwsdk_humanoids.upper_body import upper_body_targets
 
         place = {k: options.pop(k) for k in ("floor_z", "stand_off") if k in options}
+        objective = options.pop("hand_objective", "vector")
         targets, w, active = upper_body_targets(self.spec, self.model, demo, **place)
         ts = np.asarray(demo.timestamps, float)
-        res = solve_targets(self.spec, self.model, targets, w, ts, self.solver_weights(**options), {}, use_torso=False,
+        res = solve_targets(self.spec, self.body_model, targets, w, ts, self.solver_weights(**options), {}, use_torso=False,
                             spheres=self.self_spheres)  # fmt: skip
         traj = self._trajectory(res, ts, hand, active)
         traj.metadata["mode"] = "upper_body"
-        return traj
+        return self._with_hands(traj, demo, objective)
+
+    @functools.cached_property
+    def hands(self):
+        """``{side: HandColumns}`` of the spec's ``[hands]`` table (:func:`rwsdk_humanoids.hands.resolve_hands`; {} without)."""
+        from rwsdk_humanoids.hands import resolve_hands
+
+        return resolve_hands(self.spec, self.model)
+
+    @functools.cached_property
+    def body_model(self) -> HumanoidModel:
+        """:attr:`model` as the body solve sees it: the ``[hands]`` joints held at the standing posture (their
+        bounds pinned there), so the arms avoid self-collision with the hands as posed; :attr:`model` itself."""
+        from rwsdk_humanoids.hands import pinned_hands
+
+        return pinned_hands(self.model, self.hands) if self.spec.hands else self.model
+
+    def _with_hands(self, traj: RobotTrajectory, demo: HOIDemo | None, objective: str = "vector") -> RobotTrajectory:
+        """``traj`` with its hand columns filled (:func:`rwsdk_humanoids.hands.fill_hands`); unchanged without ``[hands]``."""
+        if not self.spec.hands:
+            return traj
+        from rwsdk_humanoids.hands import fill_hands
+        from rwsdk_humanoids.model import configurations
+
+        hm = self.model
+        out, meta = fill_hands(traj, self.hands, hm, demo, objective)
+        qj = out.q[:, : hm.dof]
+        limit = ((qj < hm.lower - 1e-9) | (qj > hm.upper + 1e-9)).any(axis=1)
+        collide = self._self_collisions(configurations(hm, out.q))
+        metrics = {**out.metadata["humanoid_metrics"], "self_collision_frames": None if collide is None else int(collide.sum())}
+        metadata = {**out.metadata, "hands": meta, "humanoid_metrics": metrics}
+        return dataclasses.replace(out, limit_violation=limit, self_collision=collide, metadata=metadata)
 
     def _trajectory(
         self, res: SequenceResult, timestamps: np.ndarray, hand: str, active: np.ndarray | None = None

@@ -3,17 +3,20 @@
 A robot directory holds ``spec.toml``, ``README.md`` and ``LICENSE``; the model file stays in the wheel
 that ships it. The spec names the floating-base frame, the feet (frame + sole corners), the map from
 human joints to robot points (link + offset, the parent joint for limb-length scaling, a weight) and
-the IK weights. Every problem raises :class:`rwsdk.errors.FileFormatError` naming the file and the key.
+the IK weights, and optionally (``[hands]``) the hand embodiment whose retargeting fills each side's
+finger joints (:mod:`rwsdk_humanoids.hands`). Every problem raises :class:`rwsdk.errors.FileFormatError`
+naming the file and the key.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.conventions import HAND_SIDES
 from rwsdk.embodiments.model_source import ModelSource, parse_model_source
 from rwsdk.embodiments.robot_dir import open_robot_directory, retarget_weights
 from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
@@ -74,6 +77,7 @@ class HumanoidSpec:
     retarget: dict[str, float]
     joints: tuple[str, ...] = ()
     collision_srdf: str | None = None
+    hands: dict[str, str] = field(default_factory=dict)
 
     @property
     def spec_path(self) -> Path:
@@ -111,6 +115,25 @@ def _foot(t: Table, side: str) -> FootSpec:
     return FootSpec(side, req(sub, "frame", str), arr)
 
 
+def _hands(top: Table) -> dict[str, str]:
+    """The optional ``[hands]`` table: side (``left`` / ``right``) -> hand embodiment id (rwsdk-hands ``<id>-<side>``)."""
+    if "hands" not in top.data:
+        return {}
+    raw = top.data["hands"]
+    if not isinstance(raw, dict) or not raw:
+        raise FileFormatError(top.path, f"[hands] must be a table of side -> hand embodiment id, got {raw!r}")
+    out = {}
+    for side, hid in raw.items():
+        if side not in HAND_SIDES:
+            raise FileFormatError(top.path, f"[hands].{side}: unknown side (expected one of {', '.join(HAND_SIDES)})")
+        if not isinstance(hid, str) or not hid.strip() or hid.endswith(HAND_SIDES):
+            raise FileFormatError(
+                top.path, f'[hands].{side} must be a hand embodiment id without its side (e.g. "dex3"), got {hid!r}'
+            )
+        out[side] = hid
+    return out
+
+
 def load_spec(directory: Path) -> HumanoidSpec:
     """Read and validate ``directory/spec.toml``.
 
@@ -145,4 +168,5 @@ def load_spec(directory: Path) -> HumanoidSpec:
         feet=(_foot(feet_t, "left"), _foot(feet_t, "right")),
         body_map=body_map,
         retarget=retarget_weights(top.sub("retarget"), RETARGET_KEYS),
+        hands=_hands(top),
     )

@@ -15,7 +15,7 @@ from humanoid_helpers import HUMANOIDS, embodiment
 
 
 def test_the_three_humanoids_are_shipped() -> None:
-    assert set(robot_ids()) == set(HUMANOIDS)
+    assert set(robot_ids()) == {*HUMANOIDS, "g1_hands"}  # g1_hands (G1 + Dex3-1 hands): test_humanoid_g1_hands.py
 
 
 def test_every_robot_has_an_entry_point() -> None:
