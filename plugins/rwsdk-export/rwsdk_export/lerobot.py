@@ -8,11 +8,16 @@ Layout (LeRobot v3.0 documentation, "LeRobotDataset v3.0")::
     meta/episodes/chunk-000/file-000.parquet         one row per episode: length, tasks, data / video pointers, stats/*
     data/chunk-000/file-000.parquet                  frames of several episodes, concatenated
     videos/observation.images.<cam>/chunk-000/file-000.mp4   the episodes' frames, concatenated in the same order
+
+Files roll over by size (``rwsdk_export.lerobot_files``): data, each camera's videos and ``meta/episodes``
+independently, ``file-NNN`` up to ``chunks_size - 1`` in a ``chunk-NNN``.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -21,18 +26,22 @@ import numpy as np
 from rwsdk.errors import MissingDependencyError, ValidationError
 from rwsdk_export._common import check_episodes, commit_dir, staging_dir
 from rwsdk_export.episode import UNITS, Episode, episode_arrays, joint_units
+from rwsdk_export.lerobot_files import assign_files, check_chunks_size, check_size_mb, groups
 from rwsdk_export.lerobot_stats import array_stats, image_stats, merge_stats
-from rwsdk_export.lerobot_video import CODEC, PIX_FMT, write_mp4
+from rwsdk_export.lerobot_video import PIX_FMT, check_codec, encode_segment, join_segments
 
 CODEBASE_VERSION = "v3.0"
-CHUNKS_SIZE = 1000
+CHUNKS_SIZE = 1000  # LeRobot's defaults (DEFAULT_CHUNK_SIZE, DEFAULT_DATA_FILE_SIZE_IN_MB, ..._VIDEO_...)
+DATA_FILES_SIZE_IN_MB = 100
+VIDEO_FILES_SIZE_IN_MB = 200
+DEFAULT_CODEC = "av1"  # as LeRobot (libsvtav1)
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
 EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 INDEX_FEATURES = ("timestamp", "frame_index", "episode_index", "index", "task_index")
 
 
-def _features(ep: Episode, with_object: bool) -> dict[str, dict[str, Any]]:
+def _features(ep: Episode, with_object: bool, codec: str) -> dict[str, dict[str, Any]]:
     names = list(ep.trajectory.joint_names)
     feats: dict[str, dict[str, Any]] = {
         "observation.state": {"dtype": "float32", "shape": [len(names)], "names": names},
@@ -54,7 +63,7 @@ def _features(ep: Episode, with_object: bool) -> dict[str, dict[str, Any]]:
             "info": {
                 "video.height": h,
                 "video.width": w,
-                "video.codec": CODEC,
+                "video.codec": codec,
                 "video.pix_fmt": PIX_FMT,
                 "video.is_depth_map": False,
                 "video.fps": ep.fps,
@@ -88,7 +97,7 @@ def _check_uniform(eps: list[Episode]) -> None:
 
 
 class LeRobotExporter:
-    """``export(episodes, out, episodes_per_file=1000, robot_type=None)`` writes a LeRobot v3.0 dataset.
+    """``export(episodes, out, ...)`` writes a LeRobot v3.0 dataset; file rollover by size as LeRobot's writer.
 
     All episodes must come from one embodiment (fixed feature shapes). ``observation.state`` is q, ``action``
     the next-frame joint targets plus the gripper command, ``observation.ee_pose`` the TCP pose and
@@ -103,32 +112,68 @@ class LeRobotExporter:
         episodes: Any,
         out: Path,
         overwrite: bool = False,
-        episodes_per_file: int = 1000,
         robot_type: str | None = None,
+        data_files_size_in_mb: float = DATA_FILES_SIZE_IN_MB,
+        video_files_size_in_mb: float = VIDEO_FILES_SIZE_IN_MB,
+        chunks_size: int = CHUNKS_SIZE,
+        video_codec: str = DEFAULT_CODEC,
         **options: Any,
     ) -> Path:
-        """Write the dataset to a staging directory and rename it to ``out``; returns ``out``."""
+        """Write the dataset to a staging directory and rename it to ``out``; returns ``out``.
+
+        Args:
+            data_files_size_in_mb: a data parquet file (and a ``meta/episodes`` file) takes episodes while their
+                in-memory Arrow size stays at most this [MB]; then the next file starts.
+            video_files_size_in_mb: an MP4 (per camera, independently) takes episodes while their encoded
+                segments stay at most this [MB].
+            chunks_size: files per ``chunk-NNN`` directory.
+            video_codec: ``"av1"`` (libsvtav1, LeRobot's default) or ``"h264"`` (libx264); yuv420p.
+        """
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
             raise MissingDependencyError("pyarrow", "lerobot", "rwsdk-export") from None
-        eps = check_episodes(episodes, "lerobot.export")
-        if episodes_per_file < 1:
-            raise ValidationError("lerobot.export.episodes_per_file", ">= 1", str(episodes_per_file))
+        who = "lerobot.export"
+        if options:
+            raise ValidationError(f"{who}.options", f"only the documented options, not {sorted(options)}", str(options))
+        data_mb = check_size_mb(data_files_size_in_mb, f"{who}.data_files_size_in_mb")
+        video_mb = check_size_mb(video_files_size_in_mb, f"{who}.video_files_size_in_mb")
+        chunks_size = check_chunks_size(chunks_size, f"{who}.chunks_size")
+        eps = check_episodes(episodes, who)
         _check_uniform(eps)
+        check_codec(video_codec, who, encode=bool(eps[0].frames))
         out = Path(out)
         tmp = staging_dir(out)
+        try:
+            self._write(pa, pq, tmp, eps, robot_type, data_mb, video_mb, chunks_size, video_codec)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return commit_dir(tmp, out, overwrite)
+
+    def _write(
+        self,
+        pa: Any,
+        pq: Any,
+        tmp: Path,
+        eps: list[Episode],
+        robot_type: str | None,
+        data_mb: float,
+        video_mb: float,
+        chunks_size: int,
+        video_codec: str,
+    ) -> None:
+        """The whole dataset under the staging directory ``tmp``."""
         arrays = [episode_arrays(ep) for ep in eps]
         with_obj = all(np.isfinite(a["object_pos"]).all() and np.isfinite(a["object_quat"]).all() for a in arrays)
-        feats = _features(eps[0], with_obj)
+        feats = _features(eps[0], with_obj, video_codec)
         tasks = list(dict.fromkeys(ep.task for ep in eps))
         fps = eps[0].fps
-        rows, per_ep_stats, data_files = [], [], {}
+        tables, rows, per_ep_stats = [], [], []
         start = 0
         for e, (ep, a) in enumerate(zip(eps, arrays)):
             n = ep.num_frames
-            chunk, file = divmod(e // episodes_per_file, CHUNKS_SIZE)
             cols = {
                 "observation.state": a["q"],
                 "action": a["action"],
@@ -141,35 +186,28 @@ class LeRobotExporter:
             }
             if with_obj:
                 cols["observation.environment_state"] = np.concatenate([a["object_pos"], a["object_quat"]], axis=1)
-            data_files.setdefault((chunk, file), []).append(cols)
+            tables.append(pa.table({k: _column(pa, v, feats[k]) for k, v in cols.items()}))
             st = {k: array_stats(v) for k, v in cols.items()}
             st.update({f"observation.images.{c}": image_stats(fr) for c, fr in ep.frames.items()})
             per_ep_stats.append(st)
-            row: dict[str, Any] = {
-                "episode_index": e,
-                "tasks": [ep.task],
-                "length": n,
-                "data/chunk_index": chunk,
-                "data/file_index": file,
-                "dataset_from_index": start,
-                "dataset_to_index": start + n,
-            }
-            rows.append(row)
+            rows.append(
+                {"episode_index": e, "tasks": [ep.task], "length": n, "dataset_from_index": start, "dataset_to_index": start + n}
+            )
             start += n
-        for (chunk, file), blocks in data_files.items():
-            table = pa.table({k: _column(pa, np.concatenate([b[k] for b in blocks]), feats[k]) for k in blocks[0]})
+        where = assign_files([t.nbytes for t in tables], data_mb, chunks_size)
+        for (chunk, file), members in groups(where).items():
             path = tmp / DATA_PATH.format(chunk_index=chunk, file_index=file)
             path.parent.mkdir(parents=True, exist_ok=True)
-            pq.write_table(table, path)
-        self._videos(tmp, eps, rows, fps)
+            pq.write_table(pa.concat_tables([tables[e] for e in members]), path)
+        for row, (chunk, file) in zip(rows, where):
+            row["data/chunk_index"], row["data/file_index"] = chunk, file
+        for cam in eps[0].frames:
+            self._videos(tmp, cam, eps, rows, fps, video_mb, chunks_size, video_codec)
         for row, st in zip(rows, per_ep_stats):
-            row["meta/episodes/chunk_index"], row["meta/episodes/file_index"] = 0, 0
             for feat, s in st.items():
                 for k, v in s.items():
                     row[f"stats/{feat}/{k}"] = np.asarray(v, dtype=np.float64).ravel().tolist()
-        ep_path = tmp / EPISODES_PATH.format(chunk_index=0, file_index=0)
-        ep_path.parent.mkdir(parents=True, exist_ok=True)
-        pq.write_table(pa.Table.from_pylist(rows), ep_path)
+        self._episodes_meta(pa, pq, tmp, rows, data_mb, chunks_size)
         pq.write_table(
             pa.table({"task": pa.array(tasks, pa.string()), "task_index": pa.array(range(len(tasks)), pa.int64())}),
             tmp / "meta" / "tasks.parquet",
@@ -182,9 +220,9 @@ class LeRobotExporter:
             "total_episodes": len(eps),
             "total_frames": start,
             "total_tasks": len(tasks),
-            "chunks_size": CHUNKS_SIZE,
-            "data_files_size_in_mb": 100,
-            "video_files_size_in_mb": 200,
+            "chunks_size": chunks_size,
+            "data_files_size_in_mb": data_mb,
+            "video_files_size_in_mb": video_mb,
             "fps": fps,
             "splits": {"train": f"0:{len(eps)}"},
             "data_path": DATA_PATH,
@@ -200,31 +238,61 @@ class LeRobotExporter:
             },
         }
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2))
-        return commit_dir(tmp, out, overwrite)
 
     @staticmethod
-    def _videos(tmp: Path, eps: list[Episode], rows: list[dict[str, Any]], fps: float) -> None:
-        """One MP4 per camera and data file; each episode's [from, to) timestamps inside it."""
-        for cam in eps[0].frames:
-            key = f"observation.images.{cam}"
-            groups: dict[tuple[int, int], list[int]] = {}
-            for e, row in enumerate(rows):
-                groups.setdefault((row["data/chunk_index"], row["data/file_index"]), []).append(e)
-            for (chunk, file), members in groups.items():
-                t = 0.0
-                for e in members:
-                    n = eps[e].num_frames
-                    rows[e].update(
-                        {
-                            f"videos/{key}/chunk_index": chunk,
-                            f"videos/{key}/file_index": file,
-                            f"videos/{key}/from_timestamp": t,
-                            f"videos/{key}/to_timestamp": t + n / fps,
-                        }
-                    )
-                    t += n / fps
-                path = tmp / VIDEO_PATH.format(video_key=key, chunk_index=chunk, file_index=file)
-                write_mp4(path, [eps[e].frames[cam] for e in members], fps)
+    def _videos(
+        tmp: Path,
+        cam: str,
+        eps: list[Episode],
+        rows: list[dict[str, Any]],
+        fps: float,
+        limit_mb: float,
+        chunks_size: int,
+        codec: str,
+    ) -> None:
+        """The camera's MP4 files: one encoded segment per episode, grouped by size, joined by stream copy.
+
+        Sets each row's ``videos/<key>/{chunk_index, file_index, from_timestamp, to_timestamp}`` [s], the
+        episode's [from, to) span inside its file.
+        """
+        key = f"observation.images.{cam}"
+        seg_dir = tmp / ".segments" / key
+        segs = [seg_dir / f"episode-{e:06d}.mp4" for e in range(len(eps))]
+        for ep, seg in zip(eps, segs):
+            encode_segment(seg, ep.frames[cam], fps, codec)
+        where = assign_files([s.stat().st_size for s in segs], limit_mb, chunks_size)
+        for (chunk, file), members in groups(where).items():
+            t = 0.0
+            for e in members:
+                n = eps[e].num_frames
+                rows[e].update(
+                    {
+                        f"videos/{key}/chunk_index": chunk,
+                        f"videos/{key}/file_index": file,
+                        f"videos/{key}/from_timestamp": t,
+                        f"videos/{key}/to_timestamp": t + n / fps,
+                    }
+                )
+                t += n / fps
+            path = tmp / VIDEO_PATH.format(video_key=key, chunk_index=chunk, file_index=file)
+            if len(members) == 1:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(segs[members[0]], path)
+            else:
+                join_segments([segs[e] for e in members], path)
+        shutil.rmtree(tmp / ".segments")
+
+    @staticmethod
+    def _episodes_meta(pa: Any, pq: Any, tmp: Path, rows: list[dict[str, Any]], limit_mb: float, chunks_size: int) -> None:
+        """``meta/episodes`` parquet files, one row per episode, rolled over at ``limit_mb`` like the data files."""
+        table = pa.Table.from_pylist(rows)
+        where = assign_files([table.slice(i, 1).nbytes for i in range(len(rows))], limit_mb, chunks_size)
+        table = table.append_column("meta/episodes/chunk_index", pa.array([w[0] for w in where], pa.int64()))
+        table = table.append_column("meta/episodes/file_index", pa.array([w[1] for w in where], pa.int64()))
+        for (chunk, file), members in groups(where).items():
+            path = tmp / EPISODES_PATH.format(chunk_index=chunk, file_index=file)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            pq.write_table(table.slice(members[0], len(members)), path)
 
 
 def _column(pa: Any, x: np.ndarray, feat: dict[str, Any]) -> Any:

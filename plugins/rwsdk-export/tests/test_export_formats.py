@@ -20,21 +20,9 @@ pq = pytest.importorskip("pyarrow.parquet")
 
 @pytest.fixture(scope="module")
 def episodes():
-    from rwsdk_export.render import replay_with_frames
+    from rwsdk_export_testdata import rendered_episodes
 
-    if os.environ.get("MUJOCO_GL") not in ("egl", "osmesa"):
-        pytest.skip(
-            f"offscreen rendering needs MUJOCO_GL=egl/osmesa before mujoco is imported; it is {os.environ.get('MUJOCO_GL')!r}"
-        )
-    sim = rwsdk.get_plugin("simulator", "mujoco")
-    emb = rwsdk.get_embodiment("panda")
-    eps = []
-    for seed in (0, 1):
-        demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=seed))[0]
-        traj = emb.retarget(demo)
-        rep, frames = replay_with_frames(sim, emb, traj, demo, cameras=("third_person",), width=64, height=48)
-        eps.append(Episode(f"seed{seed}__panda", demo, traj, rep.to_dict(), frames))
-    return eps
+    return list(rendered_episodes())
 
 
 def test_npz_roundtrip(episodes, tmp_path):
@@ -132,7 +120,7 @@ def test_lerobot_v3_schema(episodes, tmp_path):
     assert frames.shape == (n, 48, 64, 3)
     assert eps[1]["videos/observation.images.third_person/from_timestamp"] == pytest.approx(episodes[0].num_frames / info["fps"])
     src = np.concatenate([ep.frames["third_person"] for ep in episodes])
-    assert np.abs(frames.astype(float) - src).mean() < 12.0  # lossy H.264, same images
+    assert np.abs(frames.astype(float) - src).mean() < 12.0  # lossy AV1 (the default codec), same images
 
 
 def test_lerobot_refuses_mixed_embodiments(episodes, tmp_path):

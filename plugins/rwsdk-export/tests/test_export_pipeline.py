@@ -33,6 +33,7 @@ options = {{ count = 1, seed = 0, xy_range = 0.03, yaw_range = 0.2 }}
 [export]
 formats = ["npz", "hdf5", "lerobot"]
 out = "out"
+lerobot = {{ chunks_size = 500 }}
 [run]
 workers = {workers}
 """
@@ -76,7 +77,7 @@ def _check_outputs(out: Path, n_units_done: int) -> None:
     assert len(ids) == len(set(ids)) == summary["episodes_kept"]
     assert summary["episodes_kept"] >= n_units_done  # at least the original of each demo
     info = json.loads((out / "export/lerobot/panda/meta/info.json").read_text())
-    assert info["total_episodes"] == len(ids)
+    assert info["total_episodes"] == len(ids) and info["chunks_size"] == 500  # [export] lerobot options
     assert sorted(info["rwsdk"]["episode_ids"]) == sorted(ids)
     data = pq.read_table(out / "export/lerobot/panda/data/chunk-000/file-000.parquet")
     assert data.num_rows == info["total_frames"]
@@ -146,6 +147,13 @@ def test_config_errors(tmp_path):
         load_config(p)
     p.write_text('[input]\nfolder = "x"\n[retarget]\nembodiments = ["panda"]\n[export]\nout = "o"\n[run]\nworkers = 0\n')
     with pytest.raises(FileFormatError, match="workers"):
+        load_config(p)
+    head = '[input]\nfolder = "x"\n[retarget]\nembodiments = ["panda"]\n[export]\nout = "o"\n'
+    p.write_text(head + "lerobot = { chunks_size = 1 }\n")
+    with pytest.raises(FileFormatError, match=r"not in export\.formats"):
+        load_config(p)
+    p.write_text(head + 'formats = ["lerobot"]\nlerobot = 3\n')
+    with pytest.raises(FileFormatError, match="table of exporter options"):
         load_config(p)
     p.write_text("[input\n")
     with pytest.raises(FileFormatError, match="TOML"):

@@ -23,6 +23,7 @@ Example::
     [export]
     formats = ["npz", "hdf5", "lerobot"]
     out = "out"
+    lerobot = { video_codec = "av1", data_files_size_in_mb = 100 }   # optional: options of one exporter
     [run]
     workers = 2
 """
@@ -57,6 +58,7 @@ class PipelineConfig:
     workers: int
     render: dict[str, Any] | None = None
     raw: dict[str, Any] = field(default_factory=dict)
+    export_options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Picklable, JSON-ready form handed to the workers."""
@@ -127,6 +129,14 @@ def load_config(path: str | Path) -> PipelineConfig:
             raise FileFormatError(path, f"augment[{i}]: expected a table")
         augs.append((_get(path, a, "name", str), dict(_get(path, a, "options", dict, {}))))
     formats = tuple(_get(path, exp, "formats", list, ["npz"]))
+    export_options = {}
+    for key, value in exp.items():
+        if isinstance(value, dict):
+            if key not in formats:
+                raise FileFormatError(path, f"export.{key}: options of a format that is not in export.formats {list(formats)}")
+            export_options[key] = dict(value)
+        elif key in formats:
+            raise FileFormatError(path, f"export.{key}: expected a table of exporter options, got {type(value).__name__}")
     render = doc.get("render")
     if render is not None:
         render = {
@@ -158,4 +168,5 @@ def load_config(path: str | Path) -> PipelineConfig:
         workers=workers,
         render=render,
         raw=doc,
+        export_options=export_options,
     )

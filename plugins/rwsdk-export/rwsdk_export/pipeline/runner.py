@@ -145,11 +145,12 @@ def export_all(cfg: PipelineConfig) -> dict[str, int]:
     counts = {}
     for fmt in cfg.formats:
         exp = get_plugin("exporter", fmt)
+        opts = cfg.export_options.get(fmt, {})
         if fmt == "lerobot":
             for emb in dict.fromkeys(ep.trajectory.embodiment for ep in eps):
-                exp.export([ep for ep in eps if ep.trajectory.embodiment == emb], out / fmt / emb, overwrite=True)
+                exp.export([ep for ep in eps if ep.trajectory.embodiment == emb], out / fmt / emb, overwrite=True, **opts)
         else:
-            exp.export(eps, out / (f"{fmt}.hdf5" if fmt == "hdf5" else fmt), overwrite=True)
+            exp.export(eps, out / (f"{fmt}.hdf5" if fmt == "hdf5" else fmt), overwrite=True, **opts)
         counts[fmt] = len(eps)
     return counts
 
