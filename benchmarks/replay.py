@@ -1,11 +1,12 @@
 """Physics replay speed of the MuJoCo simulator plugin: simulated seconds per wall-clock second, one core.
 
-    python benchmarks/replay.py [--arms panda,ur5e,...] [--seeds 5] [--repeats 3] [--out results.json]
+    python benchmarks/replay.py [--arms panda,ur5e,...] [--seeds 5] [--repeats 3] [--mode auto] [--out results.json]
 
 For each arm and generated pick-and-place demo the trajectory is retargeted and the scene compiled
-first (not timed); then ``replay`` with physics (panda / so100: fingers in the model; the others: the
-explicit weld grasp mode) runs ``--repeats`` times and the fastest pass counts. The real-time factor is
-the demo duration divided by that wall time. MuJoCo runs single-threaded here (one core).
+first (not timed); then ``replay`` in ``--mode`` (default ``auto``: physics with the fingers of the model
+file or the composed gripper; weld for so100, whose spec declares it) runs ``--repeats`` times and the
+fastest pass counts. The real-time factor is the demo duration divided by that wall time; the successes
+of the replays are reported alongside. MuJoCo runs single-threaded here (one core).
 """
 
 from __future__ import annotations
@@ -23,34 +24,35 @@ import rwsdk
 ARMS = ("panda", "iiwa7", "so100", "xarm7", "ur5e", "kinova_gen3", "sawyer")
 
 
-def bench(arms: list[str], seeds: int, repeats: int) -> dict:
-    """Per-arm real-time factors (median over seeds of the best of ``repeats``)."""
+def bench(arms: list[str], seeds: int, repeats: int, mode: str = "auto") -> dict:
+    """Per-arm real-time factors (median over seeds of the best of ``repeats``) and replay successes."""
     import mujoco
 
     sim = rwsdk.get_plugin("simulator", "mujoco")
     rows = []
     for arm in arms:
         emb = rwsdk.get_embodiment(arm)
-        factors, steps_per_s, mode = [], [], None
+        factors, steps_per_s, used, ok = [], [], None, 0
         for seed in range(seeds):
             demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=seed))[0]
             traj = rwsdk.retarget(demo, emb)
-            rep = sim.replay(emb, traj, demo)  # warm-up: compiles and caches the scene
-            mode = rep.mode
-            best = min(_timed(sim, emb, traj, demo) for _ in range(repeats))
+            rep = sim.replay(emb, traj, demo, mode=mode)  # warm-up: compiles and caches the scene
+            used, ok = rep.mode, ok + int(rep.success)
+            best = min(_timed(sim, emb, traj, demo, mode) for _ in range(repeats))
             factors.append(rep.sim_seconds / best)
             steps_per_s.append(rep.sim_seconds / sim.last_scene.model.opt.timestep / best)
-        rows.append({"arm": arm, "mode": mode, "realtime_factor_median": float(np.median(factors)),
+        rows.append({"arm": arm, "mode": used, "realtime_factor_median": float(np.median(factors)),
                      "realtime_factor_min": float(np.min(factors)), "steps_per_second_median": float(np.median(steps_per_s)),
-                     "trials": seeds})  # fmt: skip
-        print(f"{arm:12s} {mode:8s} {np.median(factors):7.1f}x real time (min {np.min(factors):.1f}x)", flush=True)
+                     "trials": seeds, "successes": ok})  # fmt: skip
+        print(f"{arm:12s} {used:8s} {np.median(factors):7.1f}x real time (min {np.min(factors):.1f}x), {ok}/{seeds} succeeded",
+              flush=True)  # fmt: skip
     return {"mujoco": mujoco.__version__, "cpu": platform.processor() or platform.machine(), "timestep_s": 0.002,
             "threads": 1, "repeats": repeats, "results": rows}  # fmt: skip
 
 
-def _timed(sim, emb, traj, demo) -> float:
+def _timed(sim, emb, traj, demo, mode: str) -> float:
     t0 = time.perf_counter()
-    sim.replay(emb, traj, demo)
+    sim.replay(emb, traj, demo, mode=mode)
     return time.perf_counter() - t0
 
 
@@ -59,9 +61,10 @@ def main() -> None:
     p.add_argument("--arms", default=",".join(ARMS))
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--mode", default="auto", help="simulator mode: auto, physics, weld")
     p.add_argument("--out", type=Path, default=None)
     a = p.parse_args()
-    doc = bench(a.arms.split(","), a.seeds, a.repeats)
+    doc = bench(a.arms.split(","), a.seeds, a.repeats, a.mode)
     if a.out:
         a.out.write_text(json.dumps(doc, indent=2))
 

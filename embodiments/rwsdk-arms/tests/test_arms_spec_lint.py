@@ -97,7 +97,7 @@ def test_missing_readme_is_reported(tmp_path: Path) -> None:
 
 
 def test_bad_tcp_matrix_is_rejected(tmp_path: Path) -> None:
-    d = _broken_copy(tmp_path, "so100", "[0.0, 1.0, 0.0, 0.0],", "[0.0, 2.0, 0.0, 0.0],")
+    d = _broken_copy(tmp_path, "so100", "[0.0, 1.0, 0.0, -0.033],", "[0.0, 2.0, 0.0, -0.033],")
     with pytest.raises(FileFormatError, match="not a rigid transform"):
         load_spec(d)
 

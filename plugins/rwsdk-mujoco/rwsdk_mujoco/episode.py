@@ -3,7 +3,9 @@
 Physics: the servo targets move linearly between trajectory frames (one frame = round(dt / timestep)
 steps). Hold segments come from the demo's ``hold`` segments (or, without a demo, from gripper
 closure >= 0.5). A grasp is *established* at the first frame of a hold segment where the gripper
-command has reached ``closed_at`` and the object is within ``grasp_radius`` of the TCP; from then on,
+command has reached ``closed_at``, in physics mode the driven finger joints have stopped closing (all
+slower than ``settle_speed``: a linkage gripper takes a few tenths of a second to close on the object and
+pulls it into place meanwhile) and the object is within ``grasp_radius`` of the TCP; from then on,
 until the segment ends, the object must stay within ``drop_tol`` of its TCP-relative position at
 establishment, else it was dropped. In ``weld`` mode the weld constraint of the object is switched on
 at establishment (relative pose = the current one) and off at the end of the segment.
@@ -30,6 +32,8 @@ class Tolerances:
     slip_tol: float = 0.002
     closed_at: float = 0.95
     grasp_extra: float = 0.02  # grasp radius = object half extent + this
+    settle_speed: float = 0.5  # [rad/s or m/s] the fingers count as closed when every driven one moves slower
+    # (they close at 1-4 rad/s; a held box still lets the Robotiq's massless linkage jitter at 0.05-0.3 rad/s)
 
 
 @dataclass
@@ -137,7 +141,8 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
                 d.eq_active[eq] = 0
             held_rel, prev_rel = None, None
             continue
-        if held_rel is None and dropped is None and gripper[k] >= tol.closed_at:
+        settled = weld or not scene.finger_dofs or float(np.abs(d.qvel[list(scene.finger_dofs)]).max()) < tol.settle_speed
+        if held_rel is None and dropped is None and gripper[k] >= tol.closed_at and settled:
             if np.linalg.norm(rel) <= half_extent + tol.grasp_extra:
                 held_rel, prev_rel = rel, rel
                 grasps.append(k)

@@ -22,7 +22,9 @@ from rwsdk_mujoco.robot_mjcf import load_robot_spec
 TIMESTEP = 0.002  # [s]
 ARM_KP, ARM_KV, ARM_FORCE = 20000.0, 400.0, 1000.0  # [N m/rad], [N m s/rad], [N m]
 FINGER_KP, FINGER_KV, FINGER_FORCE = 600.0, 20.0, 40.0  # same units per metre for prismatic fingers
-KNUCKLE_KP, KNUCKLE_KV, KNUCKLE_FORCE = 40.0, 1.0, 4.0  # hinge joints of a composed gripper (linkage=True only)
+KNUCKLE_KP, KNUCKLE_KV, KNUCKLE_FORCE = 40.0, 1.0, 4.0  # hinge finger joints (linkage drivers, the SO-100 jaw)
+FINGER_DAMPING_RATIO = 3.0  # hinge finger servos: at least this damping ratio for the armature they drive (overdamped:
+# with 1.0 the xArm fingers, 0.1 kg m^2 per linkage joint, hit the box at 4 rad/s in the speed-2 demos and bounced off)
 
 
 @dataclass
@@ -38,6 +40,7 @@ class Scene:
         objects: object name -> (body id, qpos address of its free joint, weld equality id).
         robot_bodies: ids of the robot's bodies.
         table_z: [m] height of the table top.
+        finger_dofs: dof addresses of the trajectory's gripper columns (columns that are not arm joints).
     """
 
     model: Any
@@ -52,6 +55,7 @@ class Scene:
     servo_tau: np.ndarray = field(default_factory=lambda: np.zeros(0))
     mimic: tuple[tuple[int, int, float, float], ...] = ()
     composed_gripper: str | None = None
+    finger_dofs: tuple[int, ...] = ()
 
 
 def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:
@@ -62,12 +66,23 @@ def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:
     return [*x, *np.cross(x, fwd)]
 
 
-def _servo(spec: Any, joint: Any, prismatic: bool, lo: float, hi: float, finger: bool = False) -> Any:
+def _servo(
+    spec: Any, joint: Any, prismatic: bool, lo: float, hi: float, finger: bool = False, inertia: float = 0.0,
+    gripper: Any = None,
+) -> Any:  # fmt: skip
+    """Position servo on ``joint``. A driven finger joint takes ``gripper.servo_kp`` / ``servo_force`` when the
+    spec gives them; a hinge finger servo gets a damping ratio of at least ``FINGER_DAMPING_RATIO`` for
+    ``inertia`` [kg m^2] (the armature it drives, linkage followers included)."""
     import mujoco
 
     kp, kv, f = (FINGER_KP, FINGER_KV, FINGER_FORCE) if prismatic else (ARM_KP, ARM_KV, ARM_FORCE)
     if finger and not prismatic:
         kp, kv, f = KNUCKLE_KP, KNUCKLE_KV, KNUCKLE_FORCE
+    if gripper is not None and joint.name in gripper.joints:
+        kp = getattr(gripper, "servo_kp", None) or kp
+        f = getattr(gripper, "servo_force", None) or f
+    if finger and not prismatic:
+        kv = max(kv, 2.0 * FINGER_DAMPING_RATIO * np.sqrt(kp * inertia))
     act = spec.add_actuator(name=f"servo_{joint.name}", target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
     act.gaintype, act.biastype = mujoco.mjtGain.mjGAIN_FIXED, mujoco.mjtBias.mjBIAS_AFFINE
     act.gainprm[0] = kp
@@ -80,7 +95,7 @@ def _servo(spec: Any, joint: Any, prismatic: bool, lo: float, hi: float, finger:
 
 def build_scene(
     model: Any, joint_names: tuple[str, ...], objects: list[tuple[ObjectGeometry, np.ndarray]], table_z: float,
-    gripper: Any = None,
+    gripper: Any = None, finger_collision: bool = True,
 ) -> Scene:  # fmt: skip
     """Compile a scene for ``model`` (RobotModel) with trajectory columns ``joint_names`` and ``objects``.
 
@@ -91,6 +106,8 @@ def build_scene(
         table_z: [m] table top height in A.
         gripper: the arm's GripperSpec; when its fingers are not in the model file and its ``source`` names an
             installed gripper MJCF, that gripper is attached (:mod:`rwsdk_mujoco.gripper_mjcf`).
+        finger_collision: give the links of ``gripper.collision_from_visual`` collision geometry from their
+            visual meshes (:mod:`rwsdk_mujoco.visual_collision`).
 
     Raises:
         ValidationError: an arm joint or the ee frame is not in the MuJoCo model.
@@ -101,13 +118,17 @@ def build_scene(
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.noslip_iterations = 0
-    composed = None
+    composed, tied = None, set()
+    if gripper is not None and finger_collision and getattr(gripper, "collision_from_visual", ()):
+        from rwsdk_mujoco.visual_collision import add_visual_collision
+
+        add_visual_collision(spec, tuple(gripper.collision_from_visual))
     if gripper is not None and not gripper.in_model:
-        from rwsdk_mujoco.gripper_mjcf import attach_gripper, gripper_file
+        from rwsdk_mujoco.gripper_mjcf import attach_gripper, gripper_file, linkage_mimics
 
         if gripper_file(gripper) is not None:
-            attached = attach_gripper(spec, model.ee_frame, gripper)
-            composed = None if attached is None else str(attached)
+            composed = str(attach_gripper(spec, model.ee_frame, gripper))
+            tied = {m.joint for m in linkage_mimics(spec, gripper)}
     for geom in spec.geoms:  # composed gripper geoms too: robot geoms collide with the scene only
         if geom.contype or geom.conaffinity:
             geom.contype, geom.conaffinity = 1, 0
@@ -129,10 +150,15 @@ def build_scene(
     cam_x = np.array([0.0, -1.0, 0.0])  # image right = -y of the TCP (the closing axis lies across the image)
     cam_R_l = np.column_stack([cam_x, np.cross(-fwd, cam_x), -fwd])  # MuJoCo cameras look along their -z
     ee.add_camera(name="wrist", pos=tcp[:3, :3] @ eye_l + tcp[:3, 3], quat=matrix_to_quat(tcp[:3, :3] @ cam_R_l), fovy=70.0)
+    inertia = {n: float(j.armature) for n, j in joints.items()}
+    for m in () if gripper is None else gripper.mimic:  # a linkage driver moves its followers' armature too
+        if m.joint in tied and m.driver in inertia:
+            inertia[m.driver] += m.multiplier**2 * float(joints[m.joint].armature)
     for name, j in joints.items():
-        if j.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
-            continue
-        _servo(spec, j, j.type == mujoco.mjtJoint.mjJNT_SLIDE, float(j.range[0]), float(j.range[1]), name in finger_joints)
+        if j.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE) or name in tied:
+            continue  # linkage followers are moved by their joint equality, not a servo
+        prismatic = j.type == mujoco.mjtJoint.mjJNT_SLIDE
+        _servo(spec, j, prismatic, float(j.range[0]), float(j.range[1]), name in finger_joints, inertia[name], gripper)
     table = spec.worldbody.add_body(name="table", pos=[0.0, -0.2, table_z - 0.02])
     table.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.7, 0.7, 0.02], rgba=[0.6, 0.5, 0.4, 1],
                    friction=[1.0, 0.005, 0.0001], contype=1, conaffinity=1)  # fmt: skip
@@ -170,4 +196,9 @@ def build_scene(
         aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{mm.joint}")
         if aid >= 0 and mm.driver in joint_names and joint_names.index(mm.driver) in columns:
             mimic.append((aid, columns[joint_names.index(mm.driver)], mm.multiplier, mm.offset))
-    return Scene(m, d, columns, qadr, site, int(m.site_bodyid[site]), objs, robot, table_z, tau, tuple(mimic), composed)
+    fingers = tuple(
+        int(m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, joint_names[c])])
+        for c in columns
+        if joint_names[c] not in model.joint_names
+    )
+    return Scene(m, d, columns, qadr, site, int(m.site_bodyid[site]), objs, robot, table_z, tau, tuple(mimic), composed, fingers)

@@ -27,13 +27,46 @@ def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, n: int) -> np.ndarray:
     return mask
 
 
+def _declared_weld(embodiment: Any) -> bool:
+    """Whether the embodiment's spec declares ``[gripper].sim_grasp = "weld"``."""
+    gripper = getattr(getattr(embodiment, "spec", None), "gripper", None)
+    return getattr(gripper, "sim_grasp", "physics") == "weld"
+
+
+def placed_model(embodiment: Any, trajectory: Any, cache: dict[Any, Any] | None = None) -> Any:
+    """The embodiment's RobotModel at the base pose the trajectory was retargeted for.
+
+    An arm with ``[base].placement = "around_object"`` records its per-demo base pose in
+    ``trajectory.metadata["base_pose"]`` (4 x 4); without it the model's own base pose is used. ``cache``
+    keeps re-placed models (re-placing reloads the model file) by model and pose.
+
+    Raises:
+        ValidationError: ``base_pose`` is not a (4, 4) finite pose.
+    """
+    model = embodiment.model
+    base = (getattr(trajectory, "metadata", None) or {}).get("base_pose")
+    if base is None:
+        return model
+    base = np.asarray(base, float)
+    if base.shape != (4, 4) or not np.isfinite(base).all():
+        raise ValidationError("trajectory.metadata['base_pose']", "a finite (4, 4) pose", repr(np.shape(base)))
+    if np.allclose(base, model.base_pose, atol=1e-12):
+        return model
+    key = (id(model), base.tobytes())
+    if cache is None:
+        return model.with_base(base)
+    if key not in cache:
+        cache[key] = model.with_base(base)
+    return cache[key]
+
+
 class MujocoSimulator:
     """Replays a :class:`rwsdk.RobotTrajectory` in MuJoCo and reports a :class:`ReplayReport`.
 
     ``replay(embodiment, trajectory, demo=None, mode="auto", **tolerances)``: with a demo holding one
     object, ``mode="auto"`` is ``"physics"`` when every gripper joint of the trajectory is a joint of the
-    model file (fingers really close on the object) and ``"weld"`` otherwise; without objects it is
-    ``"kinematic"``. The mode used is in every report.
+    scene (fingers really close on the object) and ``"weld"`` otherwise or when the arm's spec declares
+    ``[gripper].sim_grasp = "weld"``; without objects it is ``"kinematic"``. The mode used is in every report.
     """
 
     name = "mujoco"
@@ -41,18 +74,27 @@ class MujocoSimulator:
 
     def __init__(self) -> None:
         self._models: dict[tuple[Any, ...], Any] = {}
+        self._placed: dict[Any, Any] = {}
         self._scene: Any = None
 
     # --- scenes ------------------------------------------------------------------------------------
 
-    def scene(self, embodiment: Any, joint_names: tuple[str, ...], demo: Any = None, compose_gripper: bool = False) -> Any:
-        """A fresh :class:`rwsdk_mujoco.scene.Scene` (compiled models are cached, MjData is new)."""
+    def scene(
+        self, embodiment: Any, joint_names: tuple[str, ...], demo: Any = None, compose_gripper: bool = False,
+        model: Any = None, finger_collision: bool = True,
+    ) -> Any:  # fmt: skip
+        """A fresh :class:`rwsdk_mujoco.scene.Scene` (compiled models are cached, MjData is new).
+
+        ``model``: the embodiment's RobotModel placed where the trajectory says (default ``embodiment.model``).
+        ``finger_collision``: give visual-only finger links collision geometry (``[gripper].collision_from_visual``);
+        off in ``weld`` mode, where the weld is the grasp and the fingers are not simulated against the object.
+        """
         import mujoco
 
         from rwsdk_mujoco.objects import object_geometry, rest_height
         from rwsdk_mujoco.scene import build_scene
 
-        model = getattr(embodiment, "model", None)
+        model = getattr(embodiment, "model", None) if model is None else model
         if model is None or not hasattr(model, "source_path"):
             raise ValidationError(
                 f"MujocoSimulator: embodiment {getattr(embodiment, 'name', embodiment)!r}",
@@ -72,9 +114,9 @@ class MujocoSimulator:
         spec = getattr(embodiment, "spec", None)
         gripper = getattr(spec, "gripper", None) if compose_gripper else None
         key = (embodiment.name, joint_names, gripper is not None, id(objects[0].mesh) if objects else None, round(table_z, 6),
-               geoms[0][1].tobytes() if geoms else b"")  # fmt: skip
+               geoms[0][1].tobytes() if geoms else b"", np.asarray(model.base_pose).tobytes(), finger_collision)  # fmt: skip
         if key not in self._models:
-            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper)
+            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision)
         sc = self._models[key]
         sc.data = mujoco.MjData(sc.model)
         for name, value in getattr(model, "locked_values", {}).items():
@@ -114,7 +156,8 @@ class MujocoSimulator:
         if getattr(embodiment, "model", None) is None:
             self.scene(embodiment, ())  # raises the typed error
         names = tuple(trajectory.joint_names)
-        arm = tuple(embodiment.model.joint_names)
+        model = placed_model(embodiment, trajectory, self._placed)
+        arm = tuple(model.joint_names)
         if names[: len(arm)] != arm:
             raise ValidationError(
                 f"MujocoSimulator.replay(trajectory of {trajectory.embodiment!r})",
@@ -126,21 +169,22 @@ class MujocoSimulator:
         auto = mode == "auto"
         if auto:
             mode = "physics" if has_obj else "kinematic"
+            if has_obj and _declared_weld(embodiment):
+                mode = "weld"  # the spec says its fingers were measured not to hold the object (report.mode says so)
         if mode != "kinematic" and not has_obj:
             raise ValidationError(
                 "MujocoSimulator.replay(demo)", f"a canonical demo with an object for mode {mode!r}", repr(demo)
             )
         physical = mode != "kinematic"
-        sc = self.scene(embodiment, names, demo if physical else None, compose_gripper and physical)
-        missing = [n for n in names if n not in embodiment.model.joint_names and names.index(n) not in sc.columns]
+        sc = self.scene(embodiment, names, demo if physical else None, compose_gripper and physical, model, mode != "weld")
+        missing = [n for n in names if n not in model.joint_names and names.index(n) not in sc.columns]
         if mode == "physics" and missing:
             if not auto:
                 raise ValidationError(
                     "MujocoSimulator.replay(mode='physics')", "gripper joints in the model file", f"missing {missing}"
                 )
             mode = "weld"  # explicit in the report: the model file has no fingers to close
-        nq = embodiment.model.nq
-        ref = embodiment.model.fk_batch(q[:, :nq])
+        ref = model.fk_batch(q[:, : model.nq])
         if mode == "kinematic":
             tr = run_kinematic(sc, q, on_frame)
         else:
@@ -156,7 +200,7 @@ class MujocoSimulator:
             tr = run_physics(sc, q, t, _hold_mask(demo, obj.name, g, len(t)), g, mode == "weld", tol, half, on_frame)
         ee = np.linalg.norm(tr.tcp[:, :3, 3] - ref[:, :3, 3], axis=1)
         rep = self._report(embodiment.name, mode, tr, ee, demo, tol, len(t), float(t[-1] - t[0]))
-        fingers = [n for n in names if n not in embodiment.model.joint_names]
+        fingers = [n for n in names if n not in model.joint_names]
         source = sc.composed_gripper or (
             "model file" if fingers and all(names.index(n) in sc.columns for n in fingers) else "none"
         )

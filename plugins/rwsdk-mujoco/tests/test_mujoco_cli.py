@@ -37,7 +37,8 @@ def test_replay_table_json_counts_match_the_episodes(tmp_path, capsys) -> None:
         eps = [e for e in doc["episodes"] if e["embodiment"] == name]
         assert cell["trials"] == len(eps) == 2
         assert cell["successes"] == sum(e["success"] for e in eps)
-    assert cells["panda"]["modes"] == ["physics"] and cells["ur5e"]["modes"] == ["weld"]
+    assert cells["panda"]["modes"] == ["physics"] and cells["ur5e"]["modes"] == ["physics"]  # ur5e: composed Robotiq
+    assert cells["ur5e"]["successes"] == 2
     printed = capsys.readouterr().out
     assert "pick_and_place" in printed and f"{cells['panda']['successes']}/2 (physics)" in printed
 

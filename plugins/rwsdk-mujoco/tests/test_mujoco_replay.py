@@ -70,15 +70,6 @@ def test_sawyer_gets_the_rethink_gripper_composed_and_grasps_physically() -> Non
     assert bare.mode == "weld" and bare.gripper_model == "none"
 
 
-def test_arm_without_fingers_uses_the_explicit_weld_mode() -> None:
-    sim = simulator()
-    rep = sim.replay(embodiment("ur5e"), trajectory("ur5e"), demo(0))
-    assert rep.mode == "weld" and rep.gripper_model == "none"  # Robotiq 2F-85: a linkage gripper, not composed
-    assert rep.success, rep.reason
-    with pytest.raises(ValidationError, match="physics"):
-        sim.replay(embodiment("ur5e"), trajectory("ur5e"), demo(0), mode="physics")
-
-
 def test_physics_replay_is_deterministic_and_state_restores() -> None:
     sim = simulator()
     a = sim.replay(embodiment("panda"), trajectory("panda"), demo(0)).to_dict()

@@ -49,7 +49,7 @@ class Viewer:
         self.demo_layer = DemoLayer(self.server, demo) if demo is not None else None
         self._robots: list[tuple[Any, np.ndarray, list[Any], Any, tuple[int, list[int], list[int]]]] = []
         for k, (traj, model) in enumerate(zip(trajectories, models)):
-            visual = RobotVisual(model)
+            visual = RobotVisual(model, traj.metadata.get("base_pose"))
             tint = ROBOT_TINTS[k % len(ROBOT_TINTS)]
             handles = [
                 self.server.scene.add_mesh_simple(

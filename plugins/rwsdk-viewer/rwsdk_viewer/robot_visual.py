@@ -62,7 +62,9 @@ def _mesh_of(geom: Any) -> tuple[np.ndarray, np.ndarray]:
 class RobotVisual:
     """Visual parts of ``model`` and their (4, 4) poses for a joint vector ``q`` (n,) [rad or m]."""
 
-    def __init__(self, model: Any) -> None:
+    def __init__(self, model: Any, base_pose: Any = None) -> None:
+        """``base_pose``: (4, 4) where this trajectory put the robot's base (``metadata["base_pose"]`` of a
+        trajectory retargeted with a per-demo base placement); default the model's own ``base_pose``."""
         import pinocchio as pin
 
         self.model = model
@@ -84,7 +86,9 @@ class RobotVisual:
         self._q_ref = pin.neutral(full).copy()
         for name, value in model.locked_values.items():
             self._q_ref[self._index(name)] = value
-        self._base = np.asarray(model._build_args["base_pose"], float)
+        self._base = np.asarray(model.base_pose if base_pose is None else base_pose, float)
+        if self._base.shape != (4, 4) or not np.isfinite(self._base).all():
+            raise ValidationError(f"{model.name} base_pose", "a finite (4, 4) pose", repr(np.shape(base_pose)))
         self.parts: list[VisualPart] = []
         for g in visual.geometryObjects:
             v, f = _mesh_of(g)

@@ -36,10 +36,24 @@ def test_parts_move_with_q_and_base_is_applied() -> None:
     p1 = visual.poses(q1)
     moved = np.linalg.norm(p1[:, :3, 3] - p0[:, :3, 3], axis=1) > 1e-6
     assert moved.any() and not moved.all()  # the base link stays put
-    base = np.asarray(model._build_args["base_pose"])
+    base = np.asarray(model.base_pose)
     still = p0[~moved]
     # the parts that do not move are at the base placement (their link is the root link)
     assert np.min(np.linalg.norm(still[:, :3, 3] - base[:3, 3], axis=1)) < 0.2
+
+
+def test_a_trajectory_base_pose_moves_every_part() -> None:
+    """A trajectory retargeted with a per-demo base placement (metadata["base_pose"]) is drawn at that base."""
+    model = rwsdk.get_embodiment("so100").model
+    T = np.eye(4)
+    T[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # 90 deg about z
+    T[:3, 3] = [0.3, -0.2, 0.05]
+    q = model.neutral()
+    default, placed = RobotVisual(model).poses(q), RobotVisual(model, T).poses(q)
+    expected = T @ np.linalg.inv(np.asarray(model.base_pose)) @ default
+    np.testing.assert_allclose(placed, expected, atol=1e-9)
+    with pytest.raises(ValidationError, match="base_pose"):
+        RobotVisual(model, np.eye(3))
 
 
 def test_trajectory_joints_include_gripper_fingers() -> None:

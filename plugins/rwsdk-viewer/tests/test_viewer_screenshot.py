@@ -30,7 +30,7 @@ def test_page_draws_demo_and_robots(tmp_path: Path) -> None:
     from rwsdk_viewer.loading import open_viewer
 
     demo_path, traj_paths = write_files(tmp_path, ("xarm7", "so100"))
-    with pytest.warns(UserWarning, match="drive_joint"):  # xarm7's gripper is not in its URDF: not drawn, and said so
+    with pytest.warns(UserWarning, match="left_driver_joint"):  # xarm7's gripper is not in its URDF: not drawn, and said so
         viewer = open_viewer(demo_path, traj_paths, port=free_port())
     try:
         url = f"http://127.0.0.1:{viewer.port}/"

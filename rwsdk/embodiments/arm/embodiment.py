@@ -2,7 +2,9 @@
 
 Retargeting maps a :class:`rwsdk.GraspAction` (canonical frame; z = approach axis towards the object,
 y = finger closing axis) to joint trajectories: the TCP targets are the grasp poses themselves, because
-each spec's ``[tcp]`` rotation already gives the robot's TCP that convention; the model is placed at the
+each spec's ``[tcp]`` rotation already gives the robot's TCP that convention (5-DoF arms declaring
+``[kinematics].orientation = "pan_plane"`` get the grasp orientations projected onto the ones they can
+realise, :mod:`rwsdk.embodiments.arm.pan_plane`); the model is placed at the
 spec's base pose, so FK is in the canonical frame. Invalid grasp frames hold the previous solution and
 are flagged not converged with NaN residuals.
 """
@@ -21,6 +23,8 @@ from rwsdk.core.grasp import GraspAction
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
 from rwsdk.embodiments.arm.holds import hold_indices
+from rwsdk.embodiments.arm.pan_plane import PanPlane, pan_plane_geometry, project_targets
+from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, rot_z
 from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
 from rwsdk.embodiments.model_source import resolve, wheel_version
 from rwsdk.errors import FrameMismatchError, ValidationError
@@ -30,6 +34,7 @@ if TYPE_CHECKING:
     from rwsdk.ik import IKOptions
     from rwsdk.kinematics import RobotModel
 
+HOLDING = 0.95  # closure from which the gripper holds the object (the simulator's grasp threshold)
 _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "pos_tol", "rot_tol", "max_iters", "seeds")
 
 
@@ -66,6 +71,61 @@ class ArmEmbodiment:
                 base_pose=s.base.pose, name=s.id, velocity_limits=velocity,
             )  # fmt: skip
 
+    def pan_plane(self, model: RobotModel | None = None) -> PanPlane | None:
+        """The pan-plane geometry of ``model`` (default :attr:`model`) when the spec's ``[kinematics].orientation``
+        is ``"pan_plane"``, else None.
+
+        Raises:
+            ValidationError: the model's chain is not a pan + 3 flex + roll chain.
+        """
+        if self.spec.orientation != "pan_plane":
+            return None
+        where = f"{self.spec.spec_path}: [kinematics].orientation"
+        return pan_plane_geometry(self.model if model is None else model, self.spec.home, where)
+
+    def tcp_targets(self, grasp: GraspAction, model: RobotModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(T, 4, 4) TCP targets of ``grasp`` the IK is asked for, and (T,) [rad] orientation dropped per frame.
+
+        With ``orientation = "full"`` these are the grasp poses (angle 0 on valid frames); with ``"pan_plane"``
+        their orientations are projected onto the ones ``model`` (default :attr:`model`, i.e. at the spec's
+        base pose) can realise, at the approach pitch of the grasp anchor frame (:func:`project_targets`,
+        anchored at :func:`choose_anchor`). NaN where the grasp frame is not valid.
+        """
+        valid = np.asarray(grasp.valid, bool)
+        return self._asked(np.where(valid[:, None, None], grasp.ee_poses, np.nan), valid, model)
+
+    def _asked(
+        self, targets: np.ndarray, valid: np.ndarray, model: RobotModel | None
+    ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+        """:meth:`tcp_targets` of raw TCP targets (T, 4, 4) (NaN where not ``valid``)."""
+        plane = self.pan_plane(model)
+        if plane is None or not valid.any():
+            return targets, np.where(valid, 0.0, np.nan)
+        return project_targets(targets, valid, plane, choose_anchor(targets, valid))
+
+    def placed_model(
+        self, grasp: GraspAction, ik_backend: str = "builtin", options: IKOptions | None = None
+    ) -> tuple[RobotModel, float]:
+        """The model placed for ``grasp`` and the base yaw [rad] about the canonical z axis.
+
+        ``[base].placement = "fixed"``: :attr:`model` and 0. ``"around_object"``: the yaw reaching the most
+        key frames (:func:`rwsdk.embodiments.arm.placement.choose_yaw`).
+        """
+        valid = np.asarray(grasp.valid, bool)
+        if self.spec.base.placement == "fixed" or not valid.any():
+            return self.model, 0.0
+        options = options or self.ik_options()
+        closure = np.asarray(grasp.closure, float)
+        keys = key_frames(valid, closure)
+        raw = np.where(valid[:, None, None], grasp.ee_poses, np.nan)
+        yaw, _ = choose_yaw(
+            self.model, lambda y: self._asked(rot_z(-y) @ raw, valid, self.model)[0], keys, self.spec.home, ik_backend,
+            options, self.spec.base.keep_out, closure[keys] >= HOLDING,
+        )  # fmt: skip
+        if yaw == 0.0:
+            return self.model, 0.0
+        return self.model.with_base(rot_z(yaw) @ self.spec.base.pose), yaw
+
     @property
     def joint_names(self) -> tuple[str, ...]:
         """Arm joints then driven gripper joints: the columns of a retargeted trajectory's q."""
@@ -98,9 +158,16 @@ class ArmEmbodiment:
             "ee_frame": s.ee_frame,
             "joints": list(s.joints),
             "home": s.home.tolist(),
+            "orientation": s.orientation,
             "tcp_offset": s.tcp.tolist(),
             "gripper": s.gripper.to_dict(),
-            "base": {"pose": s.base.pose.tolist(), "table_z": s.base.table_z, "reach_box": s.base.reach_box},
+            "base": {
+                "pose": s.base.pose.tolist(),
+                "table_z": s.base.table_z,
+                "reach_box": s.base.reach_box,
+                "placement": s.base.placement,
+                "keep_out": s.base.keep_out,
+            },
             "retarget": dict(s.retarget),
             "spec": str(s.spec_path),
         }
@@ -128,7 +195,6 @@ class ArmEmbodiment:
             raise ValidationError(f"{self.name}.retarget_actions(grasp)", "an rwsdk.GraspAction", type(grasp).__name__)
         if grasp.frame != "canonical":
             raise FrameMismatchError("canonical", grasp.frame, f"{self.name}.retarget_actions")
-        model = self.model
         t, n = grasp.timestamps, grasp.num_frames
         valid = np.asarray(grasp.valid, bool)
         if options is None:
@@ -143,14 +209,15 @@ class ArmEmbodiment:
             raise ValidationError(f"{self.name}.retarget_actions.anchor", f"a valid frame index in [0, {n})", repr(anchor))
         src = hold_indices(valid)
         closure_all = np.asarray(grasp.closure, float)
+        model, yaw = self.placed_model(grasp, ik_backend, options)
+        asked, dropped = self.tcp_targets(grasp, model)
         if valid.any():
-            targets = grasp.ee_poses[src]
             if anchor is None:
                 anchor = choose_anchor(grasp.ee_poses, valid)
-            sol = solve_anchored(model, targets, anchor, self.spec.home, ik_backend, options)
+            sol = solve_anchored(model, asked[src], anchor, self.spec.home, ik_backend, options)
             q_arm = sol.q.copy()
             q_arm[~valid] = q_arm[src[~valid]]  # invalid frames hold the solution of the frame they copy
-            p, r = pose_errors(model.fk_batch(q_arm[valid]), grasp.ee_poses[valid])
+            p, r = pose_errors(model.fk_batch(q_arm[valid]), asked[valid])
             pos[valid], rot[valid] = p, r
             converged[valid] = (p < options.pos_tol) & (r < options.rot_tol)
             collision = sol.self_collision[src] if sol.collision_checked else np.array([model.self_collision(q) for q in q_arm])
@@ -169,7 +236,7 @@ class ArmEmbodiment:
             converged=converged,
             limit_violation=~model.within_limits(q_arm),
             self_collision=collision,
-            targets=np.where(valid[:, None, None], grasp.ee_poses, np.nan),
+            targets=asked,
             metadata={
                 "backend": ik_backend,
                 "ms_per_frame": ms,
@@ -182,6 +249,12 @@ class ArmEmbodiment:
                 "gripper_in_model": self.spec.gripper.in_model,
                 "pos_tol_m": options.pos_tol,
                 "rot_tol_rad": options.rot_tol,
+                "orientation_task": self.spec.orientation,
+                "base_placement": self.spec.base.placement,
+                "base_yaw_rad": yaw,
+                "base_pose": model.base_pose.tolist(),
+                "orientation_dropped_max_rad": float(np.nanmax(dropped)) if np.isfinite(dropped).any() else None,
+                "orientation_dropped_mean_rad": float(np.nanmean(dropped)) if np.isfinite(dropped).any() else None,
             },
         )
 

@@ -39,6 +39,15 @@ class GripperSpec:
         in_model: whether the finger joints are part of the kinematic model file.
         mimic: joints that follow a driven joint (not trajectory columns).
         source: where the joint values and stroke come from.
+        collision_from_visual: finger links the model file gives visual meshes only; a simulator gives them
+            collision geometry from those meshes (convex pieces), so the fingers can touch the object.
+        sim_grasp: ``"physics"`` (a simulator's default: the fingers hold the object by friction) or ``"weld"``
+            (the default replay grasp is an explicit weld: declared for grippers measured not to hold the
+            generated demos' object; ``sim_grasp_reason`` says why).
+        sim_grasp_reason: the measurement behind ``sim_grasp = "weld"`` ("" for physics).
+        servo_kp: [N m/rad or N/m] stiffness of a simulator's position servo on each driven finger joint
+            (None: the simulator's default).
+        servo_force: [N m or N] that servo's force limit (None: the simulator's default).
     """
 
     name: str
@@ -49,6 +58,11 @@ class GripperSpec:
     in_model: bool
     mimic: tuple[Mimic, ...]
     source: str
+    collision_from_visual: tuple[str, ...] = ()
+    sim_grasp: str = "physics"
+    sim_grasp_reason: str = ""
+    servo_kp: float | None = None
+    servo_force: float | None = None
 
     def joint_values(self, closure: ArrayLike) -> NDArray[np.float64]:
         """Driven joint values for ``closure``: (T,) in [0, 1] -> (T, k).
@@ -81,6 +95,11 @@ class GripperSpec:
             "in_model": self.in_model,
             "mimic": [vars(m) for m in self.mimic],
             "source": self.source,
+            "collision_from_visual": list(self.collision_from_visual),
+            "sim_grasp": self.sim_grasp,
+            "sim_grasp_reason": self.sim_grasp_reason,
+            "servo_kp": self.servo_kp,
+            "servo_force": self.servo_force,
         }
 
 
@@ -106,4 +125,18 @@ def parse_gripper(t: Table) -> GripperSpec:
         if driver not in joints:
             raise FileFormatError(t.path, f"[gripper].mimic[{i}].driver {driver!r} is not one of [gripper].joints {list(joints)}")
         mimics.append(Mimic(req(mt, "joint", str), driver, req(mt, "multiplier", float), float(mt.data.get("offset", 0.0))))
-    return GripperSpec(req(t, "name", str), joints, opened, closed, stroke, in_model, tuple(mimics), req(t, "source", str))
+    links = tuple(req_strs(t, "collision_from_visual")) if "collision_from_visual" in t.data else ()
+    sim_grasp = t.data.get("sim_grasp", "physics")
+    if sim_grasp not in ("physics", "weld"):
+        raise FileFormatError(t.path, f"[gripper].sim_grasp must be 'physics' or 'weld', got {sim_grasp!r}")
+    reason = req(t, "sim_grasp_reason", str) if sim_grasp == "weld" else ""
+    servo = []
+    for key in ("servo_kp", "servo_force"):
+        value = req(t, key, float) if key in t.data else None
+        if value is not None and not value > 0:
+            raise FileFormatError(t.path, f"[gripper].{key} must be > 0, got {value}")
+        servo.append(value)
+    return GripperSpec(
+        req(t, "name", str), joints, opened, closed, stroke, in_model, tuple(mimics), req(t, "source", str), links,
+        sim_grasp, reason, *servo,
+    )  # fmt: skip

@@ -21,6 +21,9 @@ from rwsdk.embodiments.robot_dir import open_robot_directory, retarget_weights
 from rwsdk.embodiments.toml_table import pose_from, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
 
+ORIENTATION_TASKS = ("full", "pan_plane")
+PLACEMENTS = ("fixed", "around_object")
+
 
 @dataclass(frozen=True)
 class BasePlacement:
@@ -30,11 +33,17 @@ class BasePlacement:
         pose: (4, 4) T_A_base.
         table_z: [m] height of the table surface in A (the object sits on it, origin above it).
         reach_box: [m] edge of the cube around the origin the TCP reaches with a downward approach.
+        placement: ``"fixed"`` (the base stands at ``pose`` for every demo) or ``"around_object"`` (``pose`` is
+            nominal; each demo turns it about the canonical z axis, see :mod:`rwsdk.embodiments.arm.placement`).
+        keep_out: [m] horizontal radius around the base origin the TCP (with the object) must stay out of when
+            the placement is chosen (the base's footprint plus half an object); 0 = no constraint.
     """
 
     pose: NDArray[np.float64]
     table_z: float
     reach_box: float
+    placement: str = "fixed"
+    keep_out: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -50,6 +59,9 @@ class ArmSpec:
         tcp: (4, 4) TCP pose in ``ee_frame``; TCP z = approach axis, TCP y = finger closing axis.
         retarget: weights and tolerances passed to the IK options.
         continuous_joints: joints without end stops (the model file gives no range).
+        orientation: ``"full"`` (6-D TCP pose task) or ``"pan_plane"`` (5-DoF pan + flex + roll arms: the
+            targets' orientations are first projected onto the ones the arm can realise, see
+            :mod:`rwsdk.embodiments.arm.pan_plane`).
     """
 
     directory: Path
@@ -70,6 +82,7 @@ class ArmSpec:
     base: BasePlacement
     retarget: dict[str, float]
     continuous_joints: tuple[str, ...] = ()
+    orientation: str = "full"
 
     @property
     def spec_path(self) -> Path:
@@ -99,7 +112,16 @@ def load_spec(directory: Path) -> ArmSpec:
     continuous = tuple(req_strs(kin, "continuous_joints")) if "continuous_joints" in kin.data else ()
     if not set(continuous) <= set(joints):
         raise FileFormatError(path, f"[kinematics].continuous_joints {list(continuous)} must be arm joints {list(joints)}")
+    orientation = kin.data.get("orientation", "full")
+    if orientation not in ORIENTATION_TASKS:
+        raise FileFormatError(path, f"[kinematics].orientation must be one of {list(ORIENTATION_TASKS)}, got {orientation!r}")
     base_t = top.sub("base")
+    placement = base_t.data.get("placement", "fixed")
+    if placement not in PLACEMENTS:
+        raise FileFormatError(path, f"[base].placement must be one of {list(PLACEMENTS)}, got {placement!r}")
+    keep_out = req(base_t, "keep_out", float) if "keep_out" in base_t.data else 0.0
+    if not 0.0 <= keep_out < 1.0:
+        raise FileFormatError(path, f"[base].keep_out must be in [0, 1) m, got {keep_out}")
     gripper = parse_gripper(top.sub("gripper"))
     overlap = set(gripper.joints) & set(joints)
     if overlap:
@@ -120,7 +142,10 @@ def load_spec(directory: Path) -> ArmSpec:
         velocity_limit=vel,
         tcp=pose_from(top.sub("tcp")),
         gripper=gripper,
-        base=BasePlacement(pose_from(base_t), req(base_t, "table_z", float), req(base_t, "reach_box", float)),
+        base=BasePlacement(
+            pose_from(base_t), req(base_t, "table_z", float), req(base_t, "reach_box", float), placement, keep_out
+        ),
         continuous_joints=continuous,
+        orientation=orientation,
         retarget=retarget_weights(top.sub("retarget")),
     )
