@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from test_conformance_template import _check, _erd, _install, _statuses
+from test_conformance_template import _erd, install_and_check
 
 pytest.importorskip("pinocchio", reason="the robotics extra (pin) is not installed")
 
@@ -23,10 +23,7 @@ def test_generated_jaco_with_continuous_joints_conforms(tmp_path: Path) -> None:
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
-    _install(out / "rwsdk-jaco", site)
-    code, doc = _check("jaco", site)
-    st = _statuses(doc)
-    assert code == 0, doc
+    st, doc = install_and_check(out / "rwsdk-jaco", site, "jaco")
     assert st.pop("embodiment.licence_provenance") == "xfail" and st.pop("embodiment.mujoco_agreement") == "skip"
     assert set(st.values()) == {"pass"}, st
     results = {r["check"]: r for r in doc["reports"][0]["results"]}

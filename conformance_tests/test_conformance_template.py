@@ -49,6 +49,19 @@ def _statuses(doc: dict) -> dict[str, str]:
     return {r["check"]: r["status"] for r in doc["reports"][0]["results"]}
 
 
+def install_and_check(dist: Path, site: Path, name: str) -> tuple[dict[str, str], dict]:
+    """Steps 1-2 of docs/add_your_robot.md, shared by every template's walk-through: install the generated
+    distribution into ``site`` and run ``rwsdk check``; it passes with the licence check as its only
+    (declared) expected failure and everything else pass or skip. Returns the statuses and the report."""
+    _install(dist, site)
+    code, doc = _check(name, site)
+    st = _statuses(doc)
+    assert code == 0, doc
+    assert st["embodiment.licence_provenance"] == "xfail" and st["embodiment.spec_valid"] == "pass"
+    assert {s for c, s in st.items() if c != "embodiment.licence_provenance"} <= {"pass", "skip"}
+    return st, doc
+
+
 def finish_walkthrough(name: str, site: Path, dirs: tuple[Path, ...], spec: str, licence: str, dist: Path, cwd: Path) -> str:
     """The last steps of docs/add_your_robot.md, shared by every template's walk-through.
 
@@ -91,13 +104,8 @@ def test_walkthrough_add_a_ur10(tmp_path: Path) -> None:
     assert len(list((robot / "model").rglob("*.stl"))) == 7  # the collision meshes travel with the model
 
     site = tmp_path / "site"
-    _install(dist, site)
-    code, doc = _check("ur10", site)
-    st = _statuses(doc)
-    assert code == 0, doc
-    assert st["embodiment.licence_provenance"] == "xfail"
+    st, _ = install_and_check(dist, site, "ur10")
     assert st["embodiment.ik_roundtrip"] == "pass" and st["embodiment.pinocchio_model"] == "pass"
-    assert {s for c, s in st.items() if c != "embodiment.licence_provenance"} <= {"pass", "skip"}
 
     # step 2 of the docs: fill the licence; the stale expected failure now fails the run (strict).
     # The files are edited in the source and in the installed copy (what a reinstall does, minus the build).

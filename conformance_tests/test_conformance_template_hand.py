@@ -13,7 +13,7 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
-from test_conformance_template import _check, _erd, _install, _statuses, finish_walkthrough
+from test_conformance_template import _erd, finish_walkthrough, install_and_check
 
 from rwsdk.cli.main import main as rwsdk_main
 from rwsdk.errors import FileFormatError, ValidationError
@@ -78,12 +78,7 @@ def test_walkthrough_add_a_two_finger_hand(tmp_path: Path, twofinger: Path) -> N
     assert spec["licence"] == "TODO: fill in" and spec["right"]["model"]["upstream"] == "TODO: fill in"
 
     site = tmp_path / "site"
-    _install(dist, site)
-    code, doc = _check("pincer", site)
-    st = _statuses(doc)
-    assert code == 0, doc
-    assert st["embodiment.licence_provenance"] == "xfail" and st["embodiment.spec_valid"] == "pass"
-    assert {s for c, s in st.items() if c != "embodiment.licence_provenance"} <= {"pass", "skip"}
+    _, doc = install_and_check(dist, site, "pincer")
     assert "4 dof" in next(r["reason"] for r in doc["reports"][0]["results"] if r["check"] == "embodiment.spec_valid")
 
     # fill the licence (this test's model is our own: CC0-1.0); the stale expected failure fails the run (strict)

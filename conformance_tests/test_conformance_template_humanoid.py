@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from conformance_helpers import DATA
 from scipy.spatial.transform import Rotation
-from test_conformance_template import _check, _erd, _install, _statuses, finish_walkthrough
+from test_conformance_template import _check, _erd, _install, finish_walkthrough, install_and_check
 
 import rwsdk
 from rwsdk.cli.main import main as rwsdk_main
@@ -69,12 +69,7 @@ def test_walkthrough_add_romeo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
     assert len(list((robot / "model").rglob("*.dae"))) + len(list((robot / "model").rglob("*.stl"))) == 40
 
     site = tmp_path / "site"
-    _install(dist, site)
-    code, doc = _check("romeo", site)
-    st = _statuses(doc)
-    assert code == 0, doc
-    assert st["embodiment.licence_provenance"] == "xfail" and st["embodiment.spec_valid"] == "pass"
-    assert {s for c, s in st.items() if c != "embodiment.licence_provenance"} <= {"pass", "skip"}
+    _, doc = install_and_check(dist, site, "romeo")
     assert "31 dof" in next(r["reason"] for r in doc["reports"][0]["results"] if r["check"] == "embodiment.spec_valid")
 
     # the installed plugin retargets a real BVH walk: frames 500-800 (2.5 s at 120 Hz, walking) of CMU 131_01

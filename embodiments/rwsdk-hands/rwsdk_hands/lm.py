@@ -147,74 +147,24 @@ def solve_sequence(
             continue
         wt = 0.0 if first else w_t  # no velocity penalty towards the initial guess
         q_prev = q.copy()
-        q, c, it, ok = solve_frame(
-            q_prev,
-            q_prev,
-            q_rest,
-            lower,
-            upper,
-            A,
-            b,
-            parents,
-            placements,
-            axes,
-            ancestors,
-            point_joint,
-            point_local,
-            pa,
-            pb,
-            targets[t],
-            weights[t],
-            ca,
-            cb,
-            cd,
-            wt,
-            w_r,
-            w_c,
-            max_iter,
-            tol,
-            h_idx,
-            h_c[t],
-            h_n[t],
-            h_w[t],
-        )
-        if c > restart_cost:
-            for seed in range(2):
-                q0 = q_rest.copy() if seed == 0 else 0.5 * (lower + upper)
-                q2, c2, it2, ok2 = solve_frame(
-                    q0,
-                    q_prev,
-                    q_rest,
-                    lower,
-                    upper,
-                    A,
-                    b,
-                    parents,
-                    placements,
-                    axes,
-                    ancestors,
-                    point_joint,
-                    point_local,
-                    pa,
-                    pb,
-                    targets[t],
-                    weights[t],
-                    ca,
-                    cb,
-                    cd,
-                    wt,
-                    w_r,
-                    w_c,
-                    max_iter,
-                    tol,
-                    h_idx,
-                    h_c[t],
-                    h_n[t],
-                    h_w[t],
-                )
-                it += it2
-                if c2 < c:
-                    q, c, ok = q2, c2, ok2
+        c, it, ok = 0.0, 0, False
+        for attempt in range(3):  # the warm start; if its cost exceeds restart_cost, the rest pose and mid-range too
+            if attempt == 0:
+                q0 = q_prev
+            elif attempt == 1:
+                q0 = q_rest.copy()
+            else:
+                q0 = 0.5 * (lower + upper)
+            q2, c2, it2, ok2 = solve_frame(
+                q0, q_prev, q_rest, lower, upper, A, b, parents, placements, axes, ancestors, point_joint,
+                point_local, pa, pb, targets[t], weights[t], ca, cb, cd, wt, w_r, w_c, max_iter, tol, h_idx,
+                h_c[t], h_n[t], h_w[t],
+            )  # fmt: skip
+            it += it2
+            if attempt == 0 or c2 < c:
+                q, c, ok = q2, c2, ok2
+            if attempt == 0 and c <= restart_cost:
+                break
         first = False
         Q[t] = q
         cost[t] = c
