@@ -12,8 +12,8 @@ from the same URDF (mesh paths resolved, a free joint added; the MJCF's own free
 site per body point at the spec's offsets. It has no contact handling: like GMR it follows the human feet.
 
 Three rows: ``rwsdk`` (the default: feet locked during contact, floor, self-collision avoided),
-``rwsdk-free`` (the same solver with those three off, i.e. the same problem the mink loop solves:
-track the points) and ``mink-2stage``.
+``rwsdk-free`` (the same solver with those three and the joint velocity limits off, i.e. the same problem
+the mink loop solves: track the points within the position limits) and ``mink-2stage``.
 
 Measured here with one Pinocchio FK for every output (:func:`rwsdk_humanoids.metrics.humanoid_metrics`):
 ms/frame (fastest of ``--repeats`` passes), keypoint error against the scaled targets, foot sliding on
@@ -125,7 +125,7 @@ def main() -> None:
         traj = emb.retarget(canon)
         best = min(best, traj.metadata["ms_per_frame"])
     ours = configurations(hm, traj.q)
-    free = emb.retarget(canon, foot_contacts=False, ground_weight=0.0, self_collision_weight=0.0)
+    free = emb.retarget(canon, foot_contacts=False, ground_weight=0.0, self_collision_weight=0.0, velocity_limits=False)
     unconstrained = configurations(hm, free.q)
     kp = body_keypoints(canon.body, tuple(p.human for p in emb.spec.body_map))
     targets, _ = build_targets(emb.spec, hm, kp, ts)

@@ -40,7 +40,8 @@ BASE_COLUMNS = (
 )
 _WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "foot_weight": "foot", "foot_flat": "flat",
             "ground_weight": "ground", "posture_weight": "posture", "smooth_weight": "smooth",
-            "max_iters": "max_iters", "self_collision_weight": "self_collision"}  # fmt: skip
+            "max_iters": "max_iters", "self_collision_weight": "self_collision",
+            "velocity_limits": "velocity_limits", "damping": "damping"}  # fmt: skip
 
 
 class HumanoidEmbodiment:
@@ -118,6 +119,8 @@ class HumanoidEmbodiment:
         kw: dict[str, Any] = {_WEIGHTS[k]: v for k, v in merged.items()}
         if "max_iters" in kw:
             kw["max_iters"] = int(kw["max_iters"])
+        if not isinstance(kw.get("velocity_limits", True), bool):
+            raise ValidationError(f"{self.name}.retarget velocity_limits", "True or False", repr(kw["velocity_limits"]))
         return SolverWeights(**kw)
 
     def retarget_keypoints(

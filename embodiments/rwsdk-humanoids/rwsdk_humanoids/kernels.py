@@ -189,6 +189,36 @@ def _rot_rows(f, Rf, target, scale, ang, e, Jm, row):
 
 
 @njit(cache=True)
+def _sole_centre(s, K, C, foot_f, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, nv, lin, ang):
+    """Contact point of locked foot ``s`` (3,), its target (3,) and, left in ``lin``, its Jacobian (3, nv)
+    (``ang`` is scratch).
+
+    x, y: the sole centre (mean of the C corners), held where the lock ``feet[s]`` puts it (a sole
+    tilting about its centre does not slide); z: the lowest corner, held on the floor (a flat sole's
+    centre is then on the floor; a sole that cannot lie flat, e.g. H1's without ankle roll, rests on its
+    edge instead of being pulled into the floor that the floor rows push it out of).
+    """
+    centre = np.zeros(3)
+    acc = np.zeros((3, nv))
+    low, low_z = 0, np.inf
+    for i in range(C):
+        c = K + s * C + i
+        centre += pf[c]
+        if pf[c, 2] < low_z:
+            low, low_z = c, pf[c, 2]
+        _jac(c, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+        acc += lin
+    centre /= C
+    local = Rf[foot_f].T @ (centre - pf[foot_f])  # constant: the corners are rigid with the foot frame
+    target = feet[s, :3, 3] + feet[s, :3, :3] @ local
+    _jac(low, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+    lin[0] = acc[0] / C
+    lin[1] = acc[1] / C
+    centre[2], target[2] = low_z, floor
+    return centre, target
+
+
+@njit(cache=True)
 def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W):
     """Task residuals (m,), their Jacobian (m, nv), swing/contact sole-corner heights above the floor
     (minus the margin for a swing foot) (2 C,) and their Jacobian rows (2 C, nv).
@@ -247,10 +277,11 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     for s in range(2):
         foot_f = K + 2 * C + s
         if has_foot[s]:
-            _jac(foot_f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
-            for r in range(3):
-                e[row + r] = W[_FOOT] * (pf[foot_f, r] - feet[s, r, 3])
+            centre, target = _sole_centre(s, K, C, foot_f, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            for r in range(3):  # the sole centre is held: a sole tilting about its centre does not slide
+                e[row + r] = W[_FOOT] * (centre[r] - target[r])
                 Jm[row + r] = W[_FOOT] * lin[r]
+            _jac(foot_f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
             tilt = np.array([W[_FOOT] * W[_FLAT], W[_FOOT] * W[_FLAT], W[_FOOT]])  # roll, pitch soft; yaw held
             _rot_rows(foot_f, Rf, np.ascontiguousarray(feet[s, :3, :3]), tilt, ang, e, Jm, row + 3)
             row += 6
@@ -454,14 +485,16 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
 
 @njit(cache=True)
 def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
-    """True when a locked foot is off its lock by more than ``foot_tol`` [m] or a sole corner is below
-    the floor by more than 1 mm."""
-    parents, placements, axes, _, fjoint, frot, ftrans = kin[:7]
-    _, _, _, _, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans)
+    """True when a locked foot's sole centre is off its lock by more than ``foot_tol`` [m] or a sole
+    corner is below the floor by more than 1 mm."""
+    parents, placements, axes, anc, fjoint, frot, ftrans = kin[:7]
+    _, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans)
+    nv = 6 + q.shape[0]
+    lin, ang = np.empty((3, nv)), np.empty((3, nv))
     for s in range(2):
-        f = K + 2 * C + s
         if has_foot[s]:
-            d = pf[f] - feet[s, :3, 3]
+            centre, target = _sole_centre(s, K, C, K + 2 * C + s, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            d = centre - target
             if np.sqrt(d @ d) > foot_tol:
                 return True
         for i in range(C):

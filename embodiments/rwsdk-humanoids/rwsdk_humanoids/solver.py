@@ -50,7 +50,8 @@ class FrameTargets:
 @dataclass(frozen=True)
 class SolverWeights:
     """Task weights; ``ground_margin`` [m]; ``max_iters`` Gauss-Newton iterations per frame; LM lambda =
-    ``damping + error_damping * |e|^2``; ``max_step``: largest step norm (trust region)."""
+    ``damping + error_damping * |e|^2``; ``max_step``: largest step norm (trust region);
+    ``velocity_limits``: the joint velocity window around the previous frame (False: position limits only)."""
 
     base_rot: float = 2.0
     torso_rot: float = 1.0
@@ -66,6 +67,7 @@ class SolverWeights:
     max_step: float = 0.3
     tol: float = 1e-3
     self_collision: float = 5.0
+    velocity_limits: bool = True
 
 
 class WholeBodyIK:
@@ -135,7 +137,7 @@ class WholeBodyIK:
         hm = self.hm
         q_ref = q_prev if q_ref is None else q_ref
         lo, hi = hm.lower, hm.upper
-        if dt is not None:
+        if dt is not None and self.w.velocity_limits:
             lo = np.maximum(lo, q_ref[7:] - hm.velocity * dt)
             hi = np.minimum(hi, q_ref[7:] + hm.velocity * dt)
         p, R, qj, iters = solve_frame(

@@ -28,7 +28,7 @@ HUMAN_JOINTS = (
 )  # fmt: skip
 RETARGET_KEYS = (
     "pelvis_rot_weight", "torso_rot_weight", "foot_weight", "foot_flat", "ground_weight", "posture_weight",
-    "smooth_weight", "max_iters", "self_collision_weight",
+    "smooth_weight", "max_iters", "self_collision_weight", "damping",
 )  # fmt: skip
 
 

@@ -11,16 +11,17 @@ from rwsdk_humanoids.metrics import forward_points
 from humanoid_helpers import HUMANOIDS, cmu_demo, cmu_trajectory, embodiment
 
 # Measured bounds per robot (see docs/embodiments/humanoids.md): largest sole-centre step within a
-# contact phase [m], deepest sole corner [m], mean keypoint error [m]. H1 has no ankle roll joint, so
-# its locked feet cannot always lie flat: its bounds are looser, and that is reported as not done.
+# contact phase [m], deepest sole corner [m], mean keypoint error [m]. The lock holds the sole centre
+# (x, y) and the lowest corner on the floor, so H1's feet (no ankle roll joint: they cannot always lie
+# flat) rest on an edge without sliding (largest step 10.2 mm when the lock held the ankle frame, 5.0 mm now).
 # Self-collision avoidance costs keypoint accuracy where the human's arms pass where the robot's hips
 # or torso are (Talos most: 51 mm without avoidance, 59 mm with).
-BOUNDS = {"g1": (0.005, 0.006, 0.03), "talos": (0.003, 0.003, 0.07), "h1": (0.035, 0.02, 0.06)}
-# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 15 / 124 / 411;
-# without avoidance, self_collision_weight = 0: 440 / 864 / 498). Talos and H1 keep pairs that already nearly
-# touch at the standing posture (arms beside the torso, the two hip yaw links), which the sphere
-# proxies leave out.
-SELF_COLLISION_FRAMES = {"g1": 30, "talos": 200, "h1": 450}
+BOUNDS = {"g1": (0.005, 0.006, 0.03), "talos": (0.003, 0.003, 0.07), "h1": (0.008, 0.003, 0.06)}
+# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 39 / 116 / 223;
+# without avoidance, self_collision_weight = 0: 440 / 864 / 498). G1's are its wrists grazing the pelvis
+# contour; Talos and H1 keep pairs that already nearly touch at the standing posture (arms beside the
+# torso, the two hip yaw links), which the sphere proxies leave out.
+SELF_COLLISION_FRAMES = {"g1": 50, "talos": 150, "h1": 300}
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:

@@ -80,6 +80,8 @@ def test_solution_stays_within_position_and_velocity_limits() -> None:
     step = np.abs(q[7:] - hm.q_home[7:])
     assert (step <= hm.velocity * dt + 1e-12).all()
     assert step.max() > 0.5 * (hm.velocity * dt).min()  # it did move
+    unlimited, _ = WholeBodyIK(hm, emb.solver_weights(velocity_limits=False)).solve(t, hm.q_home, dt, max_iters=30)
+    assert (np.abs(unlimited[7:] - hm.q_home[7:]) > hm.velocity * dt + 1e-6).any()  # the option turns the window off
     # targets made by FK of a posture with the left elbow 0.4 rad past its upper limit
     from rwsdk_humanoids.model import frame_positions
 
@@ -91,6 +93,16 @@ def test_solution_stays_within_position_and_velocity_limits() -> None:
     assert (q2[7:] >= hm.lower - 1e-12).all() and (q2[7:] <= hm.upper + 1e-12).all()
     assert q2[7 + j] > hm.q_home[7 + j] + 0.5  # bent towards the target, stopped inside its range
     assert ik.cost(q2, t2, hm.q_home) < 0.1 * ik.cost(hm.q_home, t2, hm.q_home)
+
+
+def test_bad_solver_options_are_typed_errors() -> None:
+    from rwsdk.errors import ValidationError
+
+    emb = embodiment("g1")
+    with pytest.raises(ValidationError, match="velocity_limits"):
+        emb.solver_weights(velocity_limits="no")
+    with pytest.raises(ValidationError, match="keys among"):
+        emb.solver_weights(dampng=1.0)
 
 
 def test_deterministic_single_frame() -> None:
