@@ -3,11 +3,17 @@
 Demos are files (``PATH``, any reader) and / or generated pick-and-place demos (``--generate N``:
 seeds ``--seed0`` .. ``--seed0 + N - 1``). Each demo is canonicalized, retargeted to every embodiment and
 replayed; the table is task x embodiment, ``successes/trials`` with the simulator mode each arm used.
+
+Arms are retargeted with ``retime=True`` (:mod:`rwsdk.embodiments.arm.retime`): where the joint velocity
+limits make an arm lag behind reachable targets, its trajectory is slowed down there and the simulator
+plays it against the demo through ``metadata["source_time"]``. The table says how many demos of a cell
+were retimed and the largest stretch (``retimed 2, max 1.45x``); ``--no-retime`` turns it off.
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import sys
 from pathlib import Path
@@ -29,6 +35,10 @@ def register(sub: Any) -> None:
     p.add_argument("--reader", default=None, help="reader plugin for PATHs (default: sniffed)")
     p.add_argument("--out", type=Path, default=None, help="write the table and every episode report as JSON here")
     p.add_argument("--json", action="store_true", help="print the JSON document instead of the table")
+    p.add_argument(
+        "--no-retime", dest="retime", action="store_false",
+        help="do not slow arm trajectories down where the joint velocity limits bind (default: retime when needed)",
+    )  # fmt: skip
     p.set_defaults(func=cmd_replay)
 
 
@@ -53,6 +63,17 @@ def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
     return out
 
 
+def _retime_option(embodiment: Any, retime: bool) -> dict[str, Any]:
+    """``{"retime": True}`` for an embodiment whose ``retarget`` takes a ``retime`` option (the arms), else ``{}``."""
+    if not retime:
+        return {}
+    try:
+        params = inspect.signature(embodiment.retarget).parameters
+    except (TypeError, ValueError):  # a builtin or C callable: no signature to read, so no option to pass
+        return {}
+    return {"retime": True} if "retime" in params else {}
+
+
 def run_table(args: argparse.Namespace) -> dict[str, Any]:
     """Replay every demo on every embodiment; the JSON document (table + episodes)."""
     from rwsdk.errors import RwsdkError
@@ -65,17 +86,22 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
     cells: dict[tuple[str, str], dict[str, Any]] = {}
     for task, eid, demo in _demos(args):
         for name in names:
-            cell = cells.setdefault((task, name), {"task": task, "embodiment": name, "successes": 0, "trials": 0, "modes": []})
+            empty = {"task": task, "embodiment": name, "successes": 0, "trials": 0, "modes": [], "retimed": 0, "stretch_max": 1.0}
+            cell = cells.setdefault((task, name), empty)
             emb = get_embodiment(name)
             try:
-                traj = emb.retarget(demo)
+                traj = emb.retarget(demo, **_retime_option(emb, args.retime))
                 rep = sim.replay(emb, traj, demo, mode=args.mode)
             except RwsdkError as exc:  # one embodiment the simulator cannot run must not hide the others
                 cell["error"] = f"{type(exc).__name__}: {exc}"
                 continue
             rec = rep.to_dict() if hasattr(rep, "to_dict") else dict(rep)
             conv = traj.converged
-            rec.update(task=task, episode=eid, ik_converged_fraction=None if conv is None else float(conv.mean()))
+            retime = traj.metadata.get("retime")
+            rec.update(task=task, episode=eid, ik_converged_fraction=None if conv is None else float(conv.mean()), retime=retime)
+            if retime and retime.get("retimed"):
+                cell["retimed"] += 1
+                cell["stretch_max"] = max(cell["stretch_max"], float(retime["stretch"]))
             episodes.append(rec)
             cell["successes"] += int(bool(rec["success"]))
             cell["trials"] += 1
@@ -86,11 +112,14 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
         ik = [e["ik_converged_fraction"] for e in episodes if e["task"] == c["task"] and e["embodiment"] == c["embodiment"]]
         c["success_rate"] = c["successes"] / c["trials"] if c["trials"] else None
         c["ik_converged_fraction_mean"] = None if not ik or None in ik else sum(ik) / len(ik)
-    return {"simulator": args.simulator, "mode": args.mode, "embodiments": names, "table": table, "episodes": episodes}
+    return {
+        "simulator": args.simulator, "mode": args.mode, "retime": args.retime, "embodiments": names, "table": table,
+        "episodes": episodes,
+    }  # fmt: skip
 
 
 def print_table(doc: dict[str, Any]) -> None:
-    """Task x embodiment table of ``successes/trials (mode)``."""
+    """Task x embodiment table of ``successes/trials (mode)``, and ``retimed N, max S x`` where arms were slowed down."""
     tasks = list(dict.fromkeys(c["task"] for c in doc["table"]))
     by = {(c["task"], c["embodiment"]): c for c in doc["table"]}
     header = ["TASK", *doc["embodiments"]]
@@ -102,7 +131,8 @@ def print_table(doc: dict[str, Any]) -> None:
             if c is None or (c.get("error") and not c["trials"]):
                 row.append("unsupported" if c else "-")
             else:
-                row.append(f"{c['successes']}/{c['trials']} ({'+'.join(c['modes'])})")
+                note = f" retimed {c['retimed']}, max {c['stretch_max']:.2f}x" if c.get("retimed") else ""
+                row.append(f"{c['successes']}/{c['trials']} ({'+'.join(c['modes'])}){note}")
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     for r in rows:

@@ -113,6 +113,11 @@ def render_replay(
         from rwsdk_mujoco.randomize import RandomizedView, VisualRandomization
 
         randomize = VisualRandomization.of(randomize)
+    played = None
+    if demo is not None:  # a retimed trajectory plays each demo frame over several of its own
+        from rwsdk_mujoco.simulator import source_frames
+
+        played = source_frames(trajectory, demo)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fps = 1.0 / float(np.median(np.diff(trajectory.timestamps)))
@@ -135,7 +140,7 @@ def render_replay(
         panels = []
         if "demo" in state:
             dm, dd, dr = state["demo"]
-            _pose_demo(dm, dd, demo, k)
+            _pose_demo(dm, dd, demo, int(played[k]))  # type: ignore[index]
             dr.update_scene(dd, camera="third_person")
             panels.append(dr.render())
         if state["view"] is not None:

@@ -16,15 +16,46 @@ def _rot_angle(R: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
-def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, n: int) -> np.ndarray:
-    """(T,) bool frames of the demo's ``hold`` segments of ``obj`` (closure >= 0.5 without segments)."""
+def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, source: np.ndarray) -> np.ndarray:
+    """(T,) bool trajectory frames in the demo's ``hold`` segments of ``obj`` (closure >= 0.5 without segments).
+
+    ``source`` (T,) int: the demo frame each trajectory frame plays (:func:`source_frames`).
+    """
     segs = [s for s in getattr(demo, "segments", ()) if s.label == "hold" and s.object in (None, obj)]
     if not segs:
         return np.asarray(gripper, float) >= 0.5
-    mask = np.zeros(n, bool)
+    mask = np.zeros(demo.num_frames, bool)
     for s in segs:
-        mask[s.start : min(s.end, n)] = True
-    return mask
+        mask[s.start : min(s.end, demo.num_frames)] = True
+    return mask[source]
+
+
+def source_frames(trajectory: Any, demo: Any) -> np.ndarray:
+    """(T,) int: the demo frame each trajectory frame plays.
+
+    A retimed trajectory (:mod:`rwsdk.embodiments.arm.retime`) has more frames than the demo and records in
+    ``metadata["source_time"]`` (T,) [s] the demo time of each; a frame plays the demo frame at or before it.
+    Without it, frame k plays demo frame k and the lengths must match.
+
+    Raises:
+        ValidationError: the lengths differ without a source time, or the source times are not (T,) finite,
+            non-decreasing and inside the demo's clock.
+    """
+    n, m = trajectory.num_frames, demo.num_frames
+    src = (getattr(trajectory, "metadata", None) or {}).get("source_time")
+    if src is None:
+        if n != m:
+            raise ValidationError("MujocoSimulator.replay(demo)", f"{n} demo frames (the trajectory's)", str(m))
+        return np.arange(n)
+    s, t = np.asarray(src, float), np.asarray(demo.timestamps, float)
+    eps = 1e-6 * max(1.0, float(t[-1] - t[0]))
+    if s.shape != (n,) or not np.isfinite(s).all() or (np.diff(s) < 0).any() or s[0] < t[0] - eps or s[-1] > t[-1] + eps:
+        raise ValidationError(
+            "trajectory.metadata['source_time']",
+            f"({n},) finite non-decreasing demo times in [{t[0]:.6g}, {t[-1]:.6g}] s",
+            f"shape {s.shape}" if s.shape != (n,) else f"[{s.min():.6g}, {s.max():.6g}] s",
+        )
+    return np.clip(np.searchsorted(t, s + eps, side="right") - 1, 0, m - 1)
 
 
 def _declared_weld(embodiment: Any) -> bool:
@@ -189,15 +220,12 @@ class MujocoSimulator:
             tr = run_kinematic(sc, q, on_frame)
         else:
             obj = demo.objects[0]
-            if obj.num_frames != len(t):
-                raise ValidationError(
-                    "MujocoSimulator.replay(demo)", f"{len(t)} object frames (the trajectory's)", str(obj.num_frames)
-                )
+            played = source_frames(trajectory, demo)  # retimed trajectories: more frames than the demo
             g = np.zeros(len(t)) if trajectory.gripper is None else np.asarray(trajectory.gripper, float)
             from rwsdk_mujoco.objects import object_geometry
 
             half = object_geometry(obj).half_extent
-            tr = run_physics(sc, q, t, _hold_mask(demo, obj.name, g, len(t)), g, mode == "weld", tol, half, on_frame)
+            tr = run_physics(sc, q, t, _hold_mask(demo, obj.name, g, played), g, mode == "weld", tol, half, on_frame)
         ee = np.linalg.norm(tr.tcp[:, :3, 3] - ref[:, :3, 3], axis=1)
         rep = self._report(embodiment.name, mode, tr, ee, demo, tol, len(t), float(t[-1] - t[0]))
         fingers = [n for n in names if n not in model.joint_names]

@@ -2,6 +2,7 @@
 
 from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
 from rwsdk.embodiments.arm.gripper import GripperSpec
+from rwsdk.embodiments.arm.retime import RetimeOptions
 from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
 
-__all__ = ["ArmEmbodiment", "ArmSpec", "GripperSpec", "load_spec"]
+__all__ = ["ArmEmbodiment", "ArmSpec", "GripperSpec", "RetimeOptions", "load_spec"]

@@ -25,6 +25,8 @@ from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
 from rwsdk.embodiments.arm.holds import hold_indices
 from rwsdk.embodiments.arm.pan_plane import PanPlane, pan_plane_geometry, project_targets
 from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, rot_z
+from rwsdk.embodiments.arm.retime import RetimeOptions
+from rwsdk.embodiments.arm.retime_solve import retime_solve
 from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
 from rwsdk.embodiments.model_source import resolve, wheel_version
 from rwsdk.errors import FrameMismatchError, ValidationError
@@ -175,8 +177,9 @@ class ArmEmbodiment:
     # --- retargeting ----------------------------------------------------------------------------
 
     def retarget_actions(
-        self, grasp: GraspAction, *, ik_backend: str = "builtin", options: IKOptions | None = None, anchor: int | None = None
-    ) -> RobotTrajectory:
+        self, grasp: GraspAction, *, ik_backend: str = "builtin", options: IKOptions | None = None, anchor: int | None = None,
+        retime: bool | RetimeOptions = False,
+    ) -> RobotTrajectory:  # fmt: skip
         """Joint trajectory (arm + gripper columns) following ``grasp`` (canonical frame).
 
         Args:
@@ -185,31 +188,57 @@ class ArmEmbodiment:
             options: IK options; default :meth:`ik_options` with dt = the median frame period.
             anchor: frame solved first from the home posture (see :mod:`rwsdk.embodiments.arm.anchored`); default the
                 valid frame nearest the canonical origin (the object at the first grasp).
+            retime: slow the demo down where the joint velocity limits make the arm lag behind reachable targets
+                (:mod:`rwsdk.embodiments.arm.retime`; True = default :class:`RetimeOptions`). The trajectory then
+                has more frames than ``grasp``, at the same period; ``metadata["source_time"]`` (M,) [s] maps each
+                back to the grasp's clock. ``metadata["retime"]`` says whether and why (not) it was retimed.
 
         Raises:
             FrameMismatchError: ``grasp`` is not in the canonical frame.
         """
-        from rwsdk.ik.errors_math import pose_errors
-
         if not isinstance(grasp, GraspAction):
             raise ValidationError(f"{self.name}.retarget_actions(grasp)", "an rwsdk.GraspAction", type(grasp).__name__)
         if grasp.frame != "canonical":
             raise FrameMismatchError("canonical", grasp.frame, f"{self.name}.retarget_actions")
+        if not isinstance(retime, (bool, RetimeOptions)):
+            raise ValidationError(f"{self.name}.retarget_actions.retime", "a bool or a RetimeOptions", type(retime).__name__)
         t, n = grasp.timestamps, grasp.num_frames
-        valid = np.asarray(grasp.valid, bool)
         if options is None:
             options = self.ik_options(float(np.median(np.diff(t))) if n > 1 else None)
+        if anchor is not None and not (0 <= anchor < n and np.asarray(grasp.valid, bool)[anchor]):
+            raise ValidationError(f"{self.name}.retarget_actions.anchor", f"a valid frame index in [0, {n})", repr(anchor))
+        placement = self.placed_model(grasp, ik_backend, options)
+        first = self._solve(grasp, ik_backend, options, anchor, placement)
+        if retime is False:
+            return first
+        ropts = RetimeOptions() if retime is True else retime
+        vlim = np.asarray(placement[0].velocity_limit, float)
+
+        def solve(g: GraspAction, o: IKOptions, source_t: np.ndarray | None) -> RobotTrajectory:
+            a = anchor
+            if anchor is not None and source_t is not None:  # the valid retimed frame nearest the anchor's source time
+                a = int(np.argmin(np.where(np.asarray(g.valid, bool), np.abs(source_t - t[anchor]), np.inf)))
+            return self._solve(g, ik_backend, o, a, placement)
+
+        return retime_solve(solve, grasp, first, options, vlim, ropts)
+
+    def _solve(
+        self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None, placement: tuple[RobotModel, float]
+    ) -> RobotTrajectory:  # fmt: skip
+        """:meth:`retarget_actions` of ``grasp`` on the placed model ``placement`` = (model, base yaw [rad]), no retiming."""
+        from rwsdk.ik.errors_math import pose_errors
+
+        t, n = grasp.timestamps, grasp.num_frames
+        valid = np.asarray(grasp.valid, bool)
         q_arm = np.tile(self.spec.home, (n, 1))
         pos = np.full(n, np.nan)
         rot = np.full(n, np.nan)
         converged = np.zeros(n, bool)
         collision = np.zeros(n, bool)
         ms, iters = 0.0, 0
-        if anchor is not None and not (0 <= anchor < n and valid[anchor]):
-            raise ValidationError(f"{self.name}.retarget_actions.anchor", f"a valid frame index in [0, {n})", repr(anchor))
         src = hold_indices(valid)
         closure_all = np.asarray(grasp.closure, float)
-        model, yaw = self.placed_model(grasp, ik_backend, options)
+        model, yaw = placement
         asked, dropped = self.tcp_targets(grasp, model)
         if valid.any():
             if anchor is None:
@@ -271,11 +300,13 @@ class ArmEmbodiment:
         ik_backend: str = "builtin",
         grasp_estimator: str = "robowheel_grasp",
         options: IKOptions | None = None,
+        retime: bool | RetimeOptions = False,
         **estimator_options: Any,
     ) -> RobotTrajectory:
         """Retarget a canonical demo: the ``grasp_estimator`` plugin makes the GraspAction of ``hand``.
 
-        ``estimator_options`` go to the estimator's ``estimate``; ``options`` are the IK options.
+        ``estimator_options`` go to the estimator's ``estimate``; ``options`` are the IK options; ``retime`` as in
+        :meth:`retarget_actions`.
         """
         from rwsdk.plugins.registry import get_plugin
 
@@ -284,7 +315,7 @@ class ArmEmbodiment:
         grasp = get_plugin("estimator", grasp_estimator).estimate(demo, side=hand, **estimator_options)
         if not isinstance(grasp, GraspAction):
             raise ValidationError(f"estimator {grasp_estimator!r}.estimate", "a GraspAction", type(grasp).__name__)
-        return self.retarget_actions(grasp, ik_backend=ik_backend, options=options)
+        return self.retarget_actions(grasp, ik_backend=ik_backend, options=options, retime=retime)
 
     def __repr__(self) -> str:
         return f"ArmEmbodiment({self.name!r}, {self.spec.model.wheel}:{self.spec.model.path})"

@@ -1,0 +1,96 @@
+"""The retiming loop of arm retargeting: solve, and where the arm lags behind reachable targets under its
+velocity limits, stretch the demo there (:mod:`rwsdk.embodiments.arm.retime`), re-solve, grow the stretch
+around frames that still lag, and keep the solve that reaches most of the in-reach frames."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.embodiments.arm.retime import (
+    RetimeOptions,
+    interval_scale,
+    moving,
+    resample_grasp,
+    scale_factors,
+    speed_ratios,
+    stretched_timeline,
+)
+
+if TYPE_CHECKING:
+    from rwsdk.core.grasp import GraspAction
+    from rwsdk.core.trajectory import RobotTrajectory
+    from rwsdk.ik import IKOptions
+
+
+def retime_solve(
+    solve: Callable[[GraspAction, IKOptions, NDArray[np.float64] | None], RobotTrajectory], grasp: GraspAction,
+    first: RobotTrajectory, ik_options: IKOptions, velocity_limit: NDArray[np.float64], options: RetimeOptions,
+) -> RobotTrajectory:  # fmt: skip
+    """``first`` (the solve of ``grasp`` under the velocity limits), or a retimed solve that reaches more of it.
+
+    Args:
+        solve: ``solve(grasp, ik_options, source_t)`` solves a grasp action under IK options (the arm's sequence IK,
+            same base placement); ``source_t`` (M,) [s] is the source time of each of its frames (None: the source).
+        grasp: the source grasp action (T frames).
+        first: ``solve(grasp, ik_options, None)``.
+        ik_options: the options of ``first``; ``dt`` None means no velocity limits (nothing to retime).
+        velocity_limit: (n,) limits of the first n columns of q [rad/s or m/s].
+        options: how far and how smoothly to stretch.
+
+    Returns:
+        A trajectory whose ``metadata["retime"]`` says what was done (``retimed``, ``reason``, ``stretch``:
+        duration ratio, ``max_scale``, ``source_frames``, ``rounds``, ``reached_before`` / ``reached_after``:
+        fractions of the in-reach frames converged); when retimed, ``metadata["source_time"]`` (M,) [s] and
+        ``metadata["time_scale"]`` (M,) map every frame back to the demo's clock. Otherwise ``first``'s arrays
+        unchanged (same timestamps).
+    """
+    t, valid = grasp.timestamps, np.asarray(grasp.valid, bool)
+    converged = np.asarray(first.converged, bool)
+    if ik_options.dt is None or len(t) < 2:
+        return _noted(first, "no velocity limits (IKOptions.dt is None)" if ik_options.dt is None else "one frame")
+    if converged[valid].all():
+        return _noted(first, "every frame converged under the velocity limits")
+    free = solve(grasp, dataclasses.replace(ik_options, dt=None), None)
+    reach = valid & np.asarray(free.converged, bool)  # frames the arm can reach when speed is free
+    before = float(converged[reach].mean()) if reach.any() else 1.0
+    if not (reach & ~converged).any():
+        return _noted(first, "the frames that fail are out of reach even without velocity limits", before)
+    nq = len(velocity_limit)
+    scale = scale_factors(speed_ratios(free.q[:, :nq], t, velocity_limit, reach), options)
+    best, best_score = None, before
+    for r in range(options.rounds + 1):
+        new_t, src, period = stretched_timeline(t, scale, ik_options.dt)
+        traj = solve(resample_grasp(grasp, new_t, src), dataclasses.replace(ik_options, dt=period), src)
+        frame = np.clip(np.searchsorted(t, src + 1e-9, side="right") - 1, 0, len(t) - 1)  # source frame at or before
+        target, ok = reach[frame], np.asarray(traj.converged, bool)
+        score = float(ok[target].mean()) if target.any() else 1.0
+        if score > best_score:
+            meta = {"source_time": src.tolist(), "time_scale": interval_scale(t, scale, src).tolist()}
+            best, best_score = (traj, meta, r, float(new_t[-1] - t[0]) / float(t[-1] - t[0])), score
+        lag = target & ~ok
+        if not lag.any():
+            break
+        grow = np.zeros(len(scale), bool)
+        grow[np.clip(frame[lag], 0, len(scale) - 1)] = True
+        grow = moving(grow.astype(float), 3 * options.smooth_frames, np.max) > 0
+        scale = np.where(grow, np.minimum(scale * options.growth, options.max_scale), scale)
+    if best is None:
+        return _noted(first, "retiming did not converge more frames", before)
+    traj, meta, rounds, stretch = best
+    info = {
+        "retimed": True, "reason": "velocity limits bind", "stretch": stretch, "max_scale": float(max(meta["time_scale"])),
+        "source_frames": len(t), "rounds": rounds, "reached_before": before, "reached_after": best_score,
+    }  # fmt: skip
+    return dataclasses.replace(traj, metadata={**traj.metadata, **meta, "retime": info})
+
+
+def _noted(traj: RobotTrajectory, reason: str, reached: float | None = None) -> RobotTrajectory:
+    """``traj`` unchanged but for ``metadata["retime"]`` saying it was not retimed and why."""
+    info = {"retimed": False, "reason": reason, "stretch": 1.0, "max_scale": 1.0, "source_frames": traj.num_frames,
+            "rounds": 0, "reached_before": reached, "reached_after": reached}  # fmt: skip
+    return dataclasses.replace(traj, metadata={**traj.metadata, "retime": info})
