@@ -58,6 +58,17 @@ def source_frames(trajectory: Any, demo: Any) -> np.ndarray:
     return np.clip(np.searchsorted(t, s + eps, side="right") - 1, 0, m - 1)
 
 
+def _geometry_key(geometry: Any) -> str:
+    """Content digest of an object's collision geometry (name and convex pieces): the scene cache's key, so a
+    different mesh never reuses a compiled scene (an ``id()`` can be reused once its object is freed)."""
+    import hashlib
+
+    h = hashlib.sha1(geometry.name.encode())
+    for piece in geometry.pieces:
+        h.update(np.ascontiguousarray(piece, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
 def _declared_weld(embodiment: Any) -> bool:
     """Whether the embodiment's spec declares ``[gripper].sim_grasp = "weld"``."""
     gripper = getattr(getattr(embodiment, "spec", None), "gripper", None)
@@ -144,7 +155,7 @@ class MujocoSimulator:
             table_z = float(spec.base.table_z) if spec is not None else float(model.base_pose[2, 3])
         spec = getattr(embodiment, "spec", None)
         gripper = getattr(spec, "gripper", None) if compose_gripper else None
-        key = (embodiment.name, joint_names, gripper is not None, id(objects[0].mesh) if objects else None, round(table_z, 6),
+        key = (embodiment.name, joint_names, gripper is not None, _geometry_key(geoms[0][0]) if geoms else None, round(table_z, 6),
                geoms[0][1].tobytes() if geoms else b"", np.asarray(model.base_pose).tobytes(), finger_collision)  # fmt: skip
         if key not in self._models:
             self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision)
