@@ -12,7 +12,7 @@ Construction of A from a world-frame demo (world z is up by convention; readers 
    neither happens, the frame of closest approach. y is the mean, over the approach phase (the
    ``approach_window`` seconds before the salient frame), of the unit hand->object vectors
    projected on the horizontal plane. Origin: the object's position at the salient frame.
-3. With a body (hips and shoulders named): x is the lateral left->right vector from hips and
+3. With a body (hips and shoulders named, see :mod:`rwsdk.body_joints`): x is the lateral left->right vector from hips and
    shoulders, projected on the horizontal plane and averaged over the sequence; y = z x x
    (forward). Origin: the object at the salient frame if there is one, else the pelvis at the
    first frame, projected onto the lowest joint height (the floor).
@@ -27,16 +27,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.body_joints import find_joints
 from rwsdk.conventions import UP_AXIS, WRIST, invert_pose, make_pose, transform_points
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.frame import CanonicalFrame, transform_demo
 from rwsdk.core.validation import filled
 from rwsdk.errors import CanonicalFrameError, FrameMismatchError, ValidationError
 
-LEFT_NAMES = ("lefthip", "leftupleg", "l_hip", "left_hip", "lhip")
-RIGHT_NAMES = ("righthip", "rightupleg", "r_hip", "right_hip", "rhip")
-LEFT_SHOULDER = ("leftshoulder", "leftarm", "l_shoulder", "left_shoulder", "lshoulder")
-RIGHT_SHOULDER = ("rightshoulder", "rightarm", "r_shoulder", "right_shoulder", "rshoulder")
+_FRAME_JOINTS = ("left_hip", "right_hip", "left_shoulder", "right_shoulder")  # by name: rwsdk.body_joints
 
 
 def lift_to_world(demo: HOIDemo, T_world_camera: NDArray[np.float64] | None = None) -> HOIDemo:
@@ -70,14 +68,6 @@ def lift_to_world(demo: HOIDemo, T_world_camera: NDArray[np.float64] | None = No
 
 def _horizontal(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return v - np.outer(v @ UP_AXIS, UP_AXIS) if v.ndim == 2 else v - (v @ UP_AXIS) * UP_AXIS
-
-
-def _find_joint(names: tuple[str, ...], candidates: tuple[str, ...]) -> int | None:
-    low = [n.lower().replace(" ", "") for n in names]
-    for c in candidates:
-        if c in low:
-            return low.index(c)
-    return None
 
 
 def _frame_from_y(y: NDArray[np.float64], origin: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -135,8 +125,9 @@ def build_canonical_frame(
     sal = _salient(demo, contact_radius, motion_threshold)
     if demo.body is not None:
         b = demo.body
-        idx = [_find_joint(b.joint_names, c) for c in (LEFT_NAMES, RIGHT_NAMES, LEFT_SHOULDER, RIGHT_SHOULDER)]
-        if None not in idx and filled(b.valid, "BodyTrack.valid").any():
+        found = find_joints(b.joint_names, _FRAME_JOINTS)
+        idx = None if found is None else [found[j] for j in _FRAME_JOINTS]
+        if idx is not None and filled(b.valid, "BodyTrack.valid").any():
             P = b.positions[filled(b.valid, "BodyTrack.valid")]
             lateral = (P[:, idx[1]] - P[:, idx[0]]) + (P[:, idx[3]] - P[:, idx[2]])
             x = _horizontal(lateral).mean(axis=0)
@@ -182,6 +173,11 @@ def build_canonical_frame(
         f0 = int(np.flatnonzero(filled(o.valid, "ObjectTrack.valid"))[0])
         y = np.array([0.0, 1.0, 0.0])
         return CanonicalFrame(_frame_from_y(y, o.positions[f0]), "world_heading", f0, None, o.name, y)
+    if demo.body is not None and find_joints(demo.body.joint_names, _FRAME_JOINTS) is None:
+        raise CanonicalFrameError(
+            "cannot build the canonical frame: the body track does not name both hips and both shoulders in any "
+            f"skeleton naming rwsdk knows (rwsdk.body_joints); its joints: {list(demo.body.joint_names)}"
+        )
     raise CanonicalFrameError("cannot build the canonical frame: the demo has no valid hand, object or body frame")
 
 
