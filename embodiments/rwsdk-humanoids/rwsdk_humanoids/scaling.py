@@ -65,8 +65,19 @@ def scale_keypoints(
     offset = robot[0] - robot[hips].mean(axis=0)  # the robot stands with its base frame upright at home
     out[:, 0] = out[:, hips].mean(axis=1) + base_rot @ offset
     scales = {"leg": s_leg, "hip_width": s_width}
+    shoulders = [names.index(n) for n in ("left_shoulder", "right_shoulder") if n in names]
+    if len(shoulders) == 2:  # the robot's torso is rigid: its shoulders turn with the human torso about the pelvis
+        from rwsdk_humanoids.targets import frame_from_y_z
+
+        def torso(p: NDArray) -> NDArray:  # y: right -> left shoulder, z: pelvis -> mid-shoulders (as body_rotations)
+            return frame_from_y_z(p[..., shoulders[0], :] - p[..., shoulders[1], :], p[..., shoulders, :].mean(axis=-2) - p[..., 0, :])
+
+        R_home = torso(robot[None])[0]
+        R_human = torso(human)
+        for k in shoulders:
+            out[:, k] = out[:, 0] + R_human @ (R_home.T @ (robot[k] - robot[0]))
     for k in range(1, len(names)):
-        if k in hips:
+        if k in hips or k in shoulders:
             continue
         p = names.index(parents[k])  # type: ignore[arg-type]
         if p >= k:

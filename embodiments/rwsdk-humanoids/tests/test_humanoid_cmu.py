@@ -15,13 +15,13 @@ from humanoid_helpers import HUMANOIDS, cmu_demo, cmu_trajectory, embodiment
 # (x, y) and the lowest corner on the floor, so H1's feet (no ankle roll joint: they cannot always lie
 # flat) rest on an edge without sliding (largest step 10.2 mm when the lock held the ankle frame, 5.0 mm now).
 # Self-collision avoidance costs keypoint accuracy where the human's arms pass where the robot's hips
-# or torso are (Talos most: 51 mm without avoidance, 59 mm with).
-BOUNDS = {"g1": (0.005, 0.006, 0.03), "talos": (0.003, 0.003, 0.07), "h1": (0.008, 0.003, 0.06)}
-# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 39 / 116 / 223;
-# without avoidance, self_collision_weight = 0: 440 / 864 / 498). G1's are its wrists grazing the pelvis
-# contour; Talos and H1 keep pairs that already nearly touch at the standing posture (arms beside the
-# torso, the two hip yaw links), which the sphere proxies leave out.
-SELF_COLLISION_FRAMES = {"g1": 50, "talos": 150, "h1": 300}
+# or torso are (Talos most: 37.1 mm without avoidance, 40.5 mm with).
+BOUNDS = {"g1": (0.005, 0.006, 0.025), "talos": (0.004, 0.003, 0.05), "h1": (0.008, 0.003, 0.05)}
+# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 19 / 84 / 394;
+# without avoidance, self_collision_weight = 0: 440 / 864 / 498). The rest are pairs that already nearly
+# touch at the standing posture, which the sphere proxies leave out: G1's wrists and the pelvis contour,
+# Talos' arms beside its torso, H1's left elbow and hip pitch link (215 frames) and its two hip yaw links.
+SELF_COLLISION_FRAMES = {"g1": 30, "talos": 120, "h1": 450}
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:
