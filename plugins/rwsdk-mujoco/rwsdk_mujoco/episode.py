@@ -80,16 +80,26 @@ def set_joint_positions(scene: Scene, q: np.ndarray) -> None:
         scene.data.qpos[scene.model.jnt_qposadr[scene.model.actuator_trnid[aid, 0]]] = value
 
 
-def _contacts(scene: Scene, obj_body: int | None) -> tuple[float, set[tuple[int, int]]]:
-    m, d = scene.model, scene.data
-    pen, pairs = 0.0, set()
-    for i in range(d.ncon):
-        c = d.contact[i]
-        pen = max(pen, -float(c.dist))
-        b1, b2 = int(m.geom_bodyid[c.geom1]), int(m.geom_bodyid[c.geom2])
-        if obj_body is not None and obj_body in (b1, b2) and (b1 in scene.robot_bodies or b2 in scene.robot_bodies):
-            pairs.add((int(c.geom1), int(c.geom2)))
-    return pen, pairs
+def _contacts(scene: Scene, touch: tuple[np.ndarray, np.ndarray] | None) -> tuple[float, set[tuple[int, int]]]:
+    """Deepest penetration [m] over the current contacts and the (geom1, geom2) pairs of those between an object
+    geom and a robot geom; ``touch`` = (object geom mask, robot geom mask), both (ngeom,) bool, or None (no pairs)."""
+    d = scene.data
+    if d.ncon == 0:
+        return 0.0, set()
+    con = d.contact
+    pen = max(0.0, -float(con.dist.min()))
+    if touch is None:
+        return pen, set()
+    obj, robot = touch
+    g1, g2 = con.geom1, con.geom2
+    hit = (obj[g1] & robot[g2]) | (obj[g2] & robot[g1])
+    return pen, set(zip(g1[hit].tolist(), g2[hit].tolist()))
+
+
+def _touch_masks(scene: Scene, obj_body: int) -> tuple[np.ndarray, np.ndarray]:
+    """(object geom mask, robot geom mask), each (ngeom,) bool, for :func:`_contacts`."""
+    body = scene.model.geom_bodyid
+    return body == obj_body, np.isin(body, np.fromiter(scene.robot_bodies, int, len(scene.robot_bodies)))
 
 
 def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gripper: np.ndarray, weld: bool,
@@ -115,6 +125,9 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
     cols = sorted(scene.columns)
     acts = np.array([scene.columns[c] for c in cols], int)
     tau = scene.servo_tau[acts]  # [s] kv / kp: ctrl = q_ref + tau * qd_ref is PD with velocity feed-forward
+    touch = None if obj_body is None else _touch_masks(scene, obj_body)
+    d_ctrl = d.ctrl  # a view of MjData's buffer, taken once: the step loop below is the replay's hot path
+    fingers = list(scene.finger_dofs)
     for k in range(n):
         if k > 0:
             steps = max(1, round((t[k] - t[k - 1]) / m.opt.timestep))
@@ -125,7 +138,7 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
             for aid, driver, mult, off in scene.mimic:  # mimic finger joints follow their driver's target
                 ctrl[:, aid] = mult * ctrl[:, driver] + off
             for row in ctrl:
-                d.ctrl[:] = row
+                d_ctrl[:] = row
                 mujoco.mj_step(m, d)
         tcp[k] = tcp_pose(scene)
         if on_frame is not None:
@@ -133,15 +146,15 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
         if obj_body is None:
             continue
         obj[k] = body_pose(scene, obj_body)
-        p, pairs = _contacts(scene, obj_body)
+        p, pairs = _contacts(scene, touch)
         pen, events, prev_pairs = max(pen, p), events + len(pairs - prev_pairs), pairs
-        rel = np.linalg.solve(tcp[k], obj[k])[:3, 3]
+        rel = tcp[k, :3, :3].T @ (obj[k, :3, 3] - tcp[k, :3, 3])  # object position in the TCP frame
         if not hold[k]:
             if held_rel is not None and weld:
                 d.eq_active[eq] = 0
             held_rel, prev_rel = None, None
             continue
-        settled = weld or not scene.finger_dofs or float(np.abs(d.qvel[list(scene.finger_dofs)]).max()) < tol.settle_speed
+        settled = weld or not fingers or float(np.abs(d.qvel[fingers]).max()) < tol.settle_speed
         if held_rel is None and dropped is None and gripper[k] >= tol.closed_at and settled:
             if np.linalg.norm(rel) <= half_extent + tol.grasp_extra:
                 held_rel, prev_rel = rel, rel

@@ -8,6 +8,7 @@ non-convex mesh is split with V-HACD (``trimesh.decomposition.convex_decompositi
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,13 +60,27 @@ def _load_mesh(obj: Any) -> Any:
 def object_geometry(obj: Any) -> ObjectGeometry:
     """Convex pieces of ``obj`` (an :class:`rwsdk.ObjectTrack`) in its own frame.
 
+    The convexity test and the decomposition are cached by the scaled mesh's vertex and face bytes (a replay
+    asks for the same object's geometry twice, and V-HACD takes seconds).
+
     Raises:
         ValidationError: the object has no usable mesh.
         MissingDependencyError: the mesh is not convex and ``vhacdx`` is not installed.
     """
     mesh = _load_mesh(obj)
+    verts = np.ascontiguousarray(mesh.vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(mesh.faces, dtype=np.int64)
+    return _geometry(obj.name, verts.tobytes(), faces.tobytes())
+
+
+@functools.lru_cache(maxsize=16)  # keys hold the mesh bytes: 16 objects of 100k vertices are ~110 MB
+def _geometry(name: str, vertices: bytes, faces: bytes) -> ObjectGeometry:
+    """:func:`object_geometry` of the mesh with float64 ``vertices`` (V, 3) [m] and int64 ``faces`` (F, 3) as bytes."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(np.frombuffer(vertices).reshape(-1, 3), np.frombuffer(faces, np.int64).reshape(-1, 3), process=False)
     if mesh.is_convex:
-        pieces = (np.asarray(mesh.vertices, float),)
+        pieces: tuple[np.ndarray, ...] = (np.array(mesh.vertices, float),)
     else:
         try:
             import vhacdx  # noqa: F401
@@ -73,9 +88,11 @@ def object_geometry(obj: Any) -> ObjectGeometry:
             raise MissingDependencyError("vhacdx", "decompose", "rwsdk-mujoco") from None
         parts = mesh.convex_decomposition()
         parts = parts if isinstance(parts, list) else [parts]
-        pieces = tuple(np.asarray(p["vertices"] if isinstance(p, dict) else p.vertices, float) for p in parts)
+        pieces = tuple(np.array(p["vertices"] if isinstance(p, dict) else p.vertices, float) for p in parts)
+    for piece in pieces:
+        piece.flags.writeable = False  # shared by every caller of the cache
     lo, hi = mesh.bounds
-    return ObjectGeometry(obj.name, pieces, float(lo[2]), float(0.5 * (hi - lo).max()))
+    return ObjectGeometry(name, pieces, float(lo[2]), float(0.5 * (hi - lo).max()))
 
 
 def rest_height(geom: ObjectGeometry, pose: np.ndarray) -> float:

@@ -118,6 +118,10 @@ def build_scene(
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.noslip_iterations = 0
+    # one constraint solve over the whole scene instead of one per constraint island (MuJoCo's default): the scene is
+    # one robot and one object, so the islands are at most two and finding them each step costs more than it saves
+    # (3-5 % of a step; the replay reports are unchanged, see docs/simulation.md "Speed")
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
     composed, tied = None, set()
     if gripper is not None and finger_collision and getattr(gripper, "collision_from_visual", ()):
         from rwsdk_mujoco.visual_collision import add_visual_collision
