@@ -17,11 +17,11 @@ from humanoid_helpers import HUMANOIDS, cmu_demo, cmu_trajectory, embodiment
 # Self-collision avoidance costs keypoint accuracy where the human's arms pass where the robot's hips
 # or torso are (Talos most: 37.1 mm without avoidance, 40.5 mm with).
 BOUNDS = {"g1": (0.005, 0.006, 0.025), "talos": (0.004, 0.003, 0.05), "h1": (0.008, 0.003, 0.05)}
-# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 19 / 84 / 394;
+# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 19 / 84 / 246;
 # without avoidance, self_collision_weight = 0: 440 / 864 / 498). The rest are pairs that already nearly
 # touch at the standing posture, which the sphere proxies leave out: G1's wrists and the pelvis contour,
-# Talos' arms beside its torso, H1's left elbow and hip pitch link (215 frames) and its two hip yaw links.
-SELF_COLLISION_FRAMES = {"g1": 30, "talos": 120, "h1": 450}
+# Talos' arms beside its torso, H1's left elbow and hip pitch link and its two hip yaw links.
+SELF_COLLISION_FRAMES = {"g1": 30, "talos": 120, "h1": 350}
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:
