@@ -29,7 +29,24 @@ from rwsdk_readers._bvh_fk import R_ZUP_FROM_YUP, choose_units, end_site_positio
 from rwsdk_readers._bvh_parse import BvhFile, parse_bvh
 from rwsdk_readers._common import check_options, license_beside
 
-OPTIONS = ("units", "up_axis", "end_sites", "license")
+OPTIONS = ("units", "up_axis", "end_sites", "license", "reference_frame")
+# a first frame whose joints move, in the median over joints, this many times farther to frame 1 than in any
+# later frame-to-frame step (and at least REFERENCE_MIN_STEP) is an exporter's reference pose, not motion:
+# CMU conversions put the ASF default pose first (median joint step to frame 1: 0.13 m, 4-5x any later one,
+# on a walk and a run at 120 Hz; real first frames measured 0.2-0.8x)
+REFERENCE_RATIO = 3.0
+REFERENCE_MIN_STEP = 0.05  # [m]
+
+
+def reference_first_frame(positions: np.ndarray) -> tuple[bool, float, float]:
+    """Whether frame 0 of joint positions (T, J, 3) [m] is a reference pose: (verdict, its median joint step
+    to frame 1 [m], that step over the largest later one); see :data:`REFERENCE_RATIO`."""
+    if len(positions) < 3:
+        return False, 0.0, 0.0
+    steps = np.median(np.linalg.norm(np.diff(positions, axis=0), axis=-1), axis=1)  # (T-1,) median joint step
+    later = float(steps[1:].max())
+    ratio = float(steps[0] / later) if later > 0 else np.inf
+    return bool(steps[0] >= REFERENCE_MIN_STEP and ratio >= REFERENCE_RATIO), float(steps[0]), ratio
 
 
 def _end_site_names(bvh: BvhFile) -> list[str]:
@@ -78,6 +95,9 @@ class BvhReader:
             up_axis: ``"y"`` (default, the BVH convention) or ``"z"`` (file already z-up).
             end_sites: add End Sites as joints (default False).
             license: licence to record when no LICENSE file sits beside the file.
+            reference_frame: ``"auto"`` (default): drop frame 0 when it is an exporter's reference pose (the
+                median joint step to frame 1 >= 3x any later frame's and >= 5 cm; CMU conversions start with the
+                ASF default pose); ``"keep"``: never drop it. The provenance says which.
         """
         check_options(self.name, options, OPTIONS)
         path = Path(path)
@@ -102,6 +122,15 @@ class BvhReader:
         positions = (positions @ C.T) * scale
         root_pose = make_pose(C @ R_w[:, 0], (p_w[:, 0] @ C.T) * scale)
         t = np.arange(len(bvh.motion)) * bvh.frame_time
+        mode = options.get("reference_frame", "auto")
+        if mode not in ("auto", "keep"):
+            raise ValidationError("bvh reader option reference_frame", "'auto' or 'keep'", repr(mode))
+        is_ref, jump, ratio = reference_first_frame(positions)
+        if mode == "auto" and is_ref:  # timestamps keep the file's clock (the first kept frame is at dt)
+            positions, root_pose, t = positions[1:], root_pose[1:], t[1:]
+            reference = f"frame 0 dropped: a reference pose (median joint step {jump:.3f} m to frame 1, {ratio:.1f}x any later one)"
+        else:
+            reference = "frame 0 kept" + (" (reference_frame='keep')" if is_ref else "")
         body = BodyTrack(tuple(names), t, positions, parents=tuple(parents), root_pose=root_pose, skeleton="bvh")
         conversions = [
             "Euler angles [deg] -> rotation matrices (scipy), per joint in its file channel order, intrinsic",
@@ -131,6 +160,7 @@ class BvhReader:
             "joints": len(names),
             "root_pose": f"pose of root {bvh.names[0]!r}: its BVH-local axes -> z-up world",
             "floor": "not shifted: z = 0 is the file's floor level (y = 0) after conversion",
+            "reference_frame": reference,
         }
         return HOIDemo(timestamps=t, body=body, frame="world", provenance=provenance)
 

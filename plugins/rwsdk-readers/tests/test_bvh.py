@@ -237,3 +237,33 @@ def test_sniff_never_raises_on_random_bytes(tmp_path, suffix):
         p = tmp_path / f"f{k}{suffix}"
         p.write_bytes(rng.integers(0, 256, size=int(rng.integers(0, 200)), dtype=np.uint8).tobytes())
         assert BvhReader().sniff(p) is False
+
+
+def _with_reference_frame(tmp_path: Path) -> Path:
+    """131_01.bvh with an ASF-style reference pose put first (root where frame 0's is, every rotation 0), as
+    CMU's BVH conversions start."""
+    text = CMU.read_text()
+    head, motion = text.split("MOTION", 1)
+    lines = motion.strip().splitlines()
+    frames = int(lines[0].split(":")[1])
+    first = lines[2].split()
+    reference = " ".join(first[:3] + ["0"] * (len(first) - 3))
+    body = "\n".join([f"Frames: {frames + 1}", lines[1], reference, *lines[2:]])
+    out = tmp_path / "with_reference.bvh"
+    out.write_text(head + "MOTION\n" + body + "\n")
+    return out
+
+
+def test_a_leading_reference_pose_is_dropped_and_said(tmp_path):
+    path = _with_reference_frame(tmp_path)
+    cmu = BvhReader().read(CMU)
+    demo = BvhReader().read(path)
+    assert demo.num_frames == cmu.num_frames
+    assert demo.provenance["reference_frame"].startswith("frame 0 dropped")
+    np.testing.assert_allclose(demo.body.positions, cmu.body.positions, atol=1e-12)
+    np.testing.assert_allclose(demo.timestamps - demo.timestamps[0], cmu.timestamps, atol=1e-9)
+    kept = BvhReader().read(path, reference_frame="keep")
+    assert kept.num_frames == cmu.num_frames + 1 and "reference_frame='keep'" in kept.provenance["reference_frame"]
+    assert cmu.provenance["reference_frame"] == "frame 0 kept"  # a real first frame stays
+    with pytest.raises(ValidationError, match="reference_frame"):
+        BvhReader().read(path, reference_frame="drop-always")
