@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,11 +111,83 @@ def self_spheres(
     cell: float = 0.06,
     slack: float = 0.03,
     allowance: float = 0.01,
-    samples: int = 500,
+    samples: int = 5000,
     seed: int = 0,
+    cache: bool = True,
 ) -> SelfSpheres:
     """Sphere proxies and pairs from ``geometry`` = (coal geometry model, data) of
-    :func:`rwsdk_humanoids.collision.collision_model` (see the module docstring for the parameters)."""
+    :func:`rwsdk_humanoids.collision.collision_model` (see the module docstring for the parameters).
+
+    ``samples`` random configurations find the geometry pairs that can collide (500 missed pairs a walk
+    brings together: H1's left elbow and hip pitch link, 215 of 994 CMU frames); that takes 4-16 s per robot,
+    so the result is cached on disk (:func:`cache_dir`) under a digest of the model, the geometry and the
+    parameters (``cache=False``: always computed).
+    """
+    params = (cell, slack, allowance, samples, seed)
+    key = _digest(hm, geometry, params)
+    path = cache_dir() / f"spheres-{key}.npz"
+    if cache and path.is_file():
+        return _load(path)
+    spheres = _build(hm, geometry, *params)
+    if cache:
+        _save(path, spheres)
+    return spheres
+
+
+def cache_dir() -> Path:
+    """Where sphere models are cached: ``rwsdk-humanoids`` in the temp directory (:func:`tempfile.gettempdir`)."""
+    import tempfile
+
+    return Path(tempfile.gettempdir()) / "rwsdk-humanoids"
+
+
+def _digest(hm: HumanoidModel, geometry, params: tuple) -> str:
+    """Content digest of what :func:`_build` depends on: the kinematic tree, limits, standing posture,
+    collision geometry and pairs, the parameters and the versions of Pinocchio and coal."""
+    import hashlib
+
+    import coal
+    import pinocchio as pin
+
+    geom, _ = geometry
+    h = hashlib.sha256(repr((params, pin.__version__, getattr(coal, "__version__", ""), list(hm.model.names))).encode())
+    h.update(np.asarray(hm.model.parents, np.int64).tobytes())
+    for M in hm.model.jointPlacements:
+        h.update(np.asarray(M.homogeneous, float).tobytes())
+    for arr in (hm.lower, hm.upper, hm.q_home):
+        h.update(np.ascontiguousarray(arr, float).tobytes())
+    for go in geom.geometryObjects:
+        verts = _vertices(go.geometry)
+        h.update(repr((go.name, int(go.parentJoint), type(go.geometry).__name__)).encode())
+        h.update(np.asarray(go.placement.homogeneous, float).tobytes())
+        if verts is not None:
+            h.update(np.ascontiguousarray(verts, float).tobytes())
+    h.update(np.array([(cp.first, cp.second) for cp in geom.collisionPairs], np.int64).tobytes())
+    return h.hexdigest()[:20]
+
+
+def _save(path: Path, spheres: SelfSpheres) -> None:
+    """Write ``spheres`` to ``path`` atomically (concurrent processes never read a half-written file)."""
+    import os
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+    fields = {f.name: getattr(spheres, f.name) for f in dataclasses.fields(spheres) if getattr(spheres, f.name) is not None}
+    np.savez(tmp, **fields)
+    os.replace(tmp, path)
+
+
+def _load(path: Path) -> SelfSpheres:
+    with np.load(path) as z:
+        return SelfSpheres(
+            z["joint"], z["center"], z["radius"], z["pairs"], float(z["allowance"]), z["group"] if "group" in z else None
+        )
+
+
+def _build(
+    hm: HumanoidModel, geometry, cell: float, slack: float, allowance: float, samples: int, seed: int
+) -> SelfSpheres:  # fmt: skip
+    """:func:`self_spheres` without the cache."""
     import pinocchio as pin
 
     geom, _ = geometry

@@ -15,13 +15,13 @@ from humanoid_helpers import HUMANOIDS, cmu_demo, cmu_trajectory, embodiment
 # (x, y) and the lowest corner on the floor, so H1's feet (no ankle roll joint: they cannot always lie
 # flat) rest on an edge without sliding (largest step 10.2 mm when the lock held the ankle frame, 5.0 mm now).
 # Self-collision avoidance costs keypoint accuracy where the human's arms pass where the robot's hips
-# or torso are (Talos most: 37.1 mm without avoidance, 40.5 mm with).
+# or torso are (Talos most: 37.1 mm without avoidance, 40.9 mm with).
 BOUNDS = {"g1": (0.005, 0.006, 0.025), "talos": (0.004, 0.003, 0.05), "h1": (0.008, 0.003, 0.05)}
-# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 19 / 84 / 246;
-# without avoidance, self_collision_weight = 0: 440 / 864 / 498). The rest are pairs that already nearly
-# touch at the standing posture, which the sphere proxies leave out: G1's wrists and the pelvis contour,
-# Talos' arms beside its torso, H1's left elbow and hip pitch link and its two hip yaw links.
-SELF_COLLISION_FRAMES = {"g1": 30, "talos": 120, "h1": 350}
+# Frames (of 994) where coal finds a self-collision on the model's own meshes (measured 0 / 76 / 121;
+# without avoidance, self_collision_weight = 0: 440 / 864 / 498). Talos': its knees and ankles where the
+# human's legs cross (the feet are locked where the human's are); H1's: its two hip yaw links, which already
+# nearly touch at the standing posture, so the sphere proxies leave them out.
+SELF_COLLISION_FRAMES = {"g1": 10, "talos": 110, "h1": 180}
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:
