@@ -64,3 +64,27 @@ def test_smplh_sample_retargets_to_g1_like_the_bvh() -> None:
     assert m["keypoint_error_mean_m"] < 0.035
     assert m["foot_sliding_max_m"] < 0.005 and m["max_ground_penetration_m"] < 0.008
     assert min(m["contact_frames"]) > 80
+
+
+def test_smplh_take_with_an_object_retargets_the_body(tmp_path: Path) -> None:
+    """An HOI take: the same joints plus ``object_poses`` (a box carried at the right wrist from frame 100)."""
+    with np.load(SAMPLE) as z:
+        arrays = {k: z[k] for k in z.files}
+    joints = arrays["joints"]
+    wrist = joints[:, SMPLH_JOINT_NAMES.index("right_wrist")]
+    poses = np.tile(np.eye(4), (len(joints), 1, 1))
+    poses[:, :3, 3] = np.where(np.arange(len(joints))[:, None] < 100, wrist[100], wrist)
+    path = tmp_path / "take.npz"
+    np.savez(path, **arrays, object_poses=poses, object_name=np.array("box"))
+    demo = rwsdk.load_demo(path)
+    assert [o.name for o in demo.objects] == ["box"]
+    canon, _ = rwsdk.canonicalize(demo)
+    plain, _ = rwsdk.canonicalize(rwsdk.load_demo(SAMPLE))
+    for rid in ("g1", "h1"):
+        traj = embodiment(rid).retarget(canon)
+        m = traj.metadata["humanoid_metrics"]
+        assert traj.num_frames == len(joints)
+        assert m["foot_sliding_max_m"] < 0.005 and m["max_ground_penetration_m"] < 0.008
+        # the object changes the canonical frame's origin, not the retargeted motion
+        ref = embodiment(rid).retarget(plain).metadata["humanoid_metrics"]
+        assert m["keypoint_error_mean_m"] == pytest.approx(ref["keypoint_error_mean_m"], abs=0.002)
