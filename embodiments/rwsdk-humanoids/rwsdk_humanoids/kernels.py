@@ -128,9 +128,13 @@ def _compose(Ra, pa, Rb, pb, R_out, p_out):
 
 
 @njit(cache=True)
-def forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans):
+def forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, n_full=-1):
     """World joint rotations (J, 3, 3), joint origins (J, 3), world joint axes (J, 3), frame rotations
-    (F, 3, 3) and frame positions (F, 3) [m] of the state (p0, R0, q)."""
+    (F, 3, 3) and frame positions (F, 3) [m] of the state (p0, R0, q).
+
+    ``n_full`` >= 0: frames from that index on get their position only (their rotation is left unset): the
+    self-collision sphere centres, which need no orientation and are most of the frames.
+    """
     Rl, pl = joint_frames(q, parents, placements, axes)  # in the root body's frame
     J = q.shape[0]
     Rj = np.empty((J, 3, 3))
@@ -143,12 +147,19 @@ def forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans):
     F = fjoint.shape[0]
     Rf = np.empty((F, 3, 3))
     pf = np.empty((F, 3))
-    for f in range(F):
+    full = F if n_full < 0 else min(n_full, F)
+    for f in range(full):
         j = fjoint[f]
         if j < 0:
             _compose(R0, p0, frot[f], ftrans[f], Rf[f], pf[f])
         else:
             _compose(Rj[j], pj[j], frot[f], ftrans[f], Rf[f], pf[f])
+    for f in range(full, F):
+        j = fjoint[f]
+        Rb, pb = (R0, p0) if j < 0 else (Rj[j], pj[j])
+        t = ftrans[f]
+        for r in range(3):
+            pf[f, r] = Rb[r, 0] * t[0] + Rb[r, 1] * t[1] + Rb[r, 2] * t[2] + pb[r]  # as _compose
     return Rj, pj, zj, Rf, pf
 
 
@@ -230,7 +241,7 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     parents, placements, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
     J = q.shape[0]
     nv = 6 + J
-    Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans)
+    Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
     close = np.zeros(pairs.shape[0], np.bool_)
     n_close = 0
     if W[_SELF] > 0.0:
@@ -488,7 +499,7 @@ def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
     """True when a locked foot's sole centre is off its lock by more than ``foot_tol`` [m] or a sole
     corner is below the floor by more than 1 mm."""
     parents, placements, axes, anc, fjoint, frot, ftrans = kin[:7]
-    _, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans)
+    _, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
     nv = 6 + q.shape[0]
     lin, ang = np.empty((3, nv)), np.empty((3, nv))
     for s in range(2):
@@ -512,7 +523,7 @@ def pair_hits(qs, kin, first_sphere):
     p0 = np.zeros(3)
     R0 = np.eye(3)
     for n in range(qs.shape[0]):
-        _, _, _, _, pf = forward(p0, R0, qs[n], parents, placements, axes, fjoint, frot, ftrans)
+        _, _, _, _, pf = forward(p0, R0, qs[n], parents, placements, axes, fjoint, frot, ftrans, first_sphere)
         for k in range(pairs.shape[0]):
             a, b = pairs[k, 0], pairs[k, 1]
             d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]

@@ -141,8 +141,11 @@ def solve_targets(
     qs = np.empty((n, hm.model.nq))
     locks = targets.foot_poses.copy()
     q = _initial(hm, targets)
-    ik.solve(FrameTargets(targets.points[0], point_weights[0], None, None, (None, None), targets.floor), q, None, 1)
-    total = 0  # (that call compiled or loaded the kernels: not part of the timed loop)
+    warm = FrameTargets(targets.points[0], point_weights[0], None, None, (None, None), targets.floor)
+    ik.solve(warm, q, None, 1)
+    ik.foot_miss(q, warm)
+    ik.cost(q, warm, q)
+    total = 0  # (those calls compiled or loaded the kernels: not part of the timed loop)
     start = time.perf_counter()
     for t in range(n):
         wt = point_weights[t].copy()

@@ -81,7 +81,7 @@ class WholeBodyIK:
         from rwsdk_humanoids.flat import WEIGHT_FIELDS, flatten
 
         self.hm, self.w = hm, weights
-        self.flat = flatten(hm, spheres)
+        self.flat = flatten(hm, spheres if weights.self_collision > 0 else None)  # weight 0: no sphere frames to move
         self.nv = hm.model.nv
         self._W = np.array([float(getattr(weights, f)) for f in WEIGHT_FIELDS])
 

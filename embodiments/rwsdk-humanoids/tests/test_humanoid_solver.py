@@ -113,3 +113,20 @@ def test_deterministic_single_frame() -> None:
     a, _ = WholeBodyIK(hm, emb.solver_weights()).solve(t, hm.q_home, None)
     b, _ = WholeBodyIK(hm, emb.solver_weights()).solve(t, hm.q_home, None)
     np.testing.assert_array_equal(a, b)
+
+
+def test_position_only_sphere_frames_match_the_full_forward_kinematics() -> None:
+    from rwsdk_humanoids.flat import flatten, to_state
+    from rwsdk_humanoids.kernels import forward
+
+    emb = embodiment("g1")
+    flat = flatten(emb.model, emb.self_spheres)
+    parents, placements, axes, _, fjoint, frot, ftrans = flat.kin[:7]
+    core = flat.K + 2 * flat.C + 4
+    assert len(fjoint) > core + 100  # the sphere centres are most of the frames
+    q = emb.model.q_home.copy()
+    q[7:] += np.random.default_rng(3).normal(scale=0.2, size=len(q) - 7)
+    full = forward(*to_state(q), parents, placements, axes, fjoint, frot, ftrans)
+    lean = forward(*to_state(q), parents, placements, axes, fjoint, frot, ftrans, core)
+    np.testing.assert_array_equal(lean[4], full[4])  # every position, bit for bit
+    np.testing.assert_array_equal(lean[3][:core], full[3][:core])  # the rotations of the task frames
