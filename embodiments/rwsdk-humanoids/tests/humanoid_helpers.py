@@ -40,3 +40,17 @@ def embodiment(rid: str):
 def cmu_trajectory(rid: str) -> rwsdk.RobotTrajectory:
     """``rid`` retargeted from the CMU walk (computed once per session)."""
     return embodiment(rid).retarget(cmu_demo())
+
+
+def edited_robot_dir(tmp_path, rid: str, old: str, new: str):
+    """A copy of robot directory ``rid`` under ``tmp_path`` whose spec.toml has ``old`` replaced by ``new`` once."""
+    import shutil
+
+    from rwsdk_humanoids import robots_dir
+
+    d = tmp_path / rid
+    shutil.copytree(robots_dir() / rid, d)
+    text = (d / "spec.toml").read_text()
+    assert old in text
+    (d / "spec.toml").write_text(text.replace(old, new, 1))
+    return d

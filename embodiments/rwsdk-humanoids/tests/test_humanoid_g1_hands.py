@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +14,7 @@ from rwsdk.errors import FileFormatError
 from rwsdk_humanoids import HumanoidEmbodiment, load_spec, robots_dir
 from rwsdk_humanoids.model import configurations, frame_positions
 
-from humanoid_helpers import REPO, cmu_demo, embodiment
+from humanoid_helpers import REPO, cmu_demo, edited_robot_dir, embodiment
 
 HOT3D = REPO / "tests" / "data" / "hot3d" / "P0003_c701bd11"
 HAND_JOINTS = ("index_0", "index_1", "middle_0", "middle_1", "thumb_0", "thumb_1", "thumb_2")
@@ -139,17 +138,8 @@ def test_unknown_hand_objective_is_a_typed_error() -> None:
         embodiment("g1_hands").retarget(_hot3d(), floor_z=-0.9, hand_objective="magic")
 
 
-def _spec_copy(tmp_path: Path, old: str, new: str) -> Path:
-    d = tmp_path / "g1_hands"
-    shutil.copytree(robots_dir() / "g1_hands", d)
-    text = (d / "spec.toml").read_text()
-    assert old in text
-    (d / "spec.toml").write_text(text.replace(old, new, 1))
-    return d
-
-
 def test_unknown_hand_id_is_a_typed_error(tmp_path: Path) -> None:
-    d = _spec_copy(tmp_path, 'left = "dex3"', 'left = "dex9"')
+    d = edited_robot_dir(tmp_path, "g1_hands", 'left = "dex3"', 'left = "dex9"')
     emb = HumanoidEmbodiment.from_directory(d)
     with pytest.raises(FileFormatError, match=r"\[hands\]\.left = 'dex9'.*dex9-left") as err:
         emb.retarget(_hot3d(), floor_z=-0.9)
@@ -165,7 +155,7 @@ def test_unknown_hand_id_is_a_typed_error(tmp_path: Path) -> None:
     ids=["side", "with-side", "type", "empty"],
 )  # fmt: skip
 def test_broken_hands_table_names_the_key(tmp_path: Path, old: str, new: str, message: str) -> None:
-    d = _spec_copy(tmp_path, old, new)
+    d = edited_robot_dir(tmp_path, "g1_hands", old, new)
     with pytest.raises(FileFormatError) as err:
         load_spec(d)
     assert message in str(err.value) and str(d / "spec.toml") in str(err.value)

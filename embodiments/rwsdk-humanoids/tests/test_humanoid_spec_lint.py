@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from importlib import metadata
 from pathlib import Path
 
@@ -11,7 +10,7 @@ import pytest
 from rwsdk.errors import FileFormatError
 from rwsdk_humanoids import load_spec, robot_ids, robots_dir
 
-from humanoid_helpers import HUMANOIDS, embodiment
+from humanoid_helpers import HUMANOIDS, edited_robot_dir, embodiment
 
 
 def test_the_three_humanoids_are_shipped() -> None:
@@ -42,15 +41,6 @@ def test_spec_contract_and_model(rid: str) -> None:
     assert emb.name == rid and {p.human for p in spec.body_map} >= {"pelvis", "left_ankle", "right_wrist"}
 
 
-def _broken(tmp_path: Path, old: str, new: str) -> Path:
-    d = tmp_path / "g1"
-    shutil.copytree(robots_dir() / "g1", d)
-    text = (d / "spec.toml").read_text()
-    assert old in text
-    (d / "spec.toml").write_text(text.replace(old, new, 1))
-    return d
-
-
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [('kind = "humanoid"', 'kind = "arm"', "kind must be 'humanoid'"),
@@ -61,7 +51,7 @@ def _broken(tmp_path: Path, old: str, new: str) -> Path:
     ids=["kind", "parent", "retarget-key", "corners", "weight"],
 )  # fmt: skip
 def test_broken_spec_names_the_key(tmp_path: Path, old: str, new: str, message: str) -> None:
-    d = _broken(tmp_path, old, new)
+    d = edited_robot_dir(tmp_path, "g1", old, new)
     with pytest.raises(FileFormatError) as err:
         load_spec(d)
     assert message in str(err.value) and str(d / "spec.toml") in str(err.value)
@@ -70,6 +60,6 @@ def test_broken_spec_names_the_key(tmp_path: Path, old: str, new: str, message: 
 def test_missing_frame_is_reported(tmp_path: Path) -> None:
     from rwsdk_humanoids import HumanoidEmbodiment
 
-    d = _broken(tmp_path, 'link = "left_knee_link"', 'link = "left_knee_lnk"')
+    d = edited_robot_dir(tmp_path, "g1", 'link = "left_knee_link"', 'link = "left_knee_lnk"')
     with pytest.raises(FileFormatError, match="left_knee_lnk"):
         HumanoidEmbodiment.from_directory(d).model  # noqa: B018
