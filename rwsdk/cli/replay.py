@@ -13,7 +13,6 @@ were retimed and the largest stretch (``retimed 2, max 1.45x``); ``--no-retime``
 from __future__ import annotations
 
 import argparse
-import inspect
 import json
 import sys
 from pathlib import Path
@@ -63,22 +62,12 @@ def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
     return out
 
 
-def _retime_option(embodiment: Any, retime: bool) -> dict[str, Any]:
-    """``{"retime": True}`` for an embodiment whose ``retarget`` takes a ``retime`` option (the arms), else ``{}``."""
-    if not retime:
-        return {}
-    try:
-        params = inspect.signature(embodiment.retarget).parameters
-    except (TypeError, ValueError):  # a builtin or C callable: no signature to read, so no option to pass
-        return {}
-    return {"retime": True} if "retime" in params else {}
-
-
 def run_table(args: argparse.Namespace) -> dict[str, Any]:
     """Replay every demo on every embodiment; the JSON document (table + episodes)."""
     from rwsdk.errors import RwsdkError
     from rwsdk.plugins.registry import get_plugin
     from rwsdk.retargeting import expand_embodiments, get_embodiment
+    from rwsdk.retiming import retime_option
 
     sim = get_plugin("simulator", args.simulator)
     names = expand_embodiments(args.embodiment or ["all-arms"])
@@ -90,7 +79,7 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
             cell = cells.setdefault((task, name), empty)
             emb = get_embodiment(name)
             try:
-                traj = emb.retarget(demo, **_retime_option(emb, args.retime))
+                traj = emb.retarget(demo, **retime_option(emb, args.retime))
                 rep = sim.replay(emb, traj, demo, mode=args.mode)
             except RwsdkError as exc:  # one embodiment the simulator cannot run must not hide the others
                 cell["error"] = f"{type(exc).__name__}: {exc}"

@@ -34,6 +34,7 @@ def print_summary(s: dict[str, Any]) -> None:
         ("augment rejected", s["augment_rejected"]),
         ("replay failed (dropped)", s["replay_failed"]),
         ("episodes kept", s["episodes_kept"]),
+        ("episodes retimed (velocity limits)", s.get("episodes_retimed", 0)),
     ]
     rows += [(f"exported {k}", v) for k, v in s["exported"].items()]
     w = max(len(r[0]) for r in rows)

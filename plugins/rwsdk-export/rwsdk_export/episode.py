@@ -1,4 +1,10 @@
-"""An episode: one demo retargeted to one embodiment, its replay report and optional rendered frames."""
+"""An episode: one demo retargeted to one embodiment, its replay report and optional rendered frames.
+
+A retimed trajectory (``emb.retarget(demo, retime=True)`` on an arm, :mod:`rwsdk.embodiments.arm.retime`) has
+more frames than its demo and maps each back to the demo's clock through ``metadata["source_time"]``; the
+episode then exports the demo resampled at those times (:attr:`Episode.aligned_demo`), so every per-frame array
+has the trajectory's length.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +19,7 @@ from numpy.typing import NDArray
 
 from rwsdk.conventions import matrix_to_quat
 from rwsdk.core.demo import HOIDemo
+from rwsdk.core.resample import check_source_time, resample_demo
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.errors import ValidationError
 
@@ -23,8 +30,9 @@ class Episode:
 
     Attributes:
         episode_id: unique, filesystem-safe id, e.g. ``"demo3__panda__mirror0"``.
-        demo: the (canonical) demo the trajectory was retargeted from.
-        trajectory: the robot trajectory, T frames like the demo.
+        demo: the (canonical) demo the trajectory was retargeted from, as recorded.
+        trajectory: the robot trajectory: T frames like the demo, or a retimed one whose
+            ``metadata["source_time"]`` (T,) [s] gives the demo time each frame plays (any length).
         report: the simulator's replay report as a dict (``success``, ``mode``, ...), or None if not replayed.
         frames: camera name -> (T, H, W, 3) uint8 rendered RGB frames, optional.
         task: task text (defaults to the demo's task).
@@ -38,14 +46,30 @@ class Episode:
     frames: dict[str, NDArray[np.uint8]] = field(default_factory=dict)
     task: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    _aligned: HOIDemo = field(init=False, repr=False)
+    _source_time: NDArray[np.float64] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         f = f"Episode({self.episode_id})"
         if not self.episode_id or any(c in self.episode_id for c in "/\\ \t\n"):
             raise ValidationError(f"{f}.episode_id", "a non-empty id without slashes or spaces", repr(self.episode_id))
         n = self.trajectory.num_frames
-        if self.demo.num_frames != n:
-            raise ValidationError(f"{f}.trajectory", f"{self.demo.num_frames} frames like the demo", f"{n} frames")
+        src = self.trajectory.metadata.get("source_time")
+        if src is None:
+            if self.demo.num_frames != n:
+                raise ValidationError(
+                    f"{f}.trajectory.metadata['source_time']",
+                    f"the demo time of each of the {n} trajectory frames (a retimed trajectory), "
+                    f"or {self.demo.num_frames} frames like the demo",
+                    f"{n} frames and no source_time",
+                )
+            aligned, source = self.demo, self.demo.timestamps
+        else:
+            source = check_source_time(f"{f}.trajectory.metadata['source_time']", src, n, self.demo.timestamps)
+            same = self.demo.num_frames == n and np.array_equal(source, self.demo.timestamps)
+            aligned = self.demo if same else resample_demo(self.demo, source, self.trajectory.timestamps)
+        object.__setattr__(self, "_aligned", aligned)
+        object.__setattr__(self, "_source_time", source)
         for cam, fr in self.frames.items():
             arr = np.asarray(fr)
             if arr.dtype != np.uint8 or arr.ndim != 4 or arr.shape[0] != n or arr.shape[3] != 3:
@@ -57,6 +81,32 @@ class Episode:
     @property
     def num_frames(self) -> int:
         return self.trajectory.num_frames
+
+    @property
+    def aligned_demo(self) -> HOIDemo:
+        """The demo on the trajectory's frames: ``demo`` itself, or for a retimed trajectory ``demo`` resampled at
+        ``source_time`` (:func:`rwsdk.core.resample.resample_demo`), stamped with the trajectory's timestamps."""
+        return self._aligned
+
+    @property
+    def source_time(self) -> NDArray[np.float64]:
+        """(T,) [s] the demo time each trajectory frame plays (the demo's timestamps when not retimed)."""
+        return self._source_time
+
+    @property
+    def retime(self) -> dict[str, Any]:
+        """Per-episode record of the retime (JSON-ready): ``retimed`` (bool: the frames play the demo at other
+        times than its own), ``stretch`` (trajectory duration over the demo's), ``max_time_scale`` (largest local
+        slow-down factor) and ``source_frames`` (the demo's frame count); 1.0 factors when not retimed."""
+        retimed = self._aligned is not self.demo
+        out = {"retimed": retimed, "stretch": 1.0, "max_time_scale": 1.0, "source_frames": self.demo.num_frames}
+        if retimed:
+            info = self.trajectory.metadata.get("retime") or {}
+            t, d = self.trajectory.timestamps, self.demo.duration
+            scale = self.trajectory.metadata.get("time_scale")
+            out["stretch"] = float(info.get("stretch", (t[-1] - t[0]) / d if d > 0 else 1.0))
+            out["max_time_scale"] = float(info.get("max_scale", max(scale) if scale is not None and len(scale) else 1.0))
+        return out
 
     @property
     def fps(self) -> float:
@@ -74,10 +124,13 @@ def episode_arrays(ep: Episode) -> dict[str, NDArray[np.float64]]:
 
     Returns:
         ``timestamps`` (T,) [s]; ``q`` (T, n) joint positions [rad or m] (``ep.trajectory.joint_names``);
-        ``action`` (T, n + 1): next-frame joint position targets (last frame repeated) and the gripper command
-        in [0, 1] (0 open; zeros when the trajectory has none); ``gripper`` (T,) [0, 1]; ``ee_pos`` (T, 3) [m]
+        ``source_time`` (T,) [s] the demo time each frame plays (:attr:`Episode.source_time`; equal to
+        ``timestamps`` unless the trajectory was retimed); ``action`` (T, n + 1): next-frame joint position
+        targets (last frame repeated) and the gripper command in [0, 1] (0 open; zeros when the trajectory has
+        none); ``gripper`` (T,) [0, 1]; ``ee_pos`` (T, 3) [m]
         and ``ee_quat`` (T, 4) (w, x, y, z) TCP pose in the canonical frame (NaN when the trajectory has no
-        EE poses); ``object_pos`` (T, 3) [m] and ``object_quat`` (T, 4) of the demo's first object (NaN where
+        EE poses); ``object_pos`` (T, 3) [m] and ``object_quat`` (T, 4) of the demo's first object on the
+        trajectory's frames (:attr:`Episode.aligned_demo`: interpolated at ``source_time`` when retimed; NaN where
         invalid or absent).
     """
     tr = ep.trajectory
@@ -85,10 +138,11 @@ def episode_arrays(ep: Episode) -> dict[str, NDArray[np.float64]]:
     q = tr.q
     nxt = np.concatenate([q[1:], q[-1:]], axis=0)
     grip = np.zeros(n) if tr.gripper is None else tr.gripper
-    out: dict[str, NDArray[np.float64]] = {"timestamps": tr.timestamps, "q": q, "gripper": grip}
+    out: dict[str, NDArray[np.float64]] = {"timestamps": tr.timestamps, "source_time": ep.source_time, "q": q, "gripper": grip}
     out["action"] = np.concatenate([nxt, grip[:, None]], axis=1)
     out["ee_pos"], out["ee_quat"] = _pos_quat(tr.ee_poses, n)
-    obj = ep.demo.objects[0] if ep.demo.objects else None
+    demo = ep.aligned_demo
+    obj = demo.objects[0] if demo.objects else None
     poses = None if obj is None else np.where(obj.valid[:, None, None], obj.poses, np.nan)
     out["object_pos"], out["object_quat"] = _pos_quat(poses, n)
     return out
@@ -108,6 +162,7 @@ def _pos_quat(poses: NDArray[np.float64] | None, n: int) -> tuple[NDArray[np.flo
 
 UNITS = {
     "timestamps": "s",
+    "source_time": "s, the demo's clock: the demo time each frame plays (differs from timestamps when retimed)",
     "q": "rad (revolute) / m (prismatic), per joint_names",
     "action": "next-frame joint targets as q, last column gripper command [0 open, 1 closed]",
     "gripper": "[0 open, 1 closed]",

@@ -20,13 +20,15 @@ class Hdf5Exporter:
     Layout::
 
         data/                     attrs: total (frames), env_args (JSON: embodiments, units, joint names)
-          demo_<i>/               attrs: num_samples, episode_id, embodiment, task, success, report (JSON)
+          demo_<i>/               attrs: num_samples, episode_id, embodiment, task, success, report (JSON),
+                                  retimed, stretch, max_time_scale, source_frames (rwsdk_export.Episode.retime)
             actions   (T, n + 1)  next-frame joint targets + gripper command
             states    (T, n)      joint positions
             rewards   (T,)        1.0 on the last frame of a successful replay, else 0
             dones     (T,)        1 on the last frame
             obs/joint_pos (T, n), obs/gripper (T, 1), obs/eef_pos (T, 3) [m], obs/eef_quat (T, 4) (w, x, y, z),
-            obs/object (T, 7) first object position + quaternion, obs/timestamps (T,) [s]
+            obs/object (T, 7) first object position + quaternion, obs/timestamps (T,) [s],
+            obs/source_time (T,) [s] the demo time each frame plays (differs from timestamps when retimed)
         mask/train                 demo names (bytes)
 
     Episodes from several embodiments may share one file; each demo group records its joint names.
@@ -73,6 +75,7 @@ class Hdf5Exporter:
                 obs.create_dataset("eef_quat", data=a["ee_quat"], **kw)
                 obs.create_dataset("object", data=np.concatenate([a["object_pos"], a["object_quat"]], axis=1), **kw)
                 obs.create_dataset("timestamps", data=a["timestamps"])
+                obs.create_dataset("source_time", data=a["source_time"])
                 for cam, fr in ep.frames.items():
                     obs.create_dataset(f"{cam}_image", data=fr, compression="gzip", chunks=(1, *fr.shape[1:]))
                 units = joint_units(ep)
@@ -85,6 +88,7 @@ class Hdf5Exporter:
                     report=json.dumps(ep.report or {}, default=str),
                     joint_names=json.dumps(list(ep.trajectory.joint_names)),
                     joint_units=json.dumps(units),
+                    **ep.retime,
                 )
                 env["embodiments"][ep.trajectory.embodiment] = {
                     "joint_names": list(ep.trajectory.joint_names),

@@ -39,6 +39,7 @@ DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
 EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 INDEX_FEATURES = ("timestamp", "frame_index", "episode_index", "index", "task_index")
+SOURCE_TIME = "source_timestamp"  # [s] since the demo's first frame: the demo time each frame plays (retimed arms)
 
 
 def _features(ep: Episode, with_object: bool, codec: str) -> dict[str, dict[str, Any]]:
@@ -71,8 +72,8 @@ def _features(ep: Episode, with_object: bool, codec: str) -> dict[str, dict[str,
                 "has_audio": False,
             },
         }
-    for k in INDEX_FEATURES:
-        feats[k] = {"dtype": "float32" if k == "timestamp" else "int64", "shape": [1], "names": None}
+    for k in (*INDEX_FEATURES, SOURCE_TIME):
+        feats[k] = {"dtype": "float32" if k in ("timestamp", SOURCE_TIME) else "int64", "shape": [1], "names": None}
     return feats
 
 
@@ -103,6 +104,11 @@ class LeRobotExporter:
     the next-frame joint targets plus the gripper command, ``observation.ee_pose`` the TCP pose and
     ``observation.environment_state`` the first object's pose (when finite on every frame of every episode).
     Joint names are the feature ``names``; units are in ``info.json["rwsdk"]``.
+
+    Retimed episodes (a trajectory with ``metadata["source_time"]``, more frames than its demo) keep the dataset's
+    one frame rate: ``source_timestamp`` [s since the demo's first frame] is the demo time each frame plays
+    (equal to ``timestamp`` when not retimed), and each ``meta/episodes`` row has ``rwsdk/retimed``,
+    ``rwsdk/stretch``, ``rwsdk/max_time_scale`` and ``rwsdk/source_frames`` (:attr:`rwsdk_export.Episode.retime`).
     """
 
     name = "lerobot"
@@ -179,6 +185,7 @@ class LeRobotExporter:
                 "action": a["action"],
                 "observation.ee_pose": np.concatenate([a["ee_pos"], a["ee_quat"]], axis=1),
                 "timestamp": (a["timestamps"] - a["timestamps"][0]).astype(np.float32),
+                SOURCE_TIME: (a["source_time"] - ep.demo.timestamps[0]).astype(np.float32),
                 "frame_index": np.arange(n, dtype=np.int64),
                 "episode_index": np.full(n, e, dtype=np.int64),
                 "index": np.arange(start, start + n, dtype=np.int64),
@@ -192,6 +199,7 @@ class LeRobotExporter:
             per_ep_stats.append(st)
             rows.append(
                 {"episode_index": e, "tasks": [ep.task], "length": n, "dataset_from_index": start, "dataset_to_index": start + n}
+                | {f"rwsdk/{k}": v for k, v in ep.retime.items()}
             )
             start += n
         where = assign_files([t.nbytes for t in tables], data_mb, chunks_size)
@@ -235,6 +243,9 @@ class LeRobotExporter:
                 "frame": "canonical",
                 "quaternion_order": "wxyz",
                 "episode_ids": [ep.episode_id for ep in eps],
+                "source_timestamp": "s since the demo's first frame: the demo time each frame plays (retimed arms "
+                "play the demo slower; equal to timestamp otherwise)",
+                "episode_retime_columns": [f"rwsdk/{k}" for k in eps[0].retime],
             },
         }
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2))

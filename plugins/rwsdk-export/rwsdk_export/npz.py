@@ -16,8 +16,10 @@ class NpzExporter:
     """``export(episodes, out)`` writes ``out/<episode_id>.npz`` and ``out/index.json``.
 
     Each file holds the arrays of :func:`rwsdk_export.episode_arrays` (float64), ``joint_names`` and
-    ``joint_units`` (str arrays), ``success`` (bool, False when not replayed), ``task`` and ``report`` (JSON
-    string). Read back with ``numpy.load(path)``; no pickles.
+    ``joint_units`` (str arrays), ``success`` (bool, False when not replayed), ``task``, ``report`` and ``retime``
+    (JSON strings; ``retime`` is :attr:`rwsdk_export.Episode.retime`). A retimed episode has more frames than its
+    demo; ``source_time`` (T,) [s] gives the demo time of each. ``index.json`` repeats ``retimed``, ``stretch``
+    and ``source_frames`` per episode. Read back with ``numpy.load(path)``; no pickles.
     """
 
     name = "npz"
@@ -41,6 +43,7 @@ class NpzExporter:
                 task=np.array(ep.task),
                 report=np.array(json.dumps(ep.report or {}, default=str)),
                 metadata=np.array(json.dumps(ep.metadata, default=str)),
+                retime=np.array(json.dumps(ep.retime)),
             )
             index.append(
                 {
@@ -50,6 +53,7 @@ class NpzExporter:
                     "success": ep.success,
                     "task": ep.task,
                     "file": f"{ep.episode_id}.npz",
+                    **ep.retime,
                 }
             )
         (tmp / "index.json").write_text(

@@ -37,9 +37,11 @@ def replay_with_frames(
     """Replay in the MuJoCo simulator plugin and grab each camera on every frame.
 
     Returns:
-        (replay report, camera -> (T, height, width, 3) uint8). Set ``MUJOCO_GL`` (egl / osmesa) before
-        mujoco is first imported on a machine without a display. ``randomize`` (a seed, a dict of options or a
-        ``rwsdk_mujoco.randomize.VisualRandomization``) grabs the frames from a randomized visual copy of the scene.
+        (replay report, camera -> (T, height, width, 3) uint8), T the trajectory's frames (a retimed trajectory
+        has more than its demo; the simulator plays the demo through ``metadata["source_time"]``). Set
+        ``MUJOCO_GL`` (egl / osmesa) before mujoco is first imported on a machine without a display. ``randomize``
+        (a seed, a dict of options or a ``rwsdk_mujoco.randomize.VisualRandomization``) grabs the frames from a
+        randomized visual copy of the scene.
     """
     import mujoco
 

@@ -8,6 +8,7 @@ Example::
     reader = ""                   # reader plugin; empty: sniffed
     [retarget]
     embodiments = ["panda", "ur5e"]   # names or groups such as "all-arms"
+    retime = true                 # slow arms down where their joint velocity limits bind (default; as rwsdk replay)
     [[augment]]
     name = "hand_mirror"
     options = { screw_threshold = 0.5 }
@@ -57,6 +58,7 @@ class PipelineConfig:
     formats: tuple[str, ...]
     workers: int
     render: dict[str, Any] | None = None
+    retime: bool = True
     raw: dict[str, Any] = field(default_factory=dict)
     export_options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
@@ -70,6 +72,7 @@ class PipelineConfig:
             "mode": self.mode,
             "keep_failed": self.keep_failed,
             "render": self.render,
+            "retime": self.retime,
         }
 
 
@@ -167,6 +170,7 @@ def load_config(path: str | Path) -> PipelineConfig:
         formats=formats,
         workers=workers,
         render=render,
+        retime=_get(path, ret, "retime", bool, True),
         raw=doc,
         export_options=export_options,
     )

@@ -170,8 +170,8 @@ def summarize(
     failed = [r for r in hist.values() if r["status"] == "failed" and r["unit"] not in names]
     c: Counter[str] = Counter()
     for r in done:
-        for k in ("augmented", "rejected", "replay_failed", "kept"):
-            c[k] += r["counts"][k]
+        for k in ("augmented", "rejected", "replay_failed", "kept", "retimed"):
+            c[k] += r["counts"].get(k, 0)
     summary = {
         "units": len(units),
         "ran_now": len(records),
@@ -182,6 +182,7 @@ def summarize(
         "augment_rejected": c["rejected"],
         "replay_failed": c["replay_failed"],
         "episodes_kept": c["kept"],
+        "episodes_retimed": c["retimed"],
         "exported": exported,
         "failures_by_stage": dict(Counter(r["stage"] for r in failed)),
         "failures": [{"unit": r["unit"], "stage": r["stage"], "error": f"{r['error_type']}: {r['error']}"} for r in failed],

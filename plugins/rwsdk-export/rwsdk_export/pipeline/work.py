@@ -3,6 +3,11 @@
 A unit's output is a directory ``work/<unit_id>/`` written under a temporary name and renamed when complete
 (atomic): per kept episode ``<episode_id>.demo.npz`` and ``.traj.npz`` (rwsdk native files), optionally
 ``<episode_id>.frames.npz``, and ``unit.json`` listing the episodes with their replay reports and the counts.
+
+Arms are retargeted with ``retime=True`` unless the config's ``[retarget] retime = false``
+(:func:`rwsdk.retiming.retime_option`, as ``rwsdk replay``): a retimed trajectory has more frames than its demo,
+maps them back through ``metadata["source_time"]`` (saved with the trajectory), and is replayed and rendered
+against the demo through it; ``unit.json`` records each episode's ``retime``.
 """
 
 from __future__ import annotations
@@ -65,6 +70,7 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     from rwsdk.loading import load_demo
     from rwsdk.plugins.registry import get_plugin
     from rwsdk.retargeting import get_embodiment
+    from rwsdk.retiming import retime_option
 
     stage.name = "read"
     demo = load_demo(path, reader=cfg["reader"])
@@ -73,7 +79,8 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     emb = get_embodiment(embodiment)
     sim = get_plugin("simulator", cfg["simulator"])
     candidates = [("orig", demo)]
-    counts = {"augmented": 0, "rejected": 0, "replay_failed": 0, "kept": 0, "reasons": {}}
+    counts = {"augmented": 0, "rejected": 0, "replay_failed": 0, "kept": 0, "retimed": 0, "reasons": {}}
+    retime = retime_option(emb, cfg.get("retime", True))
     stage.name = "augment"
     for name, options in cfg["augment"]:
         aug = get_plugin("augmenter", name)
@@ -90,7 +97,7 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     episodes = []
     for tag, d in candidates:
         stage.name = "retarget"
-        traj = emb.retarget(d, hand=acting_hand(d))
+        traj = emb.retarget(d, hand=acting_hand(d), **retime)
         stage.name = "replay"
         visual = None
         if cfg.get("render"):
@@ -121,9 +128,11 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
             import numpy as np
 
             np.savez_compressed(tmp / f"{eid}.frames.npz", **frames)
+        timing = traj.metadata.get("retime")
         episodes.append({"episode_id": eid, "augmentation": tag, "success": bool(report["success"]), "report": report,
-                         "render_randomization": visual})  # fmt: skip
+                         "render_randomization": visual, "retime": timing})  # fmt: skip
         counts["kept"] += 1
+        counts["retimed"] += int(bool(timing and timing.get("retimed")))
     (tmp / "unit.json").write_text(
         json.dumps(
             {"unit": uid, "demo": str(path), "embodiment": embodiment, "episodes": episodes, "counts": counts},
