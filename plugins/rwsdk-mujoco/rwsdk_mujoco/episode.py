@@ -14,7 +14,7 @@ at establishment (relative pose = the current one) and off at the end of the seg
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -47,6 +47,7 @@ class Trace:
     slip_events: int
     dropped_at: int | None
     grasp_frames: list[int]
+    others: dict[str, np.ndarray] = field(default_factory=dict)  # free bystander objects: name -> (T, 3) positions
 
 
 def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
@@ -111,11 +112,13 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
     import mujoco
 
     m, d = scene.model, scene.data
-    name = next(iter(scene.objects), None)
+    name = scene.target
     obj_body, _, eq = scene.objects[name] if name else (None, None, -1)
+    others = [(n, b) for n, (b, adr, _) in scene.objects.items() if n != name and adr >= 0]  # free bystanders
     n = len(t)
     tcp = np.empty((n, 4, 4))
     obj = np.empty((n, 4, 4)) if obj_body is not None else None
+    other_pos = {o: np.empty((n, 3)) for o, _ in others}
     set_joint_positions(scene, q[0])
     mujoco.mj_forward(m, d)
     pen, events, slips, dropped, grasps = 0.0, 0, 0, None, []
@@ -146,6 +149,8 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
         if obj_body is None:
             continue
         obj[k] = body_pose(scene, obj_body)
+        for o, b in others:
+            other_pos[o][k] = d.xpos[b]
         p, pairs = _contacts(scene, touch)
         pen, events, prev_pairs = max(pen, p), events + len(pairs - prev_pairs), pairs
         rel = tcp[k, :3, :3].T @ (obj[k, :3, 3] - tcp[k, :3, 3])  # object position in the TCP frame
@@ -168,7 +173,7 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
                 dropped = k
     if weld and eq >= 0:
         d.eq_active[eq] = 0
-    return Trace(tcp, obj, pen, events, slips, dropped, grasps)
+    return Trace(tcp, obj, pen, events, slips, dropped, grasps, other_pos)
 
 
 def _activate_weld(scene: Scene, eq: int, obj_body: int) -> None:

@@ -89,10 +89,27 @@ def _geometry(name: str, vertices: bytes, faces: bytes) -> ObjectGeometry:
         parts = mesh.convex_decomposition()
         parts = parts if isinstance(parts, list) else [parts]
         pieces = tuple(np.array(p["vertices"] if isinstance(p, dict) else p.vertices, float) for p in parts)
+    # V-HACD can return flat pieces (a keyboard's key caps): MuJoCo cannot take the hull of coplanar points and a
+    # flat piece encloses no volume, so it is dropped; a mesh with nothing but flat pieces cannot be simulated
+    solid = tuple(p for p in pieces if _is_solid(p))
+    if not solid:
+        raise ValidationError(
+            f"ObjectTrack({name}).mesh", "a mesh enclosing a volume (MuJoCo collides convex solids)", "a flat mesh"
+        )
+    pieces = solid
     for piece in pieces:
         piece.flags.writeable = False  # shared by every caller of the cache
     lo, hi = mesh.bounds
     return ObjectGeometry(name, pieces, float(lo[2]), float(0.5 * (hi - lo).max()))
+
+
+def _is_solid(points: np.ndarray, rel: float = 1e-4) -> bool:
+    """Whether the points (V, 3) span three dimensions: >= 4 points whose smallest principal extent is at least
+    ``rel`` of the largest (coplanar or collinear pieces fail)."""
+    if len(points) < 4:
+        return False
+    sv = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return bool(sv[-1] > rel * sv[0])
 
 
 def rest_height(geom: ObjectGeometry, pose: np.ndarray) -> float:
@@ -100,14 +117,16 @@ def rest_height(geom: ObjectGeometry, pose: np.ndarray) -> float:
     return float(min((v @ pose[:3, :3].T + pose[:3, 3])[:, 2].min() for v in geom.pieces))
 
 
-def add_object(spec: Any, geom: ObjectGeometry, pose: np.ndarray, density: float = DEFAULT_DENSITY) -> Any:
-    """Add ``geom`` as a free body at ``pose`` (4, 4) to ``spec``; returns the body."""
+def add_object(spec: Any, geom: ObjectGeometry, pose: np.ndarray, density: float = DEFAULT_DENSITY, free: bool = True) -> Any:
+    """Add ``geom`` as a body at ``pose`` (4, 4) to ``spec``; returns the body. ``free``: with a free joint (it
+    moves under physics); else fixed in the world where it is (an obstacle that does not rest on the table)."""
     import mujoco
 
     from rwsdk.conventions import matrix_to_quat
 
     body = spec.worldbody.add_body(name=f"obj_{geom.name}", pos=pose[:3, 3], quat=matrix_to_quat(pose[:3, :3]))
-    body.add_freejoint(name=f"obj_{geom.name}_free")
+    if free:
+        body.add_freejoint(name=f"obj_{geom.name}_free")
     for i, verts in enumerate(geom.pieces):
         mesh_name = f"obj_{geom.name}_piece{i}"
         spec.add_mesh(name=mesh_name, uservert=verts.ravel().tolist())

@@ -32,6 +32,10 @@ class ReplayReport:
         dropped: the object left the gripper during a hold segment.
         grasp_frames: frames where a grasp was established (hold start per held segment).
         frames, sim_seconds: trajectory length and simulated time [s] (no wall-clock time: reports are deterministic).
+        object: the demo object the report judges (None in kinematic mode).
+        other_objects: the other simulated objects: name -> ``{"body": "free" | "fixed", "displacement": m}``
+            (largest distance from its start over the replay; a fixed body does not move).
+        omitted_objects: demo objects not simulated (no mesh, or never a valid pose).
     """
 
     embodiment: str
@@ -53,9 +57,13 @@ class ReplayReport:
     tolerances: dict[str, float | None] = field(default_factory=dict)
     object_tilt_error: float | None = None
     gripper_model: str = ""
+    object: str | None = None
+    other_objects: dict[str, dict[str, Any]] = field(default_factory=dict)
+    omitted_objects: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict."""
         d = asdict(self)
         d["grasp_frames"] = list(self.grasp_frames)
+        d["omitted_objects"] = list(self.omitted_objects)
         return d

@@ -3,8 +3,9 @@
 World frame = the canonical frame A of the demo (z up). The robot is placed at its model's base pose;
 every robot joint gets a position servo (the trajectory's joints follow the trajectory, the others hold
 the value the embodiment locks them at). A site ``tcp`` sits at the embodiment's TCP. Each object is a
-free body; a weld equality ``grasp_<name>`` (ee body -> object, inactive at start) exists for the
-explicit ``weld`` grasp mode only.
+free body (or, for an object that does not rest on the table, a body fixed where it is); the *target*
+object (the one the replay judges) has a weld equality ``grasp_<name>`` (ee body -> object, inactive at
+start) for the explicit ``weld`` grasp mode.
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ class Scene:
         qpos_of_column: trajectory column index -> qpos address.
         tcp_site: id of the ``tcp`` site.
         ee_body: id of the body carrying the TCP.
-        objects: object name -> (body id, qpos address of its free joint, weld equality id).
+        objects: object name -> (body id, qpos address of its free joint (-1: fixed), weld equality id (-1: none)).
+        target: name of the object the replay judges (the first of ``objects``), None without objects.
         robot_bodies: ids of the robot's bodies.
         table_z: [m] height of the table top.
         finger_dofs: dof addresses of the trajectory's gripper columns (columns that are not arm joints).
@@ -56,6 +58,7 @@ class Scene:
     mimic: tuple[tuple[int, int, float, float], ...] = ()
     composed_gripper: str | None = None
     finger_dofs: tuple[int, ...] = ()
+    target: str | None = None
 
 
 def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:
@@ -102,7 +105,8 @@ def build_scene(
     Args:
         model: the embodiment's :class:`rwsdk.kinematics.RobotModel` (model file, base pose, TCP).
         joint_names: the trajectory's q columns; the arm joints (``model.joint_names``) must all be in the file.
-        objects: (geometry, initial pose (4, 4) in A) per object.
+        objects: (geometry, initial pose (4, 4) in A, free) per object, the target first; ``free`` False fixes
+            the object in the world (a 2-tuple is free).
         table_z: [m] table top height in A.
         gripper: the arm's GripperSpec; when its fingers are not in the model file and its ``source`` names an
             installed gripper MJCF, that gripper is attached (:mod:`rwsdk_mujoco.gripper_mjcf`).
@@ -170,11 +174,17 @@ def build_scene(
     eye = np.array([0.75, 0.45, table_z + 0.55])
     target = np.array([0.0, -0.2, table_z + 0.12])
     spec.worldbody.add_camera(name="third_person", pos=eye, xyaxes=_look_at(eye, target), fovy=50.0)
-    for geom, pose in objects:
-        add_object(spec, geom, pose)
-        eq = spec.add_equality(name=f"grasp_{geom.name}", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY)
-        eq.name1, eq.name2, eq.active = model.ee_frame, f"obj_{geom.name}", False
-    m = spec.compile()
+    objects = [(o[0], o[1], o[2] if len(o) > 2 else True) for o in objects]
+    for i, (geom, pose, free) in enumerate(objects):
+        add_object(spec, geom, pose, free=free)
+        if i == 0:
+            eq = spec.add_equality(name=f"grasp_{geom.name}", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY)
+            eq.name1, eq.name2, eq.active = model.ee_frame, f"obj_{geom.name}", False
+    try:
+        m = spec.compile()
+    except ValueError as exc:  # MuJoCo's compiler rejects the geometry it was given
+        why = str(exc).replace("\n", " ")
+        raise ValidationError(f"mujoco scene({model.name})", "a scene MuJoCo can compile", why) from None
     d = mujoco.MjData(m)
     columns, qadr = {}, {}
     for c, name in enumerate(joint_names):
@@ -188,10 +198,11 @@ def build_scene(
         if jid >= 0 and aid >= 0 and name not in joint_names:
             d.qpos[m.jnt_qposadr[jid]], d.ctrl[aid] = value, value
     objs = {}
-    for geom, _ in objects:
+    for geom, _, free in objects:
         bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"obj_{geom.name}")
         jid = int(m.body_jntadr[bid])
-        objs[geom.name] = (bid, int(m.jnt_qposadr[jid]), mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grasp_{geom.name}"))
+        eq_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grasp_{geom.name}")
+        objs[geom.name] = (bid, int(m.jnt_qposadr[jid]) if free else -1, eq_id)
     robot = frozenset(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) for n in robot_body_names)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
     tau = -m.actuator_biasprm[:, 2] / m.actuator_gainprm[:, 0]
@@ -205,4 +216,7 @@ def build_scene(
         for c in columns
         if joint_names[c] not in model.joint_names
     )
-    return Scene(m, d, columns, qadr, site, int(m.site_bodyid[site]), objs, robot, table_z, tau, tuple(mimic), composed, fingers)
+    target = objects[0][0].name if objects else None
+    return Scene(
+        m, d, columns, qadr, site, int(m.site_bodyid[site]), objs, robot, table_z, tau, tuple(mimic), composed, fingers, target
+    )

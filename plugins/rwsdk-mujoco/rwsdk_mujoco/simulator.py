@@ -16,18 +16,20 @@ def _rot_angle(R: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
-def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, source: np.ndarray) -> np.ndarray:
-    """(T,) bool trajectory frames in the demo's ``hold`` segments of ``obj`` (closure >= 0.5 without segments).
+def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, source: np.ndarray) -> tuple[np.ndarray, bool]:
+    """(T,) bool trajectory frames in the demo's ``hold`` segments of ``obj``, and True; without hold segments in
+    the demo, the frames where the gripper command is >= 0.5, and False (the demo does not say it holds ``obj``:
+    a closure that establishes no grasp on it is then not a failure).
 
     ``source`` (T,) int: the demo frame each trajectory frame plays (:func:`source_frames`).
     """
     segs = [s for s in getattr(demo, "segments", ()) if s.label == "hold" and s.object in (None, obj)]
     if not segs:
-        return np.asarray(gripper, float) >= 0.5
+        return np.asarray(gripper, float) >= 0.5, False
     mask = np.zeros(demo.num_frames, bool)
     for s in segs:
         mask[s.start : min(s.end, demo.num_frames)] = True
-    return mask[source]
+    return mask[source], True
 
 
 def source_frames(trajectory: Any, demo: Any) -> np.ndarray:
@@ -67,6 +69,39 @@ def _geometry_key(geometry: Any) -> str:
     for piece in geometry.pieces:
         h.update(np.ascontiguousarray(piece, dtype=np.float64).tobytes())
     return h.hexdigest()
+
+
+REST_TOL = 0.01  # [m] an object whose lowest point is within this of the table top rests on it (free body)
+
+
+def target_object(demo: Any, name: str | None = None) -> Any:
+    """The demo object a replay judges: ``name`` if given; else the object of the demo's first ``hold`` segment
+    that names one; else, of the objects with a mesh, the one whose tracked position moves the most (the
+    manipulated one; the first on ties). None for a demo without objects.
+
+    Raises:
+        ValidationError: ``name`` is not an object of the demo, or no object has a mesh.
+    """
+    objects = list(getattr(demo, "objects", ()) or ())
+    if not objects:
+        return None
+    names = [o.name for o in objects]
+    if name is not None:
+        if name not in names:
+            raise ValidationError("MujocoSimulator.replay(object)", f"one of the demo's objects {names}", repr(name))
+        return objects[names.index(name)]
+    for seg in getattr(demo, "segments", ()):
+        if seg.label == "hold" and seg.object in names:
+            return objects[names.index(seg.object)]
+    meshed = [o for o in objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
+    if not meshed:
+        raise ValidationError("MujocoSimulator.replay(demo).objects", "an object with a mesh to simulate", f"none of {names}")
+
+    def travel(o: Any) -> float:
+        p = o.poses[np.asarray(o.valid, bool), :3, 3]
+        return float(np.linalg.norm(p - p[0], axis=1).max())
+
+    return max(meshed, key=travel)
 
 
 def _declared_weld(embodiment: Any) -> bool:
@@ -118,14 +153,20 @@ class MujocoSimulator:
         self._models: dict[tuple[Any, ...], Any] = {}
         self._placed: dict[Any, Any] = {}
         self._scene: Any = None
+        self.omitted_objects: tuple[str, ...] = ()  # demo objects the last scene left out (no mesh or no valid pose)
 
     # --- scenes ------------------------------------------------------------------------------------
 
     def scene(
         self, embodiment: Any, joint_names: tuple[str, ...], demo: Any = None, compose_gripper: bool = False,
-        model: Any = None, finger_collision: bool = True,
+        model: Any = None, finger_collision: bool = True, target: str | None = None,
     ) -> Any:  # fmt: skip
         """A fresh :class:`rwsdk_mujoco.scene.Scene` (compiled models are cached, MjData is new).
+
+        Objects: the target (:func:`target_object`; ``target`` names it) sets the table height (it rests on the
+        table at its first valid frame); every other object with a mesh and a valid pose is a free body when it
+        rests on the table too (lowest point within :data:`REST_TOL`), else fixed where it first is (on a shelf,
+        in the other hand); objects without a mesh are left out (:attr:`omitted_objects` lists them).
 
         ``model``: the embodiment's RobotModel placed where the trajectory says (default ``embodiment.model``).
         ``finger_collision``: give visual-only finger links collision geometry (``[gripper].collision_from_visual``);
@@ -143,24 +184,32 @@ class MujocoSimulator:
                 "an embodiment with a single rwsdk.kinematics.RobotModel (.model), e.g. an rwsdk-arms arm",
                 type(embodiment).__name__,
             )
-        objects = [] if demo is None else list(demo.objects)
-        if len(objects) > 1:
-            raise ValidationError("MujocoSimulator.replay(demo)", "a demo with at most one object", f"{len(objects)} objects")
-        geoms = [(object_geometry(o), o.poses[int(np.flatnonzero(o.valid)[0])]) for o in objects]
-        if geoms:
-            g, pose = geoms[0]
-            table_z = rest_height(g, pose)  # the demo's object rests on the table at its first valid frame
+        tgt = None if demo is None else target_object(demo, target)
+        geoms, omitted = [], []
+        if tgt is not None:
+            pose = tgt.poses[int(np.flatnonzero(tgt.valid)[0])]
+            geoms.append((object_geometry(tgt), pose, True))
+            table_z = rest_height(geoms[0][0], pose)  # the target rests on the table at its first valid frame
+            for o in demo.objects:
+                if o is tgt:
+                    continue
+                if o.mesh is None or not np.asarray(o.valid, bool).any():
+                    omitted.append(o.name)
+                    continue
+                g, p = object_geometry(o), o.poses[int(np.flatnonzero(o.valid)[0])]
+                geoms.append((g, p, abs(rest_height(g, p) - table_z) <= REST_TOL))
         else:
             spec = getattr(embodiment, "spec", None)
             table_z = float(spec.base.table_z) if spec is not None else float(model.base_pose[2, 3])
         spec = getattr(embodiment, "spec", None)
         gripper = getattr(spec, "gripper", None) if compose_gripper else None
-        key = (embodiment.name, joint_names, gripper is not None, _geometry_key(geoms[0][0]) if geoms else None, round(table_z, 6),
-               geoms[0][1].tobytes() if geoms else b"", np.asarray(model.base_pose).tobytes(), finger_collision)  # fmt: skip
+        key = (embodiment.name, joint_names, gripper is not None, tuple((_geometry_key(g), p.tobytes(), f) for g, p, f in geoms),
+               round(table_z, 6), np.asarray(model.base_pose).tobytes(), finger_collision)  # fmt: skip
         if key not in self._models:
             self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision)
         sc = self._models[key]
         sc.data = mujoco.MjData(sc.model)
+        self.omitted_objects = tuple(omitted)
         for name, value in getattr(model, "locked_values", {}).items():
             jid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_JOINT, name)
             aid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{name}")
@@ -173,9 +222,15 @@ class MujocoSimulator:
 
     def replay(
         self, embodiment: Any, trajectory: Any, demo: Any = None, mode: str = "auto", on_frame: Any = None,
-        compose_gripper: bool = True, **tolerances: float,
+        compose_gripper: bool = True, object: str | None = None, **tolerances: float,
     ) -> ReplayReport:  # fmt: skip
-        """Replay ``trajectory`` (canonical frame) with ``embodiment`` and ``demo``'s object.
+        """Replay ``trajectory`` (canonical frame) with ``embodiment`` and ``demo``'s objects.
+
+        The report judges one object, the target (:func:`target_object`: ``object`` names it, else the demo's
+        hold segments or the object that moves most); the others are in the scene and their displacement is
+        reported (``other_objects``). When the demo has no ``hold`` segment for the target, the frames where
+        the gripper command is >= 0.5 count as holding only once a grasp is established on it; a replay that
+        never holds the target succeeds when it ends where the demo's does (the robot did not knock it away).
 
         ``on_frame(k)``, if given, runs after each trajectory frame k (the scene is :attr:`last_scene`).
         ``compose_gripper``: attach the spec's gripper MJCF where the model file has no fingers (see
@@ -218,7 +273,9 @@ class MujocoSimulator:
                 "MujocoSimulator.replay(demo)", f"a canonical demo with an object for mode {mode!r}", repr(demo)
             )
         physical = mode != "kinematic"
-        sc = self.scene(embodiment, names, demo if physical else None, compose_gripper and physical, model, mode != "weld")
+        sc = self.scene(
+            embodiment, names, demo if physical else None, compose_gripper and physical, model, mode != "weld", object
+        )
         missing = [n for n in names if n not in model.joint_names and names.index(n) not in sc.columns]
         if mode == "physics" and missing:
             if not auto:
@@ -230,15 +287,26 @@ class MujocoSimulator:
         if mode == "kinematic":
             tr = run_kinematic(sc, q, on_frame)
         else:
-            obj = demo.objects[0]
+            obj = demo.object(sc.target)
             played = source_frames(trajectory, demo)  # retimed trajectories: more frames than the demo
             g = np.zeros(len(t)) if trajectory.gripper is None else np.asarray(trajectory.gripper, float)
             from rwsdk_mujoco.objects import object_geometry
 
             half = object_geometry(obj).half_extent
-            tr = run_physics(sc, q, t, _hold_mask(demo, obj.name, g, played), g, mode == "weld", tol, half, on_frame)
+            hold, demo_holds = _hold_mask(demo, obj.name, g, played)
+            tr = run_physics(sc, q, t, hold, g, mode == "weld", tol, half, on_frame)
         ee = np.linalg.norm(tr.tcp[:, :3, 3] - ref[:, :3, 3], axis=1)
-        rep = self._report(embodiment.name, mode, tr, ee, demo, tol, len(t), float(t[-1] - t[0]))
+        target = None if mode == "kinematic" else demo.object(sc.target)
+        held = mode != "kinematic" and demo_holds and bool(hold.any())
+        rep = self._report(embodiment.name, mode, tr, ee, target, held, tol, len(t), float(t[-1] - t[0]))
+        if mode != "kinematic":
+            others = {}
+            for name, (_, adr, _) in sc.objects.items():
+                if name == sc.target:
+                    continue
+                moved = 0.0 if adr < 0 else float(np.linalg.norm(tr.others[name] - tr.others[name][0], axis=1).max())
+                others[name] = {"body": "free" if adr >= 0 else "fixed", "displacement": moved}
+            rep = dataclasses.replace(rep, object=sc.target, other_objects=others, omitted_objects=self.omitted_objects)
         fingers = [n for n in names if n not in model.joint_names]
         source = sc.composed_gripper or (
             "model file" if fingers and all(names.index(n) in sc.columns for n in fingers) else "none"
@@ -246,7 +314,7 @@ class MujocoSimulator:
         return dataclasses.replace(rep, gripper_model=source)
 
     def _report(
-        self, emb: str, mode: str, tr: Any, ee: np.ndarray, demo: Any, tol: Tolerances, n: int, sim_s: float
+        self, emb: str, mode: str, tr: Any, ee: np.ndarray, target: Any, held: bool, tol: Tolerances, n: int, sim_s: float
     ) -> ReplayReport:
         pos_err = rot_err = tilt = None
         fail, reason = None, ""
@@ -254,12 +322,12 @@ class MujocoSimulator:
             if ee.max() > 1e-3:
                 fail, reason = int(np.argmax(ee > 1e-3)), f"simulated TCP off the trajectory's FK by {ee.max():.3g} m"
         else:
-            goal = demo.objects[0].poses[int(np.flatnonzero(demo.objects[0].valid)[-1])]
+            goal = target.poses[int(np.flatnonzero(target.valid)[-1])]
             final = tr.obj[-1]
             pos_err = float(np.linalg.norm(final[:3, 3] - goal[:3, 3]))
             rot_err = _rot_angle(goal[:3, :3].T @ final[:3, :3])
             tilt = float(np.arccos(np.clip(goal[:3, 2] @ final[:3, 2], -1.0, 1.0)))
-            if not tr.grasp_frames:
+            if held and not tr.grasp_frames:
                 fail, reason = n - 1, "no grasp established in a hold segment (object not within reach of the closed gripper)"
             elif tr.dropped_at is not None:
                 fail, reason = tr.dropped_at, f"object dropped during a hold segment (moved > {tol.drop_tol} m from the TCP)"

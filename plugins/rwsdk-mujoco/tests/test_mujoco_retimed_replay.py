@@ -45,7 +45,8 @@ def test_hold_mask_follows_the_demo_clock_of_a_retimed_trajectory() -> None:
     demo = _fast_demo()
     src = source_frames(timed, demo)
     assert src.shape == (timed.num_frames,) and (np.diff(src) >= 0).all() and src[0] == 0 and src[-1] == demo.num_frames - 1
-    hold = _hold_mask(demo, demo.objects[0].name, np.asarray(timed.gripper), src)
+    hold, from_segments = _hold_mask(demo, demo.objects[0].name, np.asarray(timed.gripper), src)
+    assert from_segments
     segs = [s for s in demo.segments if s.label == "hold"]
     assert segs, "the generated demo has a hold segment"
     t_src = np.asarray(timed.metadata["source_time"])

@@ -29,6 +29,8 @@ def test_a_different_mesh_gets_its_own_scene_and_the_same_mesh_reuses_it() -> No
     small = sim.scene(emb, names, _with_box(demo(), 0.04)).model
     large = sim.scene(emb, names, _with_box(demo(), 0.06)).model
     assert small is not large
-    assert _object_half_width(sim.scene(emb, names, _with_box(demo(), 0.06))) > _object_half_width(sim.scene(emb, names, _with_box(demo(), 0.04)))
+    assert _object_half_width(sim.scene(emb, names, _with_box(demo(), 0.06))) > _object_half_width(
+        sim.scene(emb, names, _with_box(demo(), 0.04))
+    )
     # the same geometry content in a new mesh object: the compiled scene is reused
     assert sim.scene(emb, names, _with_box(demo(), 0.04)).model is small
