@@ -38,7 +38,8 @@ def configure_gl(backend: str) -> None:
 
 
 def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
-    """MjModel / MjData: table + mocap object (the demo's pose) + 21 mocap keypoint spheres, and the camera."""
+    """MjModel / MjData: table + mocap objects (the demo's poses; a grey sphere for an object without a mesh) + 21
+    mocap keypoint spheres per hand, and the camera."""
     import mujoco
 
     from rwsdk_mujoco.objects import object_geometry
@@ -54,6 +55,9 @@ def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
     )
     for obj in demo.objects:
         body = spec.worldbody.add_body(name=f"obj_{obj.name}", mocap=True)
+        if obj.mesh is None:  # tracked without geometry: a marker at its origin (the robot panels leave it out)
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02, 0, 0], rgba=[0.5, 0.5, 0.5, 1], contype=0, conaffinity=0)
+            continue
         for i, verts in enumerate(object_geometry(obj).pieces):
             spec.add_mesh(name=f"{obj.name}_{i}", uservert=verts.ravel().tolist())
             body.add_geom(

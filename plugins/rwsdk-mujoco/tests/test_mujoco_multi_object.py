@@ -107,3 +107,16 @@ def test_real_hot3d_scene_with_six_objects_replays() -> None:
     assert rep.grasp_frames == ()  # nothing is held in this excerpt ...
     assert rep.success, rep.reason  # ... and nothing is knocked off its place
     assert rep.object_pos_error < 0.03
+
+
+@pytest.mark.skipif(not HOT3D.is_dir(), reason="bundled HOT3D excerpt missing")
+def test_real_hot3d_scene_renders_with_its_mesh_less_objects_as_markers(tmp_path) -> None:
+    import imageio.v3 as iio
+    from rwsdk_mujoco.render import render_replay
+
+    d = rwsdk.canonicalize(rwsdk.load_demo(HOT3D))[0]
+    emb = embodiment("ur5e")
+    out, rep = render_replay(simulator(), emb, emb.retarget(d), d, tmp_path / "hot3d.mp4", width=64, height=48, progress=False)
+    frames = iio.imread(out)
+    assert frames.shape == (d.num_frames, 48, 3 * 64, 3) and rep.success
+    assert frames[:, :, :64].std() > 5.0  # the demo panel draws the table, objects and hands
