@@ -18,6 +18,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+REFINE = {"align_closing": True, "approach_straight": True}  # robowheel_grasp options behind --refine-grasp
+
 
 def register(sub: Any) -> None:
     """Add the ``replay`` sub-command to argparse sub-parsers ``sub``."""
@@ -29,11 +31,24 @@ def register(sub: Any) -> None:
     p.add_argument("--generate", type=int, default=0, metavar="N", help="also replay N generated pick-and-place demos")
     p.add_argument("--seed0", type=int, default=0, help="first seed of the generated demos")
     p.add_argument("--speed", type=float, default=1.0, help="speed of the generated demos")
+    p.add_argument(
+        "--object-size", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+        help="box extents [m] of the generated demos (default 0.05 0.05 0.08)",
+    )  # fmt: skip
+    p.add_argument(
+        "--grasp", choices=("whole_hand", "finger_only"), default="whole_hand",
+        help="hand shape of the generated demos (finger_only: a pinch)",
+    )  # fmt: skip
     p.add_argument("--simulator", default="mujoco", help="simulator plugin (default mujoco)")
     p.add_argument("--mode", default="auto", help="simulator mode (mujoco: auto, physics, weld, kinematic)")
     p.add_argument("--reader", default=None, help="reader plugin for PATHs (default: sniffed)")
     p.add_argument("--out", type=Path, default=None, help="write the table and every episode report as JSON here")
     p.add_argument("--json", action="store_true", help="print the JSON document instead of the table")
+    p.add_argument(
+        "--refine-grasp", action="store_true",
+        help="arms: close across the object's narrowest width and approach each grasp straight along the gripper's "
+        "approach axis (robowheel_grasp align_closing / approach_straight; helps pinch demos)",
+    )  # fmt: skip
     p.add_argument(
         "--no-retime", dest="retime", action="store_false",
         help="do not slow arm trajectories down where the joint velocity limits bind (default: retime when needed)",
@@ -54,9 +69,13 @@ def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
     for path in args.paths:
         demo = load_demo(path, reader=args.reader)
         out.append((path.stem, str(path), demo if demo.frame == "canonical" else canonicalize(demo)[0]))
+    size = {} if args.object_size is None else {"object_size": tuple(args.object_size)}
+    size["grasp"] = args.grasp
     for seed in range(args.seed0, args.seed0 + args.generate):
-        demo = canonicalize(generate_pick_and_place(seed=seed, speed=args.speed))[0]
-        out.append(("pick_and_place", f"generated seed={seed} speed={args.speed}", demo))
+        demo = canonicalize(generate_pick_and_place(seed=seed, speed=args.speed, **size))[0]
+        label = f"generated seed={seed} speed={args.speed} grasp={args.grasp}"
+        label += f" size={tuple(args.object_size)}" if args.object_size is not None else ""
+        out.append(("pick_and_place", label, demo))
     if not out:
         raise ValidationError("rwsdk replay", "demo PATHs or --generate N > 0", "nothing to replay")
     return out
@@ -67,7 +86,7 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
     from rwsdk.errors import RwsdkError
     from rwsdk.plugins.registry import get_plugin
     from rwsdk.retargeting import expand_embodiments, get_embodiment
-    from rwsdk.retiming import retime_option
+    from rwsdk.retiming import retime_option, supports_retime
 
     sim = get_plugin("simulator", args.simulator)
     names = expand_embodiments(args.embodiment or ["all-arms"])
@@ -79,7 +98,8 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
             cell = cells.setdefault((task, name), empty)
             emb = get_embodiment(name)
             try:
-                traj = emb.retarget(demo, **retime_option(emb, args.retime))
+                refine = REFINE if args.refine_grasp and supports_retime(emb) else {}
+                traj = emb.retarget(demo, **retime_option(emb, args.retime), **refine)
                 rep = sim.replay(emb, traj, demo, mode=args.mode)
             except RwsdkError as exc:  # one embodiment the simulator cannot run must not hide the others
                 cell["error"] = f"{type(exc).__name__}: {exc}"

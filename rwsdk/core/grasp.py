@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +30,9 @@ class GraspAction:
         valid: (T,) bool.
         segments: ``hold`` / ``open`` segments derived from ``closure``.
         frame: frame of ``ee_poses`` (same vocabulary as :class:`HOIDemo`).
+        metadata: what the estimator did that a user may want to know (JSON-ready), e.g.
+            ``closing_alignment`` (:mod:`rwsdk_grasp.align`); the arm embodiments copy it into the
+            trajectory's metadata.
     """
 
     side: str
@@ -39,6 +43,7 @@ class GraspAction:
     valid: NDArray[np.bool_] | None = None
     segments: tuple[Segment, ...] = ()
     frame: str = "canonical"
+    metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         f = f"GraspAction({self.side}).%s"
@@ -62,6 +67,8 @@ class GraspAction:
         for name, val in (("timestamps", t), ("valid", valid), ("ee_poses", poses), ("closure", closure), ("gesture", gesture)):
             object.__setattr__(self, name, val)
         object.__setattr__(self, "segments", tuple(self.segments))
+        if not isinstance(self.metadata, dict):
+            raise ValidationError(f % "metadata", "a dict", type(self.metadata).__name__)
 
     @property
     def num_frames(self) -> int:

@@ -6,7 +6,13 @@
 - ``closure`` and ``segments`` from ``grasp_state_object`` when the demo has an object track whose
   position comes within ``near_radius`` (0.15 m) of the hand's palm centre, else from
   ``grasp_state_pinch`` (``state="object"`` / ``"pinch"`` forces one);
-- ``frame`` = the demo's frame (canonical or world).
+- ``frame`` = the demo's frame (canonical or world);
+- object-aware refinements of the gripper poses (:mod:`rwsdk_grasp.align`), each off by default and each
+  needing the object state: ``align_closing=True`` turns the gripper so it closes across the object's
+  narrowest width (needs a mesh; ``align_ramp`` [s], ``align_max_deg`` tune it); ``approach_straight=True``
+  reaches each grasp through a pre-grasp point 8 cm back along the approach axis and leaves the same way.
+  What each did is in ``metadata`` (``closing_alignment``, ``approach``); docs/embodiments/arms.md has the
+  replay numbers (they help pinch demos a lot and are not the default because they cost speed-2 demos).
 
 Options are routed by name: the ``gripper_pose`` options and the options of the chosen
 grasp-state estimator (see their docs); an option neither knows is an error.
@@ -22,12 +28,14 @@ from rwsdk.core import GraspAction, HOIDemo
 from rwsdk.errors import ValidationError
 from rwsdk_grasp import grasp_object, grasp_pinch, gripper_pose
 from rwsdk_grasp._inputs import check_options, hand_of, nearest_object, usable
+from rwsdk_grasp.align import align_closing, approach_straight
 from rwsdk_grasp.features import palm_centre
 from rwsdk_grasp.grasp_object import GraspStateObject
 from rwsdk_grasp.grasp_pinch import GraspStatePinch
 from rwsdk_grasp.gripper_pose import GripperPoseEstimator
 
 STATE_OPTIONS = {"object": grasp_object.OPTIONS, "pinch": grasp_pinch.OPTIONS}
+ALIGN_OPTIONS = ("align_closing", "align_ramp", "align_max_deg", "approach_straight")
 
 
 class RobowheelGrasp:
@@ -36,8 +44,12 @@ class RobowheelGrasp:
     name = "robowheel_grasp"
 
     def estimate(self, demo: HOIDemo, side: str = "right", **options: Any) -> GraspAction:
-        allowed = {"state", *gripper_pose.OPTIONS, *grasp_object.OPTIONS, *grasp_pinch.OPTIONS}
+        allowed = {"state", *ALIGN_OPTIONS, *gripper_pose.OPTIONS, *grasp_object.OPTIONS, *grasp_pinch.OPTIONS}
         check_options(self.name, options, allowed)
+        align = {k: options.pop(k) for k in ALIGN_OPTIONS if k in options}
+        for flag in ("align_closing", "approach_straight"):
+            if not isinstance(align.get(flag, False), bool):
+                raise ValidationError(f"robowheel_grasp.{flag}", "True or False", repr(align[flag]))
         hand = hand_of(demo, side, self.name)
         state = options.pop("state", "auto")
         if state not in ("auto", "object", "pinch"):
@@ -57,13 +69,46 @@ class RobowheelGrasp:
             raise ValidationError("robowheel_grasp options", f"options of gripper_pose or grasp_state_{state}", ", ".join(unused))
         poses = GripperPoseEstimator().estimate(demo, side, **pose_opts)
         grasp = (GraspStateObject() if state == "object" else GraspStatePinch()).estimate(demo, side, **state_opts)
+        ee_poses, metadata = poses.poses, {}
+        if align.get("align_closing", False):
+            ee_poses, metadata["closing_alignment"] = self._align(
+                demo, ee_poses, grasp.segments, state, options.get("object"), align
+            )
+        elif "align_ramp" in align or "align_max_deg" in align:
+            raise ValidationError(
+                "robowheel_grasp.align_ramp / align_max_deg", "align_closing=True with them", "align_closing off"
+            )
+        held = options.get("object") if state == "object" else None
+        if align.get("approach_straight", False):
+            if held is None:
+                metadata["approach"] = "not applied: the grasp state did not come from an object"
+            else:
+                ee_poses, metadata["approach"] = approach_straight(demo, ee_poses, grasp.closure, grasp.segments, held)
         return GraspAction(
             side=side,
             timestamps=demo.timestamps,
-            ee_poses=poses.poses,
+            ee_poses=ee_poses,
             closure=grasp.closure,
             gesture=poses.gesture,
             valid=poses.valid,
             segments=grasp.segments,
             frame=demo.frame,
+            metadata=metadata,
         )
+
+    @staticmethod
+    def _align(
+        demo: HOIDemo, poses: np.ndarray, segments: tuple, state: str, name: str | None, align: dict[str, Any]
+    ) -> tuple[np.ndarray, Any]:  # fmt: skip
+        """:func:`rwsdk_grasp.align.align_closing` where it applies; else the poses and the reason it does not."""
+        if state != "object" or name is None:
+            return poses, "not applied: the grasp state did not come from an object"
+        if demo.object(name).mesh is None:
+            return poses, f"not applied: object {name!r} has no mesh"
+        kw = {}
+        if "align_ramp" in align:
+            kw["ramp"] = float(align["align_ramp"])
+        if "align_max_deg" in align:
+            kw["max_angle"] = float(np.deg2rad(align["align_max_deg"]))
+        out, done = align_closing(demo, poses, segments, name, **kw)
+        return out, [a.as_dict() for a in done]

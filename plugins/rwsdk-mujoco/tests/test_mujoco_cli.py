@@ -91,3 +91,18 @@ def test_render_rejects_a_non_mp4_output(tmp_path) -> None:
     args = _parser().parse_args(["render", str(tmp_path / "t.npz"), "--out", str(tmp_path / "v.avi")])
     with pytest.raises(ValidationError, match="mp4"):
         args.func(args)
+
+
+def test_replay_generates_pinch_demos_of_another_size_and_refines_the_grasp(tmp_path) -> None:
+    out = tmp_path / "pinch.json"
+    base = ["replay", "--generate", "1", "--seed0", "601", "--grasp", "finger_only", "-e", "panda"]
+    args = _parser().parse_args([*base, "--object-size", "0.05", "0.05", "0.08", "--refine-grasp", "--out", str(out)])
+    assert args.func(args) == 0
+    (ep,) = json.loads(out.read_text())["episodes"]
+    assert "grasp=finger_only" in ep["episode"] and "size=(0.05, 0.05, 0.08)" in ep["episode"]
+    assert ep["success"], ep["reason"]  # the raw pinch of this demo fails (test_grasp_align), the refined one holds
+    with pytest.raises(SystemExit):
+        _parser().parse_args([*base, "--grasp", "fist"])
+    bad = _parser().parse_args([*base, "--object-size", "0.5", "0.05", "0.08"])
+    with pytest.raises(ValidationError, match="object_size"):
+        bad.func(bad)

@@ -284,6 +284,7 @@ class ArmEmbodiment:
                 "base_pose": model.base_pose.tolist(),
                 "orientation_dropped_max_rad": float(np.nanmax(dropped)) if np.isfinite(dropped).any() else None,
                 "orientation_dropped_mean_rad": float(np.nanmean(dropped)) if np.isfinite(dropped).any() else None,
+                "grasp": dict(grasp.metadata),  # what the grasp estimator did (e.g. closing_alignment)
             },
         )
 

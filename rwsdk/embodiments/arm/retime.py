@@ -203,6 +203,7 @@ def resample_grasp(grasp: GraspAction, new_t: NDArray[np.float64], source_t: NDA
     return GraspAction(
         side=grasp.side, timestamps=new_t, ee_poses=poses, closure=closure, gesture=np.asarray(grasp.gesture)[lo], valid=valid,
         segments=_remap_segments(grasp.segments, t, s), frame=grasp.frame,
+        metadata=dict(grasp.metadata),
     )  # fmt: skip
 
 
