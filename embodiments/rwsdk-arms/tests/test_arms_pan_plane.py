@@ -75,8 +75,9 @@ def test_the_base_turns_about_the_object_when_the_place_is_out_of_reach() -> Non
     assert reach.min() >= arm.spec.base.keep_out  # the box never enters the base footprint
 
 
-def test_fixed_placement_is_the_spec_base() -> None:
+def test_a_demo_reachable_from_the_spec_base_keeps_it() -> None:
     ur5e = embodiment("ur5e")
+    assert ur5e.spec.base.placement == "around_object"
     model, yaw = ur5e.placed_model(grasp_from_poses(ur5e.model.fk_batch(np.tile(ur5e.spec.home, (3, 1)))))
     assert yaw == 0.0 and model is ur5e.model
 

@@ -82,7 +82,9 @@ def choose_yaw(
     from rwsdk.ik import solve_sequence
 
     opts = dataclasses.replace(options, dt=None)
-    yaws = sorted(np.arange(-np.pi, np.pi, YAW_STEP), key=lambda y: (abs(y), y))
+    # integer multiples of the step, so the spec's own yaw is exactly 0.0 (np.arange(-pi, pi, step) gave 1.8e-15)
+    steps = round(np.pi / YAW_STEP)
+    yaws = sorted((k * YAW_STEP for k in range(-steps, steps)), key=lambda y: (abs(y), y))
     best_score, best_yaw = -1, 0.0
     for yaw in yaws:
         targets = targets_for(float(yaw))[keys]
