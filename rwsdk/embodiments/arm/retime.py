@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.core.demo import Segment
 from rwsdk.core.grasp import GraspAction
+from rwsdk.core.resample import remap_segments
 from rwsdk.core.validation import as_array, check_finite, check_timestamps
 from rwsdk.errors import ValidationError
 
@@ -202,20 +202,9 @@ def resample_grasp(grasp: GraspAction, new_t: NDArray[np.float64], source_t: NDA
     poses[~valid] = np.nan
     return GraspAction(
         side=grasp.side, timestamps=new_t, ee_poses=poses, closure=closure, gesture=np.asarray(grasp.gesture)[lo], valid=valid,
-        segments=_remap_segments(grasp.segments, t, s), frame=grasp.frame,
+        segments=remap_segments(grasp.segments, t, s), frame=grasp.frame,
         metadata=dict(grasp.metadata),
     )  # fmt: skip
-
-
-def _remap_segments(segments: tuple[Segment, ...], t: NDArray[np.float64], s: NDArray[np.float64]) -> tuple[Segment, ...]:
-    """Segments [start, end) of source frames as segments of the samples at source times ``s``."""
-    out = []
-    for seg in segments:
-        start = int(np.searchsorted(s, t[seg.start] - 1e-9))
-        end = len(s) if seg.end >= len(t) else int(np.searchsorted(s, t[seg.end] - 1e-9))
-        if end > start:
-            out.append(Segment(seg.label, start, end, seg.hand, seg.object))
-    return tuple(out)
 
 
 def interval_scale(t: NDArray[np.float64], scale: NDArray[np.float64], source_t: NDArray[np.float64]) -> NDArray[np.float64]:
