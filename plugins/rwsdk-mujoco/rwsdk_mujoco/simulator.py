@@ -153,7 +153,6 @@ class MujocoSimulator:
         self._models: dict[tuple[Any, ...], Any] = {}
         self._placed: dict[Any, Any] = {}
         self._scene: Any = None
-        self.omitted_objects: tuple[str, ...] = ()  # demo objects the last scene left out (no mesh or no valid pose)
 
     # --- scenes ------------------------------------------------------------------------------------
 
@@ -166,7 +165,7 @@ class MujocoSimulator:
         Objects: the target (:func:`target_object`; ``target`` names it) sets the table height (it rests on the
         table at its first valid frame); every other object with a mesh and a valid pose is a free body when it
         rests on the table too (lowest point within :data:`REST_TOL`), else fixed where it first is (on a shelf,
-        in the other hand); objects without a mesh are left out (:attr:`omitted_objects` lists them).
+        in the other hand); objects without a mesh or a valid pose are left out (not in ``Scene.objects``).
 
         ``model``: the embodiment's RobotModel placed where the trajectory says (default ``embodiment.model``).
         ``finger_collision``: give visual-only finger links collision geometry (``[gripper].collision_from_visual``);
@@ -185,7 +184,7 @@ class MujocoSimulator:
                 type(embodiment).__name__,
             )
         tgt = None if demo is None else target_object(demo, target)
-        geoms, omitted = [], []
+        geoms = []
         if tgt is not None:
             pose = tgt.poses[int(np.flatnonzero(tgt.valid)[0])]
             geoms.append((object_geometry(tgt), pose, True))
@@ -194,7 +193,6 @@ class MujocoSimulator:
                 if o is tgt:
                     continue
                 if o.mesh is None or not np.asarray(o.valid, bool).any():
-                    omitted.append(o.name)
                     continue
                 g, p = object_geometry(o), o.poses[int(np.flatnonzero(o.valid)[0])]
                 geoms.append((g, p, abs(rest_height(g, p) - table_z) <= REST_TOL))
@@ -209,7 +207,6 @@ class MujocoSimulator:
             self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision)
         sc = self._models[key]
         sc.data = mujoco.MjData(sc.model)
-        self.omitted_objects = tuple(omitted)
         for name, value in getattr(model, "locked_values", {}).items():
             jid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_JOINT, name)
             aid = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{name}")
@@ -296,9 +293,10 @@ class MujocoSimulator:
             hold, demo_holds = _hold_mask(demo, obj.name, g, played)
             tr = run_physics(sc, q, t, hold, g, mode == "weld", tol, half, on_frame)
         ee = np.linalg.norm(tr.tcp[:, :3, 3] - ref[:, :3, 3], axis=1)
-        target = None if mode == "kinematic" else demo.object(sc.target)
         held = mode != "kinematic" and demo_holds and bool(hold.any())
-        rep = self._report(embodiment.name, mode, tr, ee, target, held, tol, len(t), float(t[-1] - t[0]))
+        rep = self._report(
+            embodiment.name, mode, tr, ee, None if mode == "kinematic" else obj, held, tol, len(t), float(t[-1] - t[0])
+        )
         if mode != "kinematic":
             others = {}
             for name, (_, adr, _) in sc.objects.items():
@@ -306,7 +304,8 @@ class MujocoSimulator:
                     continue
                 moved = 0.0 if adr < 0 else float(np.linalg.norm(tr.others[name] - tr.others[name][0], axis=1).max())
                 others[name] = {"body": "free" if adr >= 0 else "fixed", "displacement": moved}
-            rep = dataclasses.replace(rep, object=sc.target, other_objects=others, omitted_objects=self.omitted_objects)
+            omitted = tuple(o.name for o in demo.objects if o.name not in sc.objects)
+            rep = dataclasses.replace(rep, object=sc.target, other_objects=others, omitted_objects=omitted)
         fingers = [n for n in names if n not in model.joint_names]
         source = sc.composed_gripper or (
             "model file" if fingers and all(names.index(n) in sc.columns for n in fingers) else "none"
