@@ -4,7 +4,7 @@
 
 For each arm and generated pick-and-place demo the trajectory is retargeted and the scene compiled
 first (not timed); then ``replay`` in ``--mode`` (default ``auto``: physics with the fingers of the model
-file or the composed gripper; weld for so100, whose spec declares it) runs ``--repeats`` times (in
+file or the composed gripper, with the arm spec's ``[sim]`` settings) runs ``--repeats`` times (in
 rounds over the seeds) and the fastest pass of each demo counts. The real-time factor is the demo
 duration divided by that wall time; the CPU real-time factor divides by the replaying thread's CPU time
 instead (``time.thread_time``), which on a shared machine leaves out the time other processes held the

@@ -29,10 +29,11 @@ class Table:
     def sub(self, name: str) -> Table:
         """The sub-table ``name``; missing or not a table raises :class:`FileFormatError`."""
         value = self.data.get(name)
+        dotted = f"{self.section}.{name}" if self.section else name
         if not isinstance(value, dict):
             what = "missing" if value is None else f"not a table ({type(value).__name__})"
-            raise FileFormatError(self.path, f"table [{self.key(name).strip('[]')}] is {what}")
-        return Table(value, self.path, f"{self.section}.{name}" if self.section else name)
+            raise FileFormatError(self.path, f"table [{dotted}] is {what}")
+        return Table(value, self.path, dotted)
 
 
 def req(t: Table, name: str, typ: type) -> Any:

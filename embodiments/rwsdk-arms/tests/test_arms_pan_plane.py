@@ -88,7 +88,7 @@ def test_a_demo_reachable_from_the_spec_base_keeps_it() -> None:
         ('orientation = "pan_plane"', 'orientation = "wrist"', r"\[kinematics\].orientation"),
         ('placement = "around_object"', 'placement = "anywhere"', r"\[base\].placement"),
         ("keep_out = 0.11", "keep_out = -0.1", r"\[base\].keep_out"),
-        ('sim_grasp = "weld"', 'sim_grasp = "glue"', r"\[gripper\].sim_grasp"),
+        ("in_model = true", 'in_model = true\nsim_grasp = "glue"', r"\[gripper\].sim_grasp"),
     ],
     ids=["orientation", "placement", "keep_out", "sim_grasp"],
 )
@@ -105,7 +105,8 @@ def test_bad_5dof_keys_are_named(tmp_path: Path, old: str, new: str, message: st
 def test_a_declared_weld_grasp_needs_its_reason(tmp_path: Path) -> None:
     d = tmp_path / "so100"
     shutil.copytree(robots_dir() / "so100", d)
-    lines = [ln for ln in (d / "spec.toml").read_text().splitlines() if not ln.startswith("sim_grasp_reason")]
-    (d / "spec.toml").write_text("\n".join(lines) + "\n")
+    text = (d / "spec.toml").read_text()
+    assert "sim_grasp" not in text  # the SO-100 holds the box physically ([sim]); declare a weld without its reason
+    (d / "spec.toml").write_text(text.replace("in_model = true", 'in_model = true\nsim_grasp = "weld"', 1))
     with pytest.raises(FileFormatError, match="sim_grasp_reason"):
         load_spec(d)

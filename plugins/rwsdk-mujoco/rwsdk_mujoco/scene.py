@@ -96,9 +96,26 @@ def _servo(
     return act
 
 
+def _apply_sim_settings(spec: Any, model: Any, sim: Any) -> None:
+    """The arm spec's ``[sim]`` settings on the MjSpec: arm joint armature floor, friction cone, impratio."""
+    import mujoco
+
+    if sim is None:
+        return
+    if sim.armature is not None:
+        arm = set(model.joint_names)
+        for joint in spec.joints:
+            if joint.name in arm:
+                joint.armature = max(float(joint.armature), float(sim.armature))
+    if sim.cone is not None:
+        spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if sim.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
+    if sim.impratio is not None:
+        spec.option.impratio = float(sim.impratio)
+
+
 def build_scene(
     model: Any, joint_names: tuple[str, ...], objects: list[tuple[ObjectGeometry, np.ndarray]], table_z: float,
-    gripper: Any = None, finger_collision: bool = True,
+    gripper: Any = None, finger_collision: bool = True, sim: Any = None,
 ) -> Scene:  # fmt: skip
     """Compile a scene for ``model`` (RobotModel) with trajectory columns ``joint_names`` and ``objects``.
 
@@ -112,6 +129,8 @@ def build_scene(
             installed gripper MJCF, that gripper is attached (:mod:`rwsdk_mujoco.gripper_mjcf`).
         finger_collision: give the links of ``gripper.collision_from_visual`` collision geometry from their
             visual meshes (:mod:`rwsdk_mujoco.visual_collision`).
+        sim: the arm's :class:`rwsdk.embodiments.arm.settings.SimSettings` (``[sim]``): an armature floor for the
+            arm joints, the friction cone and ``impratio``; None or unset fields keep the shared defaults.
 
     Raises:
         ValidationError: an arm joint or the ee frame is not in the MuJoCo model.
@@ -126,6 +145,7 @@ def build_scene(
     # one robot and one object, so the islands are at most two and finding them each step costs more than it saves
     # (3-5 % of a step; the replay reports are unchanged, see docs/simulation.md "Speed")
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    _apply_sim_settings(spec, model, sim)
     composed, tied = None, set()
     if gripper is not None and finger_collision and getattr(gripper, "collision_from_visual", ()):
         from rwsdk_mujoco.visual_collision import add_visual_collision

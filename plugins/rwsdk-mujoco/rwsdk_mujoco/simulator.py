@@ -204,7 +204,8 @@ class MujocoSimulator:
         key = (embodiment.name, joint_names, gripper is not None, tuple((_geometry_key(g), p.tobytes(), f) for g, p, f in geoms),
                round(table_z, 6), np.asarray(model.base_pose).tobytes(), finger_collision)  # fmt: skip
         if key not in self._models:
-            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision)
+            sim = getattr(spec, "sim", None)  # the arm's [sim] settings (armature floor, friction cone)
+            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision, sim)
         sc = self._models[key]
         sc.data = mujoco.MjData(sc.model)
         for name, value in getattr(model, "locked_values", {}).items():

@@ -1,5 +1,5 @@
 """Composed linkage grippers (Robotiq 2F-85, xArm Gripper) grasp physically; weld stays an explicit mode;
-the SO-100's jaws collide through their visual meshes and its spec declares its weld grasp."""
+the SO-100's jaws collide through their visual meshes and hold the box with its spec's [sim] settings."""
 
 from __future__ import annotations
 
@@ -57,18 +57,33 @@ def test_weld_is_an_explicit_option() -> None:
         sim.replay(embodiment("ur5e"), trajectory("ur5e"), demo(0), mode="physics", compose_gripper=False)
 
 
-def test_so100_replays_with_its_declared_weld_grasp_on_its_own_base_placement() -> None:
+def test_so100_holds_the_box_physically_on_its_own_base_placement() -> None:
     sim = simulator()
     emb = embodiment("so100")
     for seed in (0, 1):
         traj = trajectory("so100", seed)
         rep = sim.replay(emb, traj, demo(seed))
-        assert rep.mode == "weld" and rep.success, rep.reason
+        assert rep.mode == "physics" and rep.success, rep.reason
+        assert rep.grasp_frames and not rep.dropped and rep.object_pos_error < 0.03
         sc = sim.last_scene
         base = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_BODY, "base")
         placed = np.asarray(traj.metadata["base_pose"])
         assert np.linalg.norm(sc.model.body_pos[base] - placed[:3, 3]) < 1e-9  # the scene stands where the IK did
-    assert "squeezes the box out" in emb.spec.gripper.sim_grasp_reason
+
+
+def test_an_arms_sim_settings_reach_its_scene_only() -> None:
+    sim = simulator()
+    so100, panda = embodiment("so100"), embodiment("panda")
+    m = sim.scene(so100, so100.joint_names, demo(0), compose_gripper=True).model
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.opt.impratio == pytest.approx(10.0)
+    arm = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in so100.model.joint_names]
+    np.testing.assert_allclose(m.dof_armature[arm], 0.3)
+    jaw = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "gripper")]
+    assert m.dof_armature[jaw] == pytest.approx(0.05)  # the floor is for the arm joints; the jaw keeps the shared one
+    m = sim.scene(panda, panda.joint_names, demo(0), compose_gripper=True).model
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL and m.opt.impratio == pytest.approx(1.0)
+    arm = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in panda.model.joint_names]
+    np.testing.assert_allclose(m.dof_armature[arm], 0.05)  # the shared floor (the URDF gives none)
 
 
 def test_so100_jaws_collide_in_physics_mode_only() -> None:

@@ -142,7 +142,8 @@ class ArmEmbodiment:
     # --- metadata --------------------------------------------------------------------------------
 
     def info(self) -> dict[str, Any]:
-        """Plain metadata (no model loading): id, kind, maker, dof, licence, tags, model source, gripper, base."""
+        """Plain metadata (no model loading): id, kind, maker, dof, licence, tags, model source, gripper, base, sim
+        and grasp settings."""
         s = self.spec
         try:
             version: str | None = wheel_version(s.model.wheel)
@@ -171,6 +172,8 @@ class ArmEmbodiment:
                 "keep_out": s.base.keep_out,
             },
             "retarget": dict(s.retarget),
+            "sim": s.sim.to_dict(),
+            "grasp": s.grasp.to_dict(),
             "spec": str(s.spec_path),
         }
 
@@ -306,13 +309,15 @@ class ArmEmbodiment:
     ) -> RobotTrajectory:
         """Retarget a canonical demo: the ``grasp_estimator`` plugin makes the GraspAction of ``hand``.
 
-        ``estimator_options`` go to the estimator's ``estimate``; ``options`` are the IK options; ``retime`` as in
-        :meth:`retarget_actions`.
+        ``estimator_options`` go to the estimator's ``estimate``, over the spec's ``[grasp]`` defaults for that
+        estimator (:class:`rwsdk.embodiments.arm.settings.GraspDefaults`; a given option wins); ``options`` are the
+        IK options; ``retime`` as in :meth:`retarget_actions`.
         """
         from rwsdk.plugins.registry import get_plugin
 
         if demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
+        estimator_options = self.spec.grasp.for_estimator(grasp_estimator, estimator_options)
         grasp = get_plugin("estimator", grasp_estimator).estimate(demo, side=hand, **estimator_options)
         if not isinstance(grasp, GraspAction):
             raise ValidationError(f"estimator {grasp_estimator!r}.estimate", "a GraspAction", type(grasp).__name__)

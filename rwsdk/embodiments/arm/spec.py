@@ -9,13 +9,14 @@ Every problem raises :class:`rwsdk.errors.FileFormatError` naming the spec file 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.embodiments.arm.gripper import GripperSpec, parse_gripper
+from rwsdk.embodiments.arm.settings import GraspDefaults, SimSettings, parse_grasp, parse_sim
 from rwsdk.embodiments.model_source import ModelSource, parse_model_source
 from rwsdk.embodiments.robot_dir import open_robot_directory, retarget_weights
 from rwsdk.embodiments.toml_table import pose_from, req, req_floats, req_strs
@@ -62,6 +63,8 @@ class ArmSpec:
         orientation: ``"full"`` (6-D TCP pose task) or ``"pan_plane"`` (5-DoF pan + flex + roll arms: the
             targets' orientations are first projected onto the ones the arm can realise, see
             :mod:`rwsdk.embodiments.arm.pan_plane`).
+        sim: how a simulator should model the arm where its defaults do not suit it (``[sim]``, optional).
+        grasp: default options of the grasp estimator for this arm (``[grasp]``, optional).
     """
 
     directory: Path
@@ -83,6 +86,8 @@ class ArmSpec:
     retarget: dict[str, float]
     continuous_joints: tuple[str, ...] = ()
     orientation: str = "full"
+    sim: SimSettings = field(default_factory=SimSettings)
+    grasp: GraspDefaults = field(default_factory=GraspDefaults)
 
     @property
     def spec_path(self) -> Path:
@@ -148,4 +153,6 @@ def load_spec(directory: Path) -> ArmSpec:
         continuous_joints=continuous,
         orientation=orientation,
         retarget=retarget_weights(top.sub("retarget")),
+        sim=parse_sim(top.sub("sim") if "sim" in top.data else None),
+        grasp=parse_grasp(top.sub("grasp") if "grasp" in top.data else None),
     )
