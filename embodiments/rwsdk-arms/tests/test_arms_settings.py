@@ -94,3 +94,13 @@ def test_so100_retargets_through_a_straight_approach_unless_told_otherwise() -> 
     assert "approach" in straight, straight
     plain = arm.retarget(demo, approach_straight=False).metadata.get("grasp", {})
     assert "approach" not in plain
+
+
+def test_the_templates_commented_tables_parse_once_uncommented(tmp_path: Path) -> None:
+    from importlib.resources import files
+
+    text = (files("rwsdk") / "templates" / "embodiment_arm" / "spec.toml.tmpl").read_text()
+    block = text[text.index("# [sim]") :].split("\n\n")[0]
+    toml = "\n".join(line[2:].split("  #")[0].rstrip() for line in block.splitlines() if line.startswith("# "))
+    spec = load_spec(_with_tables(tmp_path, toml))
+    assert spec.sim.cone == "elliptic" and spec.grasp.options == {"approach_straight": True}
