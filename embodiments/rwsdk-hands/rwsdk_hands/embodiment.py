@@ -124,6 +124,54 @@ class HandEmbodiment:
 
         return HandFrameKinematics(self)
 
+    def posed_model(self, trajectory: RobotTrajectory) -> Any:
+        """The model file posed by ``trajectory`` (palm poses ``ee_poses`` and finger joints) for a simulator's
+        kinematic replay (:class:`rwsdk.kinematics.posed.PosedModel`): the top body's pose, every joint of the file
+        (mimic joints by their rule, locked joints at their value) and the world positions of the fingers' last
+        links by Pinocchio.
+
+        Raises:
+            ValidationError: the trajectory is not this hand's, or has no palm poses.
+        """
+        import pinocchio as pin
+
+        from rwsdk.embodiments.model_source import resolve
+        from rwsdk.kinematics.posed import PosedModel
+
+        k, sd = self.kinematics, self.side_spec
+        where = f"{self.name}.posed_model(trajectory of {trajectory.embodiment!r})"
+        if tuple(trajectory.joint_names) != tuple(k.names):
+            raise ValidationError(where, f"{self.name} columns", "other columns")
+        if trajectory.ee_poses is None:
+            raise ValidationError(where, "palm poses (trajectory.ee_poses)", "none")
+        model, data = k.model, k.model.createData()
+        top = next(
+            i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY and f.parentJoint == 0 and f.name != "universe"
+        )
+        parents = {model.parents[j] for j in range(1, model.njoints)}
+        leaves = [j for j in range(1, model.njoints) if j not in parents]
+        tips = [
+            next(i for i, f in enumerate(model.frames) if f.type == pin.FrameType.BODY and f.parentJoint == j) for j in leaves
+        ]
+        full = k.full(np.asarray(trajectory.q, float))
+        n = len(full)
+        roots = np.empty((n, 4, 4))
+        links = {model.frames[i].name: np.empty((n, 3)) for i in tips}
+        for t, qf in enumerate(full):
+            pin.framesForwardKinematics(model, data, qf)
+            world = np.asarray(trajectory.ee_poses[t]) @ np.linalg.inv(data.oMf[k.palm_frame].homogeneous)
+            roots[t] = world @ data.oMf[top].homogeneous
+            for i in tips:
+                links[model.frames[i].name][t] = world[:3, :3] @ data.oMf[i].translation + world[:3, 3]
+        joints = {name: full[:, j] for j, name in enumerate(k.joint_names)}
+        joints |= {name: np.full(n, float(value)) for name, value in sd.locked.items()}
+        path, package_dirs = resolve(sd.model)
+        if sd.assemble is not None:
+            from rwsdk_hands.mjcf_assemble import assemble
+
+            path = assemble(path, sd.assemble)
+        return PosedModel(self.name, Path(path), sd.model.format, tuple(package_dirs), roots, joints, links)
+
     def rest_pose(self) -> NDArray[np.float64]:
         """(n,) open hand: zero clipped into the limits; the initial guess and posture reference."""
         lo, hi = self.joint_limits()

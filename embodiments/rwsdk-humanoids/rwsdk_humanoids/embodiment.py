@@ -102,6 +102,40 @@ class HumanoidEmbodiment:
         """(lower, upper) of the actuated columns (the first ``dof`` columns of q)."""
         return self.model.lower.copy(), self.model.upper.copy()
 
+    def posed_model(self, trajectory: RobotTrajectory) -> Any:
+        """The model file posed by ``trajectory``: root body poses, joint values and the world positions of the
+        base, torso and foot links by Pinocchio (:class:`rwsdk.kinematics.posed.PosedModel`), for a simulator's
+        kinematic replay.
+
+        Raises:
+            ValidationError: the trajectory is not this humanoid's (columns).
+        """
+        import pinocchio as pin
+        from scipy.spatial.transform import Rotation
+
+        from rwsdk.kinematics.posed import PosedModel
+        from rwsdk_humanoids.model import configurations
+
+        if tuple(trajectory.joint_names) != self.joint_names:
+            raise ValidationError(
+                f"{self.name}.posed_model(trajectory of {trajectory.embodiment!r})", f"{self.name} columns", "other columns"
+            )
+        hm = self.model
+        qs = configurations(hm, np.asarray(trajectory.q, float))
+        roots = np.tile(np.eye(4), (len(qs), 1, 1))
+        roots[:, :3, :3] = Rotation.from_quat(qs[:, 3:7]).as_matrix()  # Pinocchio's (x, y, z, w)
+        roots[:, :3, 3] = qs[:, :3]
+        names = dict.fromkeys([self.spec.base_frame, self.spec.torso_frame, *(f.frame for f in self.spec.feet)])
+        ids = [hm.model.getFrameId(n) for n in names]
+        links = {n: np.empty((len(qs), 3)) for n in names}
+        for k, q in enumerate(qs):
+            pin.framesForwardKinematics(hm.model, hm.data, q)
+            for n, i in zip(names, ids, strict=True):
+                links[n][k] = hm.data.oMf[i].translation
+        path, package_dirs = resolve(self.spec.model)
+        joints = {name: qs[:, 7 + i] for i, name in enumerate(hm.joints)}
+        return PosedModel(self.name, Path(path), self.spec.model.format, tuple(package_dirs), roots, joints, links)
+
     def conformance_kinematics(self) -> Any:
         """The ``frame_kinematics`` adapter the conformance suite checks (:mod:`rwsdk_humanoids.conformance_kinematics`)."""
         from rwsdk_humanoids.conformance_kinematics import HumanoidFrameKinematics

@@ -92,7 +92,8 @@ def render_replay(
     simulator: Any, embodiment: Any, trajectory: Any, demo: Any, out: str | Path, *,
     width: int = 320, height: int = 240, mode: str = "auto", progress: bool = True, randomize: Any = None,
 ) -> tuple[Path, Any]:  # fmt: skip
-    """Replay and write ``out`` (.mp4): [demo |] third-person | wrist panels, ``width`` x ``height`` [px] each.
+    """Replay and write ``out`` (.mp4): [demo |] the scene's camera panels (arms: third-person | wrist; posed
+    humanoids: third-person | side), ``width`` x ``height`` [px] each.
 
     Returns the output path and the replay report. ``randomize`` (a seed, a dict of options or a
     :class:`rwsdk_mujoco.randomize.VisualRandomization`) renders the robot panels from a randomized visual copy
@@ -137,7 +138,7 @@ def render_replay(
         if "renderer" not in state:
             state["view"] = None if randomize is None else RandomizedView(sc, randomize, trajectory, demo)
             state["renderer"] = mujoco.Renderer(sc.model if state["view"] is None else state["view"].model, height, width)
-            if demo is not None:
+            if demo is not None and sc.posed is None:  # posed (humanoid) scenes: no demo panel yet
                 dm, dd = _demo_scene(demo, sc)
                 state["demo"] = (dm, dd, mujoco.Renderer(dm, height, width))
         r = state["renderer"]
@@ -149,7 +150,7 @@ def render_replay(
             panels.append(dr.render())
         if state["view"] is not None:
             state["view"].sync(sc.data)
-        for cam in ("third_person", "wrist"):
+        for cam in sc.cameras:
             r.update_scene(sc.data if state["view"] is None else state["view"].data, camera=cam, scene_option=hide_sites)
             panels.append(r.render())
         writer.append_data(np.concatenate(panels, axis=1))

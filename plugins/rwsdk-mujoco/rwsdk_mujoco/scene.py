@@ -43,6 +43,8 @@ class Scene:
         robot_bodies: ids of the robot's bodies.
         table_z: [m] height of the table top.
         finger_dofs: dof addresses of the trajectory's gripper columns (columns that are not arm joints).
+        cameras: the cameras a render shows, in panel order.
+        posed: set for a posed scene (:mod:`rwsdk_mujoco.posed`).
     """
 
     model: Any
@@ -59,6 +61,8 @@ class Scene:
     composed_gripper: str | None = None
     finger_dofs: tuple[int, ...] = ()
     target: str | None = None
+    cameras: tuple[str, ...] = ("third_person", "wrist")
+    posed: Any = None  # posed (floating-base) scenes: (free joint qpos address, joint -> qpos address, link -> body id)
 
 
 def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -248,6 +249,8 @@ class MujocoSimulator:
         tol = Tolerances(**tolerances)
         if demo is not None and demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, "MujocoSimulator.replay (call rwsdk.canonicalize(demo) first)")
+        if not hasattr(getattr(embodiment, "model", None), "source_path") and hasattr(embodiment, "posed_model"):
+            return self._replay_posed(embodiment, trajectory, mode, on_frame)
         if getattr(embodiment, "model", None) is None:
             self.scene(embodiment, ())  # raises the typed error
         names = tuple(trajectory.joint_names)
@@ -312,6 +315,33 @@ class MujocoSimulator:
             "model file" if fingers and all(names.index(n) in sc.columns for n in fingers) else "none"
         )
         return dataclasses.replace(rep, gripper_model=source)
+
+    def _replay_posed(self, embodiment: Any, trajectory: Any, mode: str, on_frame: Any) -> ReplayReport:
+        """Kinematic replay of an embodiment that poses its own model file (a floating-base humanoid)."""
+        from rwsdk_mujoco.posed import build_posed_scene, run_posed
+
+        if mode not in ("auto", "kinematic"):
+            raise ValidationError(
+                f"MujocoSimulator.replay({embodiment.name}, mode={mode!r})",
+                "mode 'kinematic' (or 'auto'): this embodiment is replayed kinematically",
+                f"{mode!r}",
+            )
+        pm = embodiment.posed_model(trajectory)
+        key = ("posed", embodiment.name, str(pm.source_path))
+        if key not in self._models:
+            self._models[key] = build_posed_scene(pm)
+        sc = self._models[key]
+        import mujoco
+
+        sc.data = mujoco.MjData(sc.model)
+        self._scene = sc
+        err = run_posed(sc, pm, on_frame)
+        t = np.asarray(trajectory.timestamps, float)
+        tr = SimpleNamespace(penetration=0.0, contact_events=0, slip_events=0, dropped_at=None, grasp_frames=[])
+        rep = self._report(embodiment.name, "kinematic", tr, err, None, False, Tolerances(), len(t), float(t[-1] - t[0]))
+        if not rep.success:
+            rep = dataclasses.replace(rep, reason=rep.reason.replace("simulated TCP", "simulated links"))
+        return dataclasses.replace(rep, gripper_model="none")
 
     def _report(
         self, emb: str, mode: str, tr: Any, ee: np.ndarray, target: Any, held: bool, tol: Tolerances, n: int, sim_s: float

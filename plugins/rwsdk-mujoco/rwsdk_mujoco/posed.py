@@ -1,0 +1,112 @@
+"""Kinematic replay of an embodiment that is not a fixed-base arm (a floating-base humanoid, a free-floating hand).
+
+The embodiment gives a :class:`rwsdk.kinematics.posed.PosedModel`: its model file, the root body's pose and the
+joint values per frame, and the world positions of a few links by its own kinematics. The scene is that model
+file (loaded like an arm's, :func:`rwsdk_mujoco.robot_mjcf.load_robot_spec`) with a free joint on its root body,
+a floor (visual only) under the lowest listed link, a light and two cameras that follow the robot's centre of
+mass: ``third_person`` (front-right, above) and ``side``, at a distance set by the robot's size. Each frame sets
+``qpos`` and runs MuJoCo's kinematics; the report's ``ee_error`` is the largest distance between MuJoCo's and
+the embodiment's positions of those links.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from rwsdk.conventions import matrix_to_quat
+from rwsdk.errors import ValidationError
+from rwsdk_mujoco.scene import Scene, _look_at
+
+
+def build_posed_scene(pm: Any) -> Scene:
+    """Compile the scene of ``pm`` (a PosedModel) at its first frame.
+
+    Raises:
+        ValidationError: the model has not exactly one top-level body, or names a joint or link MuJoCo lacks.
+        FileFormatError: MuJoCo cannot load the model file.
+    """
+    import mujoco
+
+    from rwsdk_mujoco.robot_mjcf import load_robot_spec
+
+    source = SimpleNamespace(
+        name=pm.name, source_path=pm.source_path, source_format=pm.source_format, package_dirs=pm.package_dirs,
+        base_pose=np.eye(4),
+    )  # fmt: skip
+    spec = load_robot_spec(source)
+    tops = list(spec.worldbody.bodies)
+    if len(tops) != 1:
+        raise ValidationError(f"mujoco posed scene({pm.name})", "a model with one top-level body", f"{len(tops)} bodies")
+    root = tops[0]
+    if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in root.joints):
+        root.add_freejoint(name="root_free")
+    start = np.asarray(pm.root_poses[0], float)
+    root.pos, root.quat = start[:3, 3], matrix_to_quat(start[:3, :3])  # qpos0 = frame 0: the cameras' offsets start there
+    for geom in spec.geoms:  # kinematic replay: nothing collides
+        geom.contype, geom.conaffinity = 0, 0
+    sole = min((float(v[:, 2].min()) for v in pm.links.values()), default=0.0)
+    floor_z = float(getattr(pm, "floor_z", None) or sole)
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05], pos=[start[0, 3], start[1, 3], floor_z],
+        rgba=[0.55, 0.5, 0.45, 1.0], contype=0, conaffinity=0,
+    )  # fmt: skip
+    spec.worldbody.add_light(name="sun", pos=[0.0, 0.0, 4.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    centre = start[:3, 3]
+    # camera distance from the robot's size at frame 0 (root to its farthest listed link): ~2.7 m for a humanoid,
+    # ~0.6 m for a hand
+    size = max((float(np.linalg.norm(v[0] - centre)) for v in pm.links.values()), default=0.5)
+    distance = 3.5 * max(size, 0.15)
+    for name, direction in (("third_person", [2.2, 1.6, 0.6]), ("side", [0.0, -2.8, 0.2])):
+        eye = centre + distance * np.asarray(direction) / np.linalg.norm(direction)
+        spec.worldbody.add_camera(
+            name=name, pos=eye, xyaxes=_look_at(eye, centre), fovy=50.0, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
+        )
+    try:
+        m = spec.compile()
+    except ValueError as exc:
+        raise ValidationError(
+            f"mujoco posed scene({pm.name})", "a scene MuJoCo can compile", str(exc).replace("\n", " ")
+        ) from None
+    d = mujoco.MjData(m)
+    free = next(j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and m.jnt_bodyid[j] == 1)
+    columns = {}
+    for name in pm.joints:
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if jid < 0:
+            raise ValidationError(f"mujoco posed scene({pm.name}).joints", f"joints of {pm.source_path.name}", repr(name))
+        columns[name] = int(m.jnt_qposadr[jid])
+    bodies = {}
+    for name in pm.links:
+        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+        if bid < 0:
+            raise ValidationError(f"mujoco posed scene({pm.name}).links", f"bodies of {pm.source_path.name}", repr(name))
+        bodies[name] = bid
+    posed = (int(m.jnt_qposadr[free]), columns, bodies)
+    return Scene(m, d, {}, {}, -1, 1, {}, frozenset(range(1, m.nbody)), floor_z, cameras=("third_person", "side"), posed=posed)
+
+
+def run_posed(scene: Scene, pm: Any, on_frame: Callable[[int], None] | None = None) -> np.ndarray:
+    """Pose ``scene`` frame by frame from ``pm``; (T,) largest link position error [m] per frame."""
+    import mujoco
+
+    m, d = scene.model, scene.data
+    free, columns, bodies = scene.posed
+    err = np.zeros(pm.num_frames)
+    for k in range(pm.num_frames):
+        root = pm.root_poses[k]
+        d.qpos[free : free + 3] = root[:3, 3]
+        d.qpos[free + 3 : free + 7] = matrix_to_quat(root[:3, :3])
+        for name, adr in columns.items():
+            d.qpos[adr] = pm.joints[name][k]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)  # the cameras follow the centre of mass
+        mujoco.mj_camlight(m, d)
+        if bodies:
+            err[k] = max(float(np.linalg.norm(d.xpos[b] - pm.links[n][k])) for n, b in bodies.items())
+        if on_frame is not None:
+            on_frame(k)
+    return err

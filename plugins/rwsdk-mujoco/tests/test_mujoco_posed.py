@@ -1,0 +1,103 @@
+"""Humanoids and dexterous hands replay kinematically: the embodiment poses its own model file (PosedModel),
+MuJoCo's kinematics agree with Pinocchio's, and `rwsdk render` shows the robot; physics mode and foreign
+trajectories are typed errors."""
+
+from __future__ import annotations
+
+import functools
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mujoco_testlib import simulator
+
+import rwsdk
+from rwsdk.errors import ValidationError
+from rwsdk.kinematics.posed import PosedModel
+
+BVH = Path(__file__).resolve().parents[3] / "tests" / "data" / "bvh_cmu" / "131_01.bvh"
+
+RENDER_SCRIPT = "import sys; from rwsdk.cli.main import main; sys.exit(main(sys.argv[1:]))"
+
+
+@functools.cache
+def walk() -> rwsdk.HOIDemo:
+    demo = rwsdk.load_demo(BVH)
+    return demo if demo.frame == "canonical" else rwsdk.canonicalize(demo)[0]
+
+
+@functools.cache
+def humanoid_trajectory(name: str) -> rwsdk.RobotTrajectory:
+    return rwsdk.get_embodiment(name).retarget(walk())
+
+
+@pytest.mark.parametrize("name", ["g1", "h1", "talos"])
+def test_a_humanoid_replays_kinematically_where_its_own_kinematics_put_it(name: str) -> None:
+    traj = humanoid_trajectory(name)
+    sim = simulator()
+    rep = sim.replay(rwsdk.get_embodiment(name), traj)
+    assert rep.mode == "kinematic" and rep.success, rep.reason
+    assert rep.frames == traj.num_frames == walk().num_frames
+    assert rep.ee_error_max < 1e-9  # base, torso and feet: MuJoCo's FK of the model file = Pinocchio's
+    assert sim.last_scene.cameras == ("third_person", "side")
+
+
+@pytest.mark.parametrize("name", ["allegro-right", "inspire-right", "shadow-right"])
+def test_a_dexterous_hand_replays_kinematically_at_its_palm_poses(name: str) -> None:
+    demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=0))[0]
+    hand = rwsdk.get_embodiment(name)
+    traj = hand.retarget(demo)
+    rep = simulator().replay(hand, traj, demo)
+    assert rep.mode == "kinematic" and rep.success, rep.reason
+    assert rep.ee_error_max < 1e-9  # the fingers' last links: MuJoCo's FK of the model file = Pinocchio's
+    no_palm = rwsdk.RobotTrajectory(embodiment=name, joint_names=traj.joint_names, timestamps=traj.timestamps, q=traj.q)
+    with pytest.raises(ValidationError, match="palm poses"):
+        hand.posed_model(no_palm)
+
+
+def test_physics_mode_and_a_foreign_trajectory_are_typed_errors() -> None:
+    sim, g1 = simulator(), rwsdk.get_embodiment("g1")
+    with pytest.raises(ValidationError, match="kinematic"):
+        sim.replay(g1, humanoid_trajectory("g1"), mode="physics")
+    with pytest.raises(ValidationError, match="g1 columns"):
+        g1.posed_model(humanoid_trajectory("h1"))
+
+
+def test_posed_model_rejects_bad_arrays(tmp_path: Path) -> None:
+    poses = np.tile(np.eye(4), (3, 1, 1))
+    PosedModel("x", tmp_path / "r.urdf", "urdf", (), poses, {"j": np.zeros(3)}, {"l": np.zeros((3, 3))})
+    bad = poses.copy()
+    bad[1, 0, 3] = np.nan
+    with pytest.raises(ValidationError, match="root_poses"):
+        PosedModel("x", tmp_path / "r.urdf", "urdf", (), bad, {}, {})
+    with pytest.raises(ValidationError, match=r"joints\['j'\]"):
+        PosedModel("x", tmp_path / "r.urdf", "urdf", (), poses, {"j": np.zeros(2)}, {})
+    with pytest.raises(ValidationError, match="source_format"):
+        PosedModel("x", tmp_path / "r.sdf", "sdf", (), poses, {}, {})
+
+
+def test_render_shows_a_walking_humanoid(tmp_path: Path) -> None:
+    iio = pytest.importorskip("imageio.v2", reason="imageio (rwsdk-mujoco[render]) is not installed")
+    pytest.importorskip("imageio_ffmpeg", reason="imageio-ffmpeg (rwsdk-mujoco[render]) is not installed")
+    full = humanoid_trajectory("g1")
+    keep = slice(0, 600, 20)  # every 20th frame of the first 5 s: 30 frames at 6 fps (software GL draws G1 slowly)
+    traj = rwsdk.RobotTrajectory(embodiment="g1", joint_names=full.joint_names, timestamps=full.timestamps[keep], q=full.q[keep])
+    path = tmp_path / "g1.npz"
+    rwsdk.save(traj, path)
+    out = tmp_path / "g1.mp4"
+    argv = ["render", str(path), "--out", str(out), "--gl", "egl", "--width", "160", "--height", "128", "--no-progress"]
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    proc = subprocess.run([sys.executable, "-c", RENDER_SCRIPT, *argv], capture_output=True, text=True, env=env, timeout=300)
+    if proc.returncode != 0 and ("EGL" in proc.stderr or "OpenGL" in proc.stderr):
+        pytest.skip(f"offscreen OpenGL (egl) unavailable here: {proc.stderr.strip().splitlines()[-1]}")
+    assert proc.returncode == 0, proc.stderr
+    assert "kinematic replay, success=True" in proc.stdout
+    frames = np.stack(list(iio.get_reader(str(out)).iter_data())).astype(float)
+    assert len(frames) >= traj.num_frames - 1 and frames.shape[1:] == (128, 2 * 160, 3)  # third-person | side
+    assert frames.std(axis=0).mean() > 1.0  # the robot moves
+    for panel in (frames[:, :, :160], frames[:, :, 160:]):  # the robot is in both views, not only the floor
+        floor = np.median(panel[:, 100:], axis=(0, 1, 2))
+        assert (np.abs(panel[:, 40:110] - floor).max(axis=-1) > 60).mean() > 0.01
