@@ -22,8 +22,9 @@ from rwsdk.errors import ValidationError
 from rwsdk_mujoco.scene import Scene, _look_at
 
 
-def build_posed_scene(pm: Any) -> Scene:
-    """Compile the scene of ``pm`` (a PosedModel) at its first frame.
+def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
+    """Compile the scene of ``pm`` (a PosedModel) at its first frame; ``demo``'s objects with a mesh are shown (mocap
+    bodies at their recorded poses, visual only) and the floor is put under them.
 
     Raises:
         ValidationError: the model has not exactly one top-level body, or names a joint or link MuJoCo lacks.
@@ -48,8 +49,24 @@ def build_posed_scene(pm: Any) -> Scene:
     root.pos, root.quat = start[:3, 3], matrix_to_quat(start[:3, :3])  # qpos0 = frame 0: the cameras' offsets start there
     for geom in spec.geoms:  # kinematic replay: nothing collides
         geom.contype, geom.conaffinity = 0, 0
-    sole = min((float(v[:, 2].min()) for v in pm.links.values()), default=0.0)
-    floor_z = float(getattr(pm, "floor_z", None) or sole)
+    floor_z = min((float(v[:, 2].min()) for v in pm.links.values()), default=0.0)
+    shown = []
+    for obj in () if demo is None else demo.objects:
+        valid = np.flatnonzero(np.asarray(obj.valid, bool))
+        if obj.mesh is None or not valid.size:
+            continue
+        from rwsdk_mujoco.objects import object_geometry
+
+        pose = obj.poses[valid[0]]
+        body = spec.worldbody.add_body(name=f"obj_{obj.name}", mocap=True, pos=pose[:3, 3], quat=matrix_to_quat(pose[:3, :3]))
+        for i, verts in enumerate(object_geometry(obj).pieces):
+            spec.add_mesh(name=f"obj_{obj.name}_piece{i}", uservert=verts.ravel().tolist())
+            body.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"obj_{obj.name}_piece{i}", rgba=[0.85, 0.35, 0.2, 1.0],
+                contype=0, conaffinity=0,
+            )  # fmt: skip
+            floor_z = min(floor_z, float((verts @ pose[:3, :3].T + pose[:3, 3])[:, 2].min()))
+        shown.append(obj.name)
     spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05], pos=[start[0, 3], start[1, 3], floor_z],
         rgba=[0.55, 0.5, 0.45, 1.0], contype=0, conaffinity=0,
@@ -85,16 +102,20 @@ def build_posed_scene(pm: Any) -> Scene:
         if bid < 0:
             raise ValidationError(f"mujoco posed scene({pm.name}).links", f"bodies of {pm.source_path.name}", repr(name))
         bodies[name] = bid
-    posed = (int(m.jnt_qposadr[free]), columns, bodies)
+    mocap = {n: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"obj_{n}")]) for n in shown}
+    posed = (int(m.jnt_qposadr[free]), columns, bodies, mocap)
     return Scene(m, d, {}, {}, -1, 1, {}, frozenset(range(1, m.nbody)), floor_z, cameras=("third_person", "side"), posed=posed)
 
 
-def run_posed(scene: Scene, pm: Any, on_frame: Callable[[int], None] | None = None) -> np.ndarray:
-    """Pose ``scene`` frame by frame from ``pm``; (T,) largest link position error [m] per frame."""
+def run_posed(
+    scene: Scene, pm: Any, on_frame: Callable[[int], None] | None = None, demo: Any = None, played: Any = None
+) -> np.ndarray:
+    """Pose ``scene`` frame by frame from ``pm`` (and the shown objects from ``demo`` frame ``played[k]``); (T,)
+    largest link position error [m] per frame."""
     import mujoco
 
     m, d = scene.model, scene.data
-    free, columns, bodies = scene.posed
+    free, columns, bodies, mocap = scene.posed
     err = np.zeros(pm.num_frames)
     for k in range(pm.num_frames):
         root = pm.root_poses[k]
@@ -102,6 +123,10 @@ def run_posed(scene: Scene, pm: Any, on_frame: Callable[[int], None] | None = No
         d.qpos[free + 3 : free + 7] = matrix_to_quat(root[:3, :3])
         for name, adr in columns.items():
             d.qpos[adr] = pm.joints[name][k]
+        for name, mid in mocap.items():
+            obj, f = demo.object(name), int(played[k])
+            if obj.valid[f]:  # an invalid frame keeps the last valid pose
+                d.mocap_pos[mid], d.mocap_quat[mid] = obj.poses[f][:3, 3], matrix_to_quat(obj.poses[f][:3, :3])
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)  # the cameras follow the centre of mass
         mujoco.mj_camlight(m, d)

@@ -138,13 +138,17 @@ def render_replay(
         if "renderer" not in state:
             state["view"] = None if randomize is None else RandomizedView(sc, randomize, trajectory, demo)
             state["renderer"] = mujoco.Renderer(sc.model if state["view"] is None else state["view"].model, height, width)
-            if demo is not None and sc.posed is None:  # posed (humanoid) scenes: no demo panel yet
+            if demo is not None and (sc.posed is None or demo.hands or demo.objects):  # a body demo: no panel yet
                 dm, dd = _demo_scene(demo, sc)
                 state["demo"] = (dm, dd, mujoco.Renderer(dm, height, width))
         r = state["renderer"]
         panels = []
         if "demo" in state:
             dm, dd, dr = state["demo"]
+            if sc.posed is not None:  # the posed scene's camera follows the robot: the demo panel's follows it too
+                cam = mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_CAMERA, "third_person")
+                dm.cam_pos[0] = sc.data.cam_xpos[cam]
+                mujoco.mju_mat2Quat(dm.cam_quat[0], sc.data.cam_xmat[cam])
             _pose_demo(dm, dd, demo, int(played[k]))  # type: ignore[index]
             dr.update_scene(dd, camera="third_person")
             panels.append(dr.render())

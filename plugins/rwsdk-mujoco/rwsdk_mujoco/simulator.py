@@ -250,7 +250,7 @@ class MujocoSimulator:
         if demo is not None and demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, "MujocoSimulator.replay (call rwsdk.canonicalize(demo) first)")
         if not hasattr(getattr(embodiment, "model", None), "source_path") and hasattr(embodiment, "posed_model"):
-            return self._replay_posed(embodiment, trajectory, mode, on_frame)
+            return self._replay_posed(embodiment, trajectory, demo, mode, on_frame)
         if getattr(embodiment, "model", None) is None:
             self.scene(embodiment, ())  # raises the typed error
         names = tuple(trajectory.joint_names)
@@ -316,8 +316,9 @@ class MujocoSimulator:
         )
         return dataclasses.replace(rep, gripper_model=source)
 
-    def _replay_posed(self, embodiment: Any, trajectory: Any, mode: str, on_frame: Any) -> ReplayReport:
-        """Kinematic replay of an embodiment that poses its own model file (a floating-base humanoid)."""
+    def _replay_posed(self, embodiment: Any, trajectory: Any, demo: Any, mode: str, on_frame: Any) -> ReplayReport:
+        """Kinematic replay of an embodiment that poses its own model file (a humanoid, a hand); ``demo``'s objects
+        are shown where it recorded them."""
         from rwsdk_mujoco.posed import build_posed_scene, run_posed
 
         if mode not in ("auto", "kinematic"):
@@ -327,15 +328,22 @@ class MujocoSimulator:
                 f"{mode!r}",
             )
         pm = embodiment.posed_model(trajectory)
-        key = ("posed", embodiment.name, str(pm.source_path))
+        from rwsdk_mujoco.objects import object_geometry
+
+        shown = () if demo is None else [o for o in demo.objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
+        objs = tuple(
+            (o.name, _geometry_key(object_geometry(o)), o.poses[int(np.flatnonzero(o.valid)[0])].tobytes()) for o in shown
+        )  # the scene (cameras, floor, object bodies) depends on the first frame and on the objects
+        key = ("posed", embodiment.name, str(pm.source_path), pm.root_poses[0].tobytes(), objs)
         if key not in self._models:
-            self._models[key] = build_posed_scene(pm)
+            self._models[key] = build_posed_scene(pm, demo if shown else None)
         sc = self._models[key]
         import mujoco
 
         sc.data = mujoco.MjData(sc.model)
         self._scene = sc
-        err = run_posed(sc, pm, on_frame)
+        played = source_frames(trajectory, demo) if shown else None
+        err = run_posed(sc, pm, on_frame, demo, played)
         t = np.asarray(trajectory.timestamps, float)
         tr = SimpleNamespace(penetration=0.0, contact_events=0, slip_events=0, dropped_at=None, grasp_frames=[])
         rep = self._report(embodiment.name, "kinematic", tr, err, None, False, Tolerances(), len(t), float(t[-1] - t[0]))

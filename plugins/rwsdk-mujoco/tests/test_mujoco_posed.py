@@ -10,6 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from mujoco_testlib import simulator
@@ -53,9 +54,20 @@ def test_a_dexterous_hand_replays_kinematically_at_its_palm_poses(name: str) -> 
     rep = simulator().replay(hand, traj, demo)
     assert rep.mode == "kinematic" and rep.success, rep.reason
     assert rep.ee_error_max < 1e-9  # the fingers' last links: MuJoCo's FK of the model file = Pinocchio's
+    sc = _last_scene(hand, traj, demo)
+    m, d = sc.model, sc.data
+    box = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "obj_box")
+    assert box >= 0 and m.body_mocapid[box] >= 0  # the demo's object is shown where it was recorded
+    np.testing.assert_allclose(d.mocap_pos[m.body_mocapid[box]], demo.object("box").poses[-1][:3, 3], atol=1e-12)
     no_palm = rwsdk.RobotTrajectory(embodiment=name, joint_names=traj.joint_names, timestamps=traj.timestamps, q=traj.q)
     with pytest.raises(ValidationError, match="palm poses"):
         hand.posed_model(no_palm)
+
+
+def _last_scene(hand, traj, demo):
+    sim = simulator()
+    sim.replay(hand, traj, demo)
+    return sim.last_scene
 
 
 def test_physics_mode_and_a_foreign_trajectory_are_typed_errors() -> None:
