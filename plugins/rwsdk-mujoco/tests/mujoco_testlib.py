@@ -1,11 +1,39 @@
-"""Shared helpers of the rwsdk-mujoco tests (cached demos, trajectories and the simulator)."""
+"""Shared helpers of the rwsdk-mujoco tests (cached demos, trajectories, the simulator, `rwsdk render` in a
+fresh process)."""
 
 from __future__ import annotations
 
 import functools
+import os
+import subprocess
+import sys
 from typing import Any
 
+import pytest
+
 import rwsdk
+
+RENDER_SCRIPT = """
+import argparse, sys
+from rwsdk.cli import render
+p = argparse.ArgumentParser(prog="rwsdk")
+render.register(p.add_subparsers(dest="command"))
+a = p.parse_args(sys.argv[1:])
+sys.exit(a.func(a))
+"""
+
+
+def render_in_subprocess(argv: list[str]) -> subprocess.CompletedProcess[str]:
+    """Run ``rwsdk render ARGV`` in a fresh process (MuJoCo reads MUJOCO_GL once, when it is first imported);
+    skips the test where offscreen OpenGL is unavailable, fails it on any other error."""
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    proc = subprocess.run(
+        [sys.executable, "-c", RENDER_SCRIPT, "render", *argv], capture_output=True, text=True, env=env, timeout=300
+    )
+    if proc.returncode != 0 and ("EGL" in proc.stderr or "OpenGL" in proc.stderr):
+        pytest.skip(f"offscreen OpenGL unavailable here: {proc.stderr.strip().splitlines()[-1]}")
+    assert proc.returncode == 0, proc.stderr
+    return proc
 
 
 @functools.cache

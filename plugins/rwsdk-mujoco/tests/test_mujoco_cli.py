@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from mujoco_testlib import demo, trajectory
+from mujoco_testlib import demo, render_in_subprocess, trajectory
 
 import rwsdk
 from rwsdk.cli import render as render_cli
@@ -49,16 +46,6 @@ def test_replay_without_demos_is_a_typed_error() -> None:
         args.func(args)
 
 
-RENDER_SCRIPT = """
-import argparse, sys
-from rwsdk.cli import render
-p = argparse.ArgumentParser(prog="rwsdk")
-render.register(p.add_subparsers(dest="command"))
-a = p.parse_args(sys.argv[1:])
-sys.exit(a.func(a))
-"""
-
-
 def test_render_writes_an_mp4_with_robot_and_object(tmp_path) -> None:
     iio = pytest.importorskip("imageio.v2", reason="imageio (rwsdk-mujoco[render]) is not installed")
     pytest.importorskip("imageio_ffmpeg", reason="imageio-ffmpeg (rwsdk-mujoco[render]) is not installed")
@@ -66,14 +53,9 @@ def test_render_writes_an_mp4_with_robot_and_object(tmp_path) -> None:
     rwsdk.save(trajectory("panda"), traj_path)
     rwsdk.save(demo(0), demo_path)
     out = tmp_path / "video.mp4"
-    argv = ["render", str(traj_path), "--demo", str(demo_path), "--out", str(out), "--gl", "egl",
+    argv = [str(traj_path), "--demo", str(demo_path), "--out", str(out), "--gl", "egl",
             "--width", "160", "--height", "112", "--no-progress"]  # fmt: skip
-    # a fresh process: MuJoCo reads MUJOCO_GL once, when it is first imported
-    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
-    proc = subprocess.run([sys.executable, "-c", RENDER_SCRIPT, *argv], capture_output=True, text=True, env=env, timeout=300)
-    if proc.returncode != 0 and ("EGL" in proc.stderr or "OpenGL" in proc.stderr):
-        pytest.skip(f"offscreen OpenGL (egl) unavailable here: {proc.stderr.strip().splitlines()[-1]}")
-    assert proc.returncode == 0, proc.stderr
+    proc = render_in_subprocess(argv)
     assert "success=True" in proc.stdout
     frames = list(iio.get_reader(str(out)).iter_data())
     assert len(frames) >= trajectory("panda").num_frames - 1

@@ -5,23 +5,18 @@ trajectories are typed errors."""
 from __future__ import annotations
 
 import functools
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
-from mujoco_testlib import simulator
+from mujoco_testlib import render_in_subprocess, simulator
 
 import rwsdk
 from rwsdk.errors import ValidationError
 from rwsdk.kinematics.posed import PosedModel
 
 BVH = Path(__file__).resolve().parents[3] / "tests" / "data" / "bvh_cmu" / "131_01.bvh"
-
-RENDER_SCRIPT = "import sys; from rwsdk.cli.main import main; sys.exit(main(sys.argv[1:]))"
 
 
 @functools.cache
@@ -100,12 +95,9 @@ def test_render_shows_a_walking_humanoid(tmp_path: Path) -> None:
     path = tmp_path / "g1.npz"
     rwsdk.save(traj, path)
     out = tmp_path / "g1.mp4"
-    argv = ["render", str(path), "--out", str(out), "--gl", "egl", "--width", "160", "--height", "128", "--no-progress"]
-    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
-    proc = subprocess.run([sys.executable, "-c", RENDER_SCRIPT, *argv], capture_output=True, text=True, env=env, timeout=300)
-    if proc.returncode != 0 and ("EGL" in proc.stderr or "OpenGL" in proc.stderr):
-        pytest.skip(f"offscreen OpenGL (egl) unavailable here: {proc.stderr.strip().splitlines()[-1]}")
-    assert proc.returncode == 0, proc.stderr
+    proc = render_in_subprocess(
+        [str(path), "--out", str(out), "--gl", "egl", "--width", "160", "--height", "128", "--no-progress"]
+    )
     assert "kinematic replay, success=True" in proc.stdout
     frames = np.stack(list(iio.get_reader(str(out)).iter_data())).astype(float)
     assert len(frames) >= traj.num_frames - 1 and frames.shape[1:] == (128, 2 * 160, 3)  # third-person | side
