@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
-from types import SimpleNamespace
 from typing import Any, ClassVar
 
 import numpy as np
 
 from rwsdk.errors import FrameMismatchError, ValidationError
-from rwsdk_mujoco.episode import Tolerances, run_kinematic, run_physics, tcp_pose
+from rwsdk_mujoco.episode import Tolerances, Trace, run_kinematic, run_physics, tcp_pose
 from rwsdk_mujoco.report import MODES, ReplayReport
 
 
@@ -319,6 +318,9 @@ class MujocoSimulator:
     def _replay_posed(self, embodiment: Any, trajectory: Any, demo: Any, mode: str, on_frame: Any) -> ReplayReport:
         """Kinematic replay of an embodiment that poses its own model file (a humanoid, a hand); ``demo``'s objects
         are shown where it recorded them."""
+        import mujoco
+
+        from rwsdk_mujoco.objects import object_geometry
         from rwsdk_mujoco.posed import build_posed_scene, run_posed
 
         if mode not in ("auto", "kinematic"):
@@ -328,9 +330,7 @@ class MujocoSimulator:
                 f"{mode!r}",
             )
         pm = embodiment.posed_model(trajectory)
-        from rwsdk_mujoco.objects import object_geometry
-
-        shown = () if demo is None else [o for o in demo.objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
+        shown = [] if demo is None else [o for o in demo.objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
         objs = tuple(
             (o.name, _geometry_key(object_geometry(o)), o.poses[int(np.flatnonzero(o.valid)[0])].tobytes()) for o in shown
         )  # the scene (cameras, floor, object bodies) depends on the first frame and on the objects
@@ -338,27 +338,25 @@ class MujocoSimulator:
         if key not in self._models:
             self._models[key] = build_posed_scene(pm, demo if shown else None)
         sc = self._models[key]
-        import mujoco
-
         sc.data = mujoco.MjData(sc.model)
         self._scene = sc
-        played = source_frames(trajectory, demo) if shown else None
-        err = run_posed(sc, pm, on_frame, demo, played)
+        err = run_posed(sc, pm, on_frame, demo, source_frames(trajectory, demo) if shown else None)
         t = np.asarray(trajectory.timestamps, float)
-        tr = SimpleNamespace(penetration=0.0, contact_events=0, slip_events=0, dropped_at=None, grasp_frames=[])
-        rep = self._report(embodiment.name, "kinematic", tr, err, None, False, Tolerances(), len(t), float(t[-1] - t[0]))
-        if not rep.success:
-            rep = dataclasses.replace(rep, reason=rep.reason.replace("simulated TCP", "simulated links"))
+        tr = Trace(np.empty((0, 4, 4)), None, 0.0, 0, 0, None, [])  # nothing collides in a posed scene
+        rep = self._report(
+            embodiment.name, "kinematic", tr, err, None, False, Tolerances(), len(t), float(t[-1] - t[0]), tracked="links"
+        )
         return dataclasses.replace(rep, gripper_model="none")
 
     def _report(
-        self, emb: str, mode: str, tr: Any, ee: np.ndarray, target: Any, held: bool, tol: Tolerances, n: int, sim_s: float
-    ) -> ReplayReport:
+        self, emb: str, mode: str, tr: Any, ee: np.ndarray, target: Any, held: bool, tol: Tolerances, n: int, sim_s: float,
+        tracked: str = "TCP",
+    ) -> ReplayReport:  # fmt: skip
         pos_err = rot_err = tilt = None
         fail, reason = None, ""
         if mode == "kinematic":
             if ee.max() > 1e-3:
-                fail, reason = int(np.argmax(ee > 1e-3)), f"simulated TCP off the trajectory's FK by {ee.max():.3g} m"
+                fail, reason = int(np.argmax(ee > 1e-3)), f"simulated {tracked} off the trajectory's FK by {ee.max():.3g} m"
         else:
             goal = target.poses[int(np.flatnonzero(target.valid)[-1])]
             final = tr.obj[-1]

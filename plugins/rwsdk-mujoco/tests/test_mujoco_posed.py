@@ -105,3 +105,22 @@ def test_render_shows_a_walking_humanoid(tmp_path: Path) -> None:
     for panel in (frames[:, :, :160], frames[:, :, 160:]):  # the robot is in both views, not only the floor
         floor = np.median(panel[:, 100:], axis=(0, 1, 2))
         assert (np.abs(panel[:, 40:110] - floor).max(axis=-1) > 60).mean() > 0.01
+
+
+def test_links_off_the_embodiments_kinematics_fail_the_replay() -> None:
+    import dataclasses
+
+    g1 = rwsdk.get_embodiment("g1")
+
+    class OffByACentimetre:  # an embodiment whose FK disagrees with its model file from frame 10 on
+        name = "g1"
+
+        def posed_model(self, trajectory):
+            pm = g1.posed_model(trajectory)
+            links = {n: v.copy() for n, v in pm.links.items()}
+            links["pelvis"][10:, 0] += 0.01
+            return dataclasses.replace(pm, links=links)
+
+    rep = simulator().replay(OffByACentimetre(), humanoid_trajectory("g1"))
+    assert not rep.success and rep.failure_frame == 10
+    assert "simulated links off" in rep.reason and rep.ee_error_max == pytest.approx(0.01, abs=1e-9)
