@@ -4,9 +4,9 @@ The embodiment gives a :class:`rwsdk.kinematics.posed.PosedModel`: its model fil
 joint values per frame, and the world positions of a few links by its own kinematics. The scene is that model
 file (loaded like an arm's, :func:`rwsdk_mujoco.robot_mjcf.load_robot_spec`) with a free joint on its root body,
 a floor (visual only) under the lowest listed link, a light and two cameras that follow the robot's centre of
-mass: ``third_person`` (front-right, above) and ``side``, at a distance set by the robot's size. Each frame sets
-``qpos`` and runs MuJoCo's kinematics; the report's ``ee_error`` is the largest distance between MuJoCo's and
-the embodiment's positions of those links.
+mass (moved each frame): ``third_person`` (front-right, above) and ``side``, at a distance set by the robot's
+size. Each frame sets ``qpos`` and runs MuJoCo's kinematics; the report's ``ee_error`` is the largest distance
+between MuJoCo's and the embodiment's positions of those links.
 """
 
 from __future__ import annotations
@@ -21,10 +21,13 @@ from rwsdk.conventions import matrix_to_quat
 from rwsdk.errors import ValidationError
 from rwsdk_mujoco.scene import Scene, _look_at
 
+CAMERAS = (("third_person", (2.2, 1.6, 0.6)), ("side", (0.0, -2.8, 0.2)))  # name, direction from the robot
+
 
 def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
-    """Compile the scene of ``pm`` (a PosedModel) at its first frame; ``demo``'s objects with a mesh are shown (mocap
-    bodies at their recorded poses, visual only) and the floor is put under them.
+    """Compile the scene of ``pm``'s model file (a PosedModel) with ``demo``'s objects that have a mesh (mocap
+    bodies, visual only). Nothing in it depends on a trajectory: :func:`run_posed` puts the floor and the
+    cameras where the replayed one starts.
 
     Raises:
         ValidationError: the model has not exactly one top-level body, or names a joint or link MuJoCo lacks.
@@ -32,6 +35,7 @@ def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
     """
     import mujoco
 
+    from rwsdk_mujoco.objects import object_geometry
     from rwsdk_mujoco.robot_mjcf import load_robot_spec
 
     source = SimpleNamespace(
@@ -45,43 +49,27 @@ def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
     root = tops[0]
     if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in root.joints):
         root.add_freejoint(name="root_free")
-    start = np.asarray(pm.root_poses[0], float)
-    root.pos, root.quat = start[:3, 3], matrix_to_quat(start[:3, :3])  # qpos0 = frame 0: the cameras' offsets start there
     for geom in spec.geoms:  # kinematic replay: nothing collides
         geom.contype, geom.conaffinity = 0, 0
-    floor_z = min((float(v[:, 2].min()) for v in pm.links.values()), default=0.0)
     shown = []
     for obj in () if demo is None else demo.objects:
-        valid = np.flatnonzero(np.asarray(obj.valid, bool))
-        if obj.mesh is None or not valid.size:
+        if obj.mesh is None or not np.asarray(obj.valid, bool).any():
             continue
-        from rwsdk_mujoco.objects import object_geometry
-
-        pose = obj.poses[valid[0]]
-        body = spec.worldbody.add_body(name=f"obj_{obj.name}", mocap=True, pos=pose[:3, 3], quat=matrix_to_quat(pose[:3, :3]))
-        for i, verts in enumerate(object_geometry(obj).pieces):
+        body = spec.worldbody.add_body(name=f"obj_{obj.name}", mocap=True)
+        for i, verts in enumerate(object_geometry(obj).pieces):  # massless: the cameras follow the robot's centre of mass
             spec.add_mesh(name=f"obj_{obj.name}_piece{i}", uservert=verts.ravel().tolist())
             body.add_geom(
                 type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"obj_{obj.name}_piece{i}", rgba=[0.85, 0.35, 0.2, 1.0],
-                contype=0, conaffinity=0,
+                contype=0, conaffinity=0, mass=0.0,
             )  # fmt: skip
-            floor_z = min(floor_z, float((verts @ pose[:3, :3].T + pose[:3, 3])[:, 2].min()))
         shown.append(obj.name)
     spec.worldbody.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05], pos=[start[0, 3], start[1, 3], floor_z],
-        rgba=[0.55, 0.5, 0.45, 1.0], contype=0, conaffinity=0,
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05], rgba=[0.55, 0.5, 0.45, 1.0],
+        contype=0, conaffinity=0,
     )  # fmt: skip
     spec.worldbody.add_light(name="sun", pos=[0.0, 0.0, 4.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    centre = start[:3, 3]
-    # camera distance from the robot's size at frame 0 (root to its farthest listed link): ~2.7 m for a humanoid,
-    # ~0.6 m for a hand
-    size = max((float(np.linalg.norm(v[0] - centre)) for v in pm.links.values()), default=0.5)
-    distance = 3.5 * max(size, 0.15)
-    for name, direction in (("third_person", [2.2, 1.6, 0.6]), ("side", [0.0, -2.8, 0.2])):
-        eye = centre + distance * np.asarray(direction) / np.linalg.norm(direction)
-        spec.worldbody.add_camera(
-            name=name, pos=eye, xyaxes=_look_at(eye, centre), fovy=50.0, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
-        )
+    for name, _ in CAMERAS:  # fixed cameras that run_posed moves with the centre of mass each frame
+        spec.worldbody.add_camera(name=name, fovy=50.0)
     try:
         m = spec.compile()
     except ValueError as exc:
@@ -104,7 +92,56 @@ def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
         bodies[name] = bid
     mocap = {n: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"obj_{n}")]) for n in shown}
     posed = (int(m.jnt_qposadr[free]), columns, bodies, mocap)
-    return Scene(m, d, {}, {}, -1, 1, {}, frozenset(range(1, m.nbody)), floor_z, cameras=("third_person", "side"), posed=posed)
+    cameras = tuple(name for name, _ in CAMERAS)
+    return Scene(m, d, {}, {}, -1, 1, {}, frozenset(range(1, m.nbody)), 0.0, cameras=cameras, posed=posed)
+
+
+def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
+    """Floor under the lowest listed link (and the shown objects at their first frame), cameras at 3.5 x the
+    robot's size (root to its farthest listed link at frame 0: ~2.7 m for a humanoid, ~0.6 m for a hand) from
+    the root; camera id -> its offset from the centre of mass, which it keeps."""
+    import mujoco
+
+    m, d = scene.model, scene.data
+    free, columns, _, mocap = scene.posed
+    start = np.asarray(pm.root_poses[0], float)
+    centre = start[:3, 3]
+    floor = min((float(v[:, 2].min()) for v in pm.links.values()), default=float(centre[2]))
+    for name in mocap:
+        obj = demo.object(name)
+        pose = obj.poses[int(np.flatnonzero(obj.valid)[0])]
+        for verts in _pieces(obj):
+            floor = min(floor, float((verts @ pose[:3, :3].T + pose[:3, 3])[:, 2].min()))
+    m.geom_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")] = [centre[0], centre[1], floor]
+    scene.table_z = floor
+    _set_frame(m, d, pm, 0, free, columns)
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    com = d.subtree_com[0].copy()
+    size = max((float(np.linalg.norm(v[0] - centre)) for v in pm.links.values()), default=0.5)
+    distance = 3.5 * max(size, 0.15)
+    offsets = {}
+    for name, direction in CAMERAS:
+        eye = centre + distance * np.asarray(direction) / np.linalg.norm(direction)
+        x, y = np.reshape(_look_at(eye, centre), (2, 3))
+        cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, name)
+        m.cam_quat[cam] = matrix_to_quat(np.column_stack([x, y, np.cross(x, y)]))
+        offsets[cam] = eye - com
+    return offsets
+
+
+def _pieces(obj: Any) -> tuple[np.ndarray, ...]:
+    from rwsdk_mujoco.objects import object_geometry
+
+    return object_geometry(obj).pieces
+
+
+def _set_frame(m: Any, d: Any, pm: Any, k: int, free: int, columns: dict[str, int]) -> None:
+    root = pm.root_poses[k]
+    d.qpos[free : free + 3] = root[:3, 3]
+    d.qpos[free + 3 : free + 7] = matrix_to_quat(root[:3, :3])
+    for name, adr in columns.items():
+        d.qpos[adr] = pm.joints[name][k]
 
 
 def run_posed(
@@ -116,19 +153,18 @@ def run_posed(
 
     m, d = scene.model, scene.data
     free, columns, bodies, mocap = scene.posed
+    offsets = _place(scene, pm, demo)
     err = np.zeros(pm.num_frames)
     for k in range(pm.num_frames):
-        root = pm.root_poses[k]
-        d.qpos[free : free + 3] = root[:3, 3]
-        d.qpos[free + 3 : free + 7] = matrix_to_quat(root[:3, :3])
-        for name, adr in columns.items():
-            d.qpos[adr] = pm.joints[name][k]
+        _set_frame(m, d, pm, k, free, columns)
         for name, mid in mocap.items():
             obj, f = demo.object(name), int(played[k])
             if obj.valid[f]:  # an invalid frame keeps the last valid pose
                 d.mocap_pos[mid], d.mocap_quat[mid] = obj.poses[f][:3, 3], matrix_to_quat(obj.poses[f][:3, :3])
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)  # the cameras follow the centre of mass
+        for cam, offset in offsets.items():
+            m.cam_pos[cam] = d.subtree_com[0] + offset
         mujoco.mj_camlight(m, d)
         if bodies:
             err[k] = max(float(np.linalg.norm(d.xpos[b] - pm.links[n][k])) for n, b in bodies.items())

@@ -331,10 +331,8 @@ class MujocoSimulator:
             )
         pm = embodiment.posed_model(trajectory)
         shown = [] if demo is None else [o for o in demo.objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
-        objs = tuple(
-            (o.name, _geometry_key(object_geometry(o)), o.poses[int(np.flatnonzero(o.valid)[0])].tobytes()) for o in shown
-        )  # the scene (cameras, floor, object bodies) depends on the first frame and on the objects
-        key = ("posed", embodiment.name, str(pm.source_path), pm.root_poses[0].tobytes(), objs)
+        objs = tuple((o.name, _geometry_key(object_geometry(o))) for o in shown)  # a scene per model and object set
+        key = ("posed", embodiment.name, str(pm.source_path), objs)
         if key not in self._models:
             self._models[key] = build_posed_scene(pm, demo if shown else None)
         sc = self._models[key]

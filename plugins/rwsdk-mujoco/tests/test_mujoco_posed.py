@@ -102,9 +102,13 @@ def test_render_shows_a_walking_humanoid(tmp_path: Path) -> None:
     frames = np.stack(list(iio.get_reader(str(out)).iter_data())).astype(float)
     assert len(frames) >= traj.num_frames - 1 and frames.shape[1:] == (128, 2 * 160, 3)  # third-person | side
     assert frames.std(axis=0).mean() > 1.0  # the robot moves
-    for panel in (frames[:, :, :160], frames[:, :, 160:]):  # the robot is in both views, not only the floor
-        floor = np.median(panel[:, 100:], axis=(0, 1, 2))
-        assert (np.abs(panel[:, 40:110] - floor).max(axis=-1) > 60).mean() > 0.01
+    for panel in (frames[:, :, :160], frames[:, :, 160:]):  # both cameras keep the walking robot framed
+        floor = np.median(panel[:, -10:].reshape(-1, 3), axis=0)
+        robot = (np.abs(panel - floor).max(axis=-1) > 40) & (panel.sum(axis=-1) > 60)  # neither floor nor black sky
+        share = robot.mean(axis=(1, 2))
+        assert (share > 0.005).all() and (share < 0.5).all(), share  # in view every frame, not a close-up
+        cols = np.array([np.flatnonzero(r.any(axis=0)).mean() for r in robot]) / 160
+        assert ((cols > 0.25) & (cols < 0.75)).all(), cols  # and near the middle while it walks
 
 
 def test_links_off_the_embodiments_kinematics_fail_the_replay() -> None:
