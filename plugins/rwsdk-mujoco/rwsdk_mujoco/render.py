@@ -38,8 +38,8 @@ def configure_gl(backend: str) -> None:
 
 
 def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
-    """MjModel / MjData: table + mocap objects (the demo's poses; a grey sphere for an object without a mesh) + 21
-    mocap keypoint spheres per hand, and the camera."""
+    """MjModel / MjData: table (a floor for a posed scene) + mocap objects (the demo's poses; a grey sphere for an
+    object without a mesh) + 21 mocap keypoint spheres per hand + a sphere per body joint, and the camera."""
     import mujoco
 
     from rwsdk_mujoco.objects import object_geometry
@@ -50,9 +50,19 @@ def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
     spec.worldbody.add_camera(name="third_person", pos=m.cam_pos[cam], quat=m.cam_quat[cam], fovy=float(m.cam_fovy[cam]))
     spec.worldbody.add_light(pos=[0.0, 0.0, 2.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     z = sim_scene.table_z
-    spec.worldbody.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.7, 0.7, 0.02], pos=[0.0, -0.2, z - 0.02], rgba=[0.6, 0.5, 0.4, 1]
-    )
+    if sim_scene.posed is None:
+        spec.worldbody.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.7, 0.7, 0.02], pos=[0.0, -0.2, z - 0.02], rgba=[0.6, 0.5, 0.4, 1]
+        )
+    else:  # a humanoid walks off any table; the human's floor is under its own lowest joint
+        if demo.body is not None and np.isfinite(demo.body.positions[..., 2]).any():
+            z = min(z, float(np.nanmin(demo.body.positions[..., 2])))
+        floor = mujoco.mjtGeom.mjGEOM_PLANE
+        spec.worldbody.add_geom(type=floor, size=[0.0, 0.0, 0.05], pos=[0.0, 0.0, z], rgba=[0.6, 0.5, 0.4, 1])
+    if demo.body is not None:
+        for j in range(len(demo.body.joint_names)):
+            b = spec.worldbody.add_body(name=f"body_kp{j}", mocap=True)
+            b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.03, 0, 0], rgba=[0.1, 0.3, 1.0, 1], contype=0, conaffinity=0)
     for obj in demo.objects:
         body = spec.worldbody.add_body(name=f"obj_{obj.name}", mocap=True)
         if obj.mesh is None:  # tracked without geometry: a marker at its origin (the robot panels leave it out)
@@ -85,6 +95,13 @@ def _pose_demo(dm: Any, dd: Any, demo: Any, k: int) -> None:
             mid = dm.body_mocapid[mujoco.mj_name2id(dm, mujoco.mjtObj.mjOBJ_BODY, f"{hand.side}_kp{j}")]
             valid = hand.valid[k] and np.isfinite(hand.keypoints[k, j]).all()
             dd.mocap_pos[mid] = hand.keypoints[k, j] if valid else [0.0, 0.0, -10.0]  # invalid: out of view, never invented
+    body = demo.body
+    if body is not None:
+        ok = True if body.valid is None else bool(body.valid[k])
+        for j in range(len(body.joint_names)):
+            mid = dm.body_mocapid[mujoco.mj_name2id(dm, mujoco.mjtObj.mjOBJ_BODY, f"body_kp{j}")]
+            p = body.positions[k, j]
+            dd.mocap_pos[mid] = p if ok and np.isfinite(p).all() else [0.0, 0.0, -10.0]
     mujoco.mj_forward(dm, dd)
 
 
@@ -138,7 +155,7 @@ def render_replay(
         if "renderer" not in state:
             state["view"] = None if randomize is None else RandomizedView(sc, randomize, trajectory, demo)
             state["renderer"] = mujoco.Renderer(sc.model if state["view"] is None else state["view"].model, height, width)
-            if demo is not None and (sc.posed is None or demo.hands or demo.objects):  # a body demo: no panel yet
+            if demo is not None and (sc.posed is None or demo.hands or demo.objects or demo.body is not None):
                 dm, dd = _demo_scene(demo, sc)
                 state["demo"] = (dm, dd, mujoco.Renderer(dm, height, width))
         r = state["renderer"]

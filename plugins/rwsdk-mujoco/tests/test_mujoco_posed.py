@@ -91,18 +91,23 @@ def test_render_shows_a_walking_humanoid(tmp_path: Path) -> None:
     pytest.importorskip("imageio_ffmpeg", reason="imageio-ffmpeg (rwsdk-mujoco[render]) is not installed")
     full = humanoid_trajectory("g1")
     keep = slice(0, 600, 20)  # every 20th frame of the first 5 s: 30 frames at 6 fps (software GL draws G1 slowly)
-    traj = rwsdk.RobotTrajectory(embodiment="g1", joint_names=full.joint_names, timestamps=full.timestamps[keep], q=full.q[keep])
+    times = full.timestamps[keep]  # source_time: which demo frame each kept frame plays (the demo panel follows it)
+    traj = rwsdk.RobotTrajectory(
+        embodiment="g1", joint_names=full.joint_names, timestamps=times, q=full.q[keep], metadata={"source_time": times.tolist()}
+    )
     path = tmp_path / "g1.npz"
     rwsdk.save(traj, path)
     out = tmp_path / "g1.mp4"
-    proc = render_in_subprocess(
-        [str(path), "--out", str(out), "--gl", "egl", "--width", "160", "--height", "128", "--no-progress"]
-    )
+    argv = [str(path), "--demo", str(BVH), "--out", str(out), "--gl", "egl", "--width", "160", "--height", "128", "--no-progress"]
+    proc = render_in_subprocess(argv)
     assert "kinematic replay, success=True" in proc.stdout
     frames = np.stack(list(iio.get_reader(str(out)).iter_data())).astype(float)
-    assert len(frames) >= traj.num_frames - 1 and frames.shape[1:] == (128, 2 * 160, 3)  # third-person | side
+    assert len(frames) >= traj.num_frames - 1 and frames.shape[1:] == (128, 3 * 160, 3)  # demo | third-person | side
     assert frames.std(axis=0).mean() > 1.0  # the robot moves
-    for panel in (frames[:, :, :160], frames[:, :, 160:]):  # both cameras keep the walking robot framed
+    human = frames[:, :, :160]
+    blue = (human[..., 2] > human[..., 0] + 40) & (human[..., 2] > 120)
+    assert (blue.sum(axis=(1, 2)) > 20).all()  # the mocap skeleton's joints are drawn in the demo panel
+    for panel in (frames[:, :, 160:320], frames[:, :, 320:]):  # both cameras keep the walking robot framed
         floor = np.median(panel[:, -10:].reshape(-1, 3), axis=0)
         robot = (np.abs(panel - floor).max(axis=-1) > 40) & (panel.sum(axis=-1) > 60)  # neither floor nor black sky
         share = robot.mean(axis=(1, 2))
