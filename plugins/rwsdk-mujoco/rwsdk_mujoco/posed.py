@@ -102,6 +102,8 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
     the root; camera id -> its offset from the centre of mass, which it keeps."""
     import mujoco
 
+    from rwsdk_mujoco.objects import object_geometry
+
     m, d = scene.model, scene.data
     free, columns, _, mocap = scene.posed
     start = np.asarray(pm.root_poses[0], float)
@@ -110,7 +112,7 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
     for name in mocap:
         obj = demo.object(name)
         pose = obj.poses[int(np.flatnonzero(obj.valid)[0])]
-        for verts in _pieces(obj):
+        for verts in object_geometry(obj).pieces:
             floor = min(floor, float((verts @ pose[:3, :3].T + pose[:3, 3])[:, 2].min()))
     m.geom_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")] = [centre[0], centre[1], floor]
     scene.table_z = floor
@@ -128,12 +130,6 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
         m.cam_quat[cam] = matrix_to_quat(np.column_stack([x, y, np.cross(x, y)]))
         offsets[cam] = eye - com
     return offsets
-
-
-def _pieces(obj: Any) -> tuple[np.ndarray, ...]:
-    from rwsdk_mujoco.objects import object_geometry
-
-    return object_geometry(obj).pieces
 
 
 def _set_frame(m: Any, d: Any, pm: Any, k: int, free: int, columns: dict[str, int]) -> None:
@@ -154,11 +150,12 @@ def run_posed(
     m, d = scene.model, scene.data
     free, columns, bodies, mocap = scene.posed
     offsets = _place(scene, pm, demo)
+    shown = [(mid, demo.object(name)) for name, mid in mocap.items()]
     err = np.zeros(pm.num_frames)
     for k in range(pm.num_frames):
         _set_frame(m, d, pm, k, free, columns)
-        for name, mid in mocap.items():
-            obj, f = demo.object(name), int(played[k])
+        for mid, obj in shown:
+            f = int(played[k])
             if obj.valid[f]:  # an invalid frame keeps the last valid pose
                 d.mocap_pos[mid], d.mocap_quat[mid] = obj.poses[f][:3, 3], matrix_to_quat(obj.poses[f][:3, :3])
         mujoco.mj_kinematics(m, d)
