@@ -155,8 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     from rwsdk_hands import load_embodiment
-    from rwsdk_hands.objectives import human_in_palm
-    from rwsdk_hands.wrist import in_wrist_frame, wrist_frames
+
+    from rwsdk.embodiments.hand.objectives import human_in_palm
+    from rwsdk.embodiments.hand.wrist import in_wrist_frame, wrist_frames
 
     emb = load_embodiment(args.hand)
     kp = np.load(SAMPLE)

@@ -3,7 +3,7 @@
     python benchmarks/humanoid_retarget.py [--robot g1] [--bvh tests/data/bvh_cmu/131_01.bvh] [--out results.json]
 
 Both get the same real CMU BVH sequence, canonicalized by rwsdk, and the same scaled targets (rwsdk's
-limb-length scaling; :func:`rwsdk_humanoids.pipeline.build_targets`). The mink loop is written here the
+limb-length scaling; :func:`rwsdk.embodiments.humanoid.pipeline.build_targets`). The mink loop is written here the
 way GMR (General Motion Retargeting) drives mink: per frame, warm-started from the previous frame, stage 1
 solves the root (position + orientation), ankles and wrists, stage 2 all the mapped points plus root and
 torso orientation; each stage repeats ``mink.solve_ik`` (daqp, damping 0.5, configuration limits) and
@@ -15,7 +15,7 @@ Three rows: ``rwsdk`` (the default: feet locked during contact, floor, self-coll
 ``rwsdk-free`` (the same solver with those three and the joint velocity limits off, i.e. the same problem
 the mink loop solves: track the points within the position limits) and ``mink-2stage``.
 
-Measured here with one Pinocchio FK for every output (:func:`rwsdk_humanoids.metrics.humanoid_metrics`):
+Measured here with one Pinocchio FK for every output (:func:`rwsdk.embodiments.humanoid.metrics.humanoid_metrics`):
 ms/frame (fastest of ``--repeats`` passes), keypoint error against the scaled targets, foot sliding on
 the contact frames detected from the human, ground penetration. Nothing is hard-coded: every number comes
 from this run.
@@ -30,11 +30,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rwsdk_humanoids.metrics import humanoid_metrics
-from rwsdk_humanoids.pipeline import build_targets
-from rwsdk_humanoids.sources import body_keypoints
 
 import rwsdk
+from rwsdk.embodiments.humanoid.metrics import humanoid_metrics
+from rwsdk.embodiments.humanoid.pipeline import build_targets
+from rwsdk.embodiments.humanoid.sources import body_keypoints
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -62,8 +62,9 @@ def mujoco_model(emb):
 def mink_loop(emb, targets, fps: float) -> tuple[np.ndarray, float]:
     """(T, nq) Pinocchio configurations from the two-stage mink loop, and its seconds for the sequence."""
     import mink
-    from rwsdk_humanoids.pipeline import _placed_home
     from scipy.spatial.transform import Rotation
+
+    from rwsdk.embodiments.humanoid.pipeline import _placed_home
 
     hm, spec = emb.model, emb.spec
     model = mujoco_model(emb)
@@ -113,7 +114,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
-    from rwsdk_humanoids.model import configurations
+    from rwsdk.embodiments.humanoid.model import configurations
 
     canon, _ = rwsdk.canonicalize(rwsdk.load_demo(args.bvh, reader="bvh"))
     emb = rwsdk.get_embodiment(args.robot)

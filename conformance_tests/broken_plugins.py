@@ -11,8 +11,9 @@ import functools, itertools
 import numpy as np
 from rwsdk.core.grasp import GraspAction
 from rwsdk.errors import ValidationError
-from rwsdk_arms import ArmEmbodiment, robots_dir
-from rwsdk.embodiments.arm.spec import load_spec
+from rwsdk_arms import robots_dir
+from rwsdk.embodiments.arm import ArmEmbodiment
+from rwsdk.embodiments.spec import load_spec
 
 
 def make(cls):
@@ -124,7 +125,7 @@ HAND_BASE = '''
 import dataclasses
 import numpy as np
 from rwsdk_hands import load_embodiment
-from rwsdk_hands.embodiment import HandEmbodiment
+from rwsdk.embodiments.hand.embodiment import HandEmbodiment
 
 
 def make(cls):

@@ -93,13 +93,14 @@ def test_walkthrough_add_a_two_finger_hand(tmp_path: Path, twofinger: Path) -> N
 def test_hand_fingertips_detected_on_allegro_match_the_first_party_spec(tmp_path: Path) -> None:
     """A copy of example-robot-data's right Allegro URDF, generated as a robot named 'copyhand'."""
     hands = pytest.importorskip("rwsdk_hands")
+    from rwsdk.embodiments import load_spec
     from rwsdk.templates import new_embodiment
 
     share = _erd().parent.parent
     urdf = _erd() / "allegro_hand_description" / "urdf" / "allegro_right_hand.urdf"
     dest = new_embodiment("copyhand", urdf, tmp_path, kind="hand", package_dirs=[share])
     spec = tomllib.loads((dest / "rwsdk_copyhand" / "robots" / "copyhand" / "spec.toml").read_text())
-    first = hands.load_spec(hands.robots_dir() / "allegro").sides["right"]
+    first = load_spec(hands.robots_dir() / "allegro").sides["right"]
     assert {p["finger"]: p["frame"] for p in spec["right"]["points"]} == {t.finger: t.frame for t in first.tips}
     assert spec["right"]["palm_frame"] == first.palm_frame and spec["fingers"] == ["thumb", "index", "middle", "ring"]
     meshes = set(re.findall(r'filename="([^"]+)"', urdf.read_text()))

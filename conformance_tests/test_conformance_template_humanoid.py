@@ -107,10 +107,11 @@ def test_walkthrough_add_romeo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
 def test_humanoid_scan_finds_the_first_party_g1_links() -> None:
     """The scan of the G1 URDF (example-robot-data) names the links the hand-written rwsdk-humanoids G1 spec names."""
     humanoids = pytest.importorskip("rwsdk_humanoids")
+    from rwsdk.embodiments import load_spec
     from rwsdk.templates.humanoid_scan import scan_humanoid
     from rwsdk.templates.urdf_scan import parse_urdf, resolve_mesh
 
-    first = humanoids.load_spec(humanoids.robots_dir() / "g1")
+    first = load_spec(humanoids.robots_dir() / "g1")
     urdf = _erd() / "g1_description" / "urdf" / "g1_29dof_rev_1_0.urdf"
     share = [_erd().parent.parent]
     scan = scan_humanoid(parse_urdf(urdf.read_text(), urdf), urdf, lambda u: resolve_mesh(u, urdf.parent, share, urdf)[0])

@@ -4,21 +4,36 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from rwsdk.embodiments.model_source import read_toml
-from rwsdk.embodiments.toml_table import Table, req
+from rwsdk.embodiments.toml_table import Table, req, req_strs
 from rwsdk.errors import FileFormatError
 
 REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
 
 
-def open_robot_directory(directory: Path, kind: str, required_files: Sequence[str] = REQUIRED_FILES) -> Table:
-    """The top table of ``directory/spec.toml`` after the checks every robot directory shares.
+@dataclass(frozen=True)
+class RobotHeader:
+    """The keys every spec shares, whatever its kind: ``id`` (= the directory name), ``kind``, ``name``,
+    ``maker``, ``licence`` (of the model) and ``tags``."""
+
+    directory: Path
+    id: str
+    kind: str
+    name: str
+    maker: str
+    licence: str
+    tags: tuple[str, ...]
+
+
+def open_robot_directory(directory: Path, required_files: Sequence[str] = REQUIRED_FILES) -> tuple[Table, RobotHeader]:
+    """The top table of ``directory/spec.toml`` and its shared keys, after the checks every robot directory shares.
 
     Raises:
         FileFormatError: a required file is missing, the TOML is invalid, ``id`` differs from the
-            directory name, or ``kind`` is not ``kind``.
+            directory name, or a shared key is missing or mistyped.
     """
     directory = Path(directory)
     for name in required_files:
@@ -29,10 +44,11 @@ def open_robot_directory(directory: Path, kind: str, required_files: Sequence[st
     rid = req(top, "id", str)
     if rid != directory.name:
         raise FileFormatError(path, f"id {rid!r} must equal the directory name {directory.name!r}")
-    got = req(top, "kind", str)
-    if got != kind:
-        raise FileFormatError(path, f"kind must be {kind!r} for this embodiment, got {got!r}")
-    return top
+    header = RobotHeader(
+        directory, rid, req(top, "kind", str), req(top, "name", str), req(top, "maker", str), req(top, "licence", str),
+        tuple(req_strs(top, "tags")),
+    )  # fmt: skip
+    return top, header
 
 
 def retarget_weights(t: Table, allowed: Sequence[str] | None = None) -> dict[str, float]:

@@ -115,7 +115,7 @@ def new_embodiment(
         name: entry-point name (lower case, digits, ``_``).
         urdf: a .urdf or .xacro file; its meshes are copied into the package.
         out: parent folder of the new distribution.
-        kind: ``"arm"``, ``"hand"`` (an rwsdk-hands spec of one hand side) or ``"humanoid"`` (an rwsdk-humanoids
+        kind: ``"arm"``, ``"hand"`` (a hand spec of one hand side) or ``"humanoid"`` (a humanoid
             spec whose body map is detected from the joint tree, see :mod:`rwsdk.templates.humanoid_scan`).
         ee_frame: arm: the link the TCP hangs on (default: the deepest link of the actuated chain).
         package_dirs: folders resolving ``package://`` mesh URIs (the URDF's ancestors are searched too).
@@ -126,7 +126,7 @@ def new_embodiment(
     Raises:
         ValidationError: bad name / kind / ee_frame, or the destination exists.
         FileFormatError: the model file or a mesh / include is missing, malformed or escapes its package; humanoid:
-            a joint rwsdk-humanoids cannot drive or a root frame that is not x forward / y left.
+            a joint the generic humanoid cannot drive or a root frame that is not x forward / y left.
     """
     if not NAME_RE.match(name):
         raise ValidationError(

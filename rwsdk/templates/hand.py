@@ -1,4 +1,4 @@
-"""Template values of ``rwsdk new embodiment NAME --kind hand``: the rwsdk-hands spec of one side of a hand."""
+"""Template values of ``rwsdk new embodiment NAME --kind hand``: the hand spec of one side of a hand."""
 
 from __future__ import annotations
 

@@ -73,7 +73,7 @@ def scan_hand(robot: ET.Element, path: Path, fingertips: list[str] | None = None
         fingertips: fingertip links in the order thumb, index, middle, ring, pinky (None: detect them).
 
     Raises:
-        FileFormatError: several root links, a cycle, no actuated joint, or a joint rwsdk-hands cannot drive.
+        FileFormatError: several root links, a cycle, no actuated joint, or a joint the generic hand cannot drive.
         ValidationError: a fingertip that is not a link, or more than five fingertips.
     """
     joints = joints_of(robot, path)
@@ -88,7 +88,7 @@ def scan_hand(robot: ET.Element, path: Path, fingertips: list[str] | None = None
     ]
     bad += [f"{j.name} ({j.type})" for j in joints if j.type not in (*ACTUATED, "fixed")]
     if bad:
-        raise FileFormatError(path, f"rwsdk-hands drives revolute joints with limits only; unsupported joints: {bad}")
+        raise FileFormatError(path, f"the generic hand drives revolute joints with limits only; unsupported joints: {bad}")
     actuated = tuple(j for j in joints if j.type in ACTUATED)
     if not actuated:
         raise FileFormatError(path, "no actuated joint: not a hand")

@@ -1,7 +1,7 @@
 """Reading a humanoid URDF for the humanoid template: pelvis, legs, feet, sole corners, torso, arms, body map.
 
 Everything is found from the joint tree and the link origins at the neutral pose (every joint at 0), in
-the root link's frame, which rwsdk-humanoids needs to be x forward, y left, z up (ROS REP 103):
+the root link's frame, which the generic humanoid (rwsdk.embodiments.humanoid) needs to be x forward, y left, z up (ROS REP 103):
 
 - pelvis: the link rigidly attached to the root (through fixed joints) with the most actuated child joints;
 - legs: the two actuated subtrees hanging from the pelvis whose lowest link is lowest, left / right by the
@@ -63,7 +63,7 @@ class HumanoidScan:
     Attributes:
         robot_name: the ``<robot name>``; root: the root link; pelvis / torso: base and torso links (None: not found).
         joints: the actuated joints, in file order.
-        points: human joint (rwsdk_humanoids HUMAN_JOINTS) -> :data:`Point`.
+        points: human joint (rwsdk.embodiments.humanoid.spec.HUMAN_JOINTS) -> :data:`Point`.
         feet: side -> :class:`Foot`; notes: what was detected how, for the README.
     """
 
@@ -125,7 +125,7 @@ def _check_side(tree: UrdfTree, side: str, chain: list[Joint]) -> None:
         raise FileFormatError(
             tree.path,
             f"the limb {chain[0].name!r}..{chain[-1].name!r} is named {named} but lies at {'+' if side == 'left' else '-'}y "
-            f"of the root link {tree.root!r}: rwsdk-humanoids needs a root frame with x forward, y left, z up (REP 103)",
+            f"of the root link {tree.root!r}: the generic humanoid (rwsdk.embodiments.humanoid) needs a root frame with x forward, y left, z up (REP 103)",
         )
 
 
@@ -248,13 +248,13 @@ def scan_humanoid(robot: ET.Element, path: Path, mesh_file: Callable[[str], Path
         mesh_file: mesh URI of the URDF -> the file on disk (for the sole corners).
 
     Raises:
-        FileFormatError: not a tree, a joint rwsdk-humanoids cannot drive (continuous, floating, planar), or a root
+        FileFormatError: not a tree, a joint the generic humanoid cannot drive (continuous, floating, planar), or a root
             frame that is not x forward / y left (a limb named left at -y).
     """
     tree = UrdfTree(robot, path)
     bad = [f"{j.name} ({j.type})" for j in tree.joints if j.type not in ("revolute", "prismatic", "fixed")]
     if bad:
-        raise FileFormatError(path, f"rwsdk-humanoids drives revolute / prismatic joints (one coordinate each); found {bad}")
+        raise FileFormatError(path, f"the generic humanoid drives revolute / prismatic joints (one coordinate each); found {bad}")
     actuated = tuple(j for j in tree.joints if j.type in ACTUATED)
     if not actuated:
         raise FileFormatError(path, "no actuated joint: not a humanoid")

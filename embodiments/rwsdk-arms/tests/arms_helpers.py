@@ -8,7 +8,8 @@ import itertools
 import numpy as np
 
 import rwsdk
-from rwsdk_arms import ArmEmbodiment, load_embodiment, robot_ids
+from rwsdk.embodiments.arm import ArmEmbodiment
+from rwsdk_arms import load_embodiment, robot_ids
 
 ROBOTS = robot_ids()
 

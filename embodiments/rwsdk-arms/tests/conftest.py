@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from rwsdk_arms import ArmEmbodiment
+from rwsdk.embodiments.arm import ArmEmbodiment
 
 from arms_helpers import ROBOTS, embodiment
 

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 import rwsdk
+from rwsdk.embodiments.arm import ArmEmbodiment
 from rwsdk.embodiments.model_source import resolve
-from rwsdk_arms import ArmEmbodiment
 
 # [m] bounds on the longest TCP distance from the base over random configurations (arm reach + TCP)
 REACH = {"so100": (0.3, 0.6), "default": (0.75, 1.5)}

@@ -10,7 +10,7 @@ import pytest
 
 import rwsdk
 from rwsdk.embodiments.arm.pan_plane import pan_plane_geometry, project_targets
-from rwsdk.embodiments.arm.spec import load_spec
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError, ValidationError
 from rwsdk_arms import robots_dir
 

@@ -10,8 +10,9 @@ import pytest
 
 import rwsdk
 from rwsdk.embodiments.arm.settings import GraspDefaults, SimSettings
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError
-from rwsdk_arms import load_spec, robots_dir
+from rwsdk_arms import robots_dir
 
 from arms_helpers import embodiment
 

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from rwsdk.embodiments.model_source import resolve, wheel_version
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError
-from rwsdk_arms import load_spec, robots_dir
+from rwsdk_arms import robots_dir
 
 from arms_helpers import ROBOTS
 

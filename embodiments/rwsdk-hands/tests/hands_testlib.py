@@ -8,10 +8,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk_hands import HandEmbodiment, embodiment_names, load_embodiment
+from rwsdk.embodiments import load_spec
+from rwsdk.embodiments.hand import HandEmbodiment
+from rwsdk_hands import load_embodiment, robot_ids, robots_dir
 
 DATA = Path(__file__).parent / "data" / "mediapipe_right_hand" / "right_hand_keypoints.npy"
-HANDS = tuple(embodiment_names())
+HAND_IDS = tuple(r for r in robot_ids() if load_spec(robots_dir() / r).kind == "hand")  # the composites are kind arm+hand
+HANDS = tuple(sorted(f"{r}-{side}" for r in HAND_IDS for side in load_spec(robots_dir() / r).sides))
 RIGHT_HANDS = tuple(n for n in HANDS if n.endswith("-right"))
 
 

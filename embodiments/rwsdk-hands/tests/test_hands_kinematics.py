@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from rwsdk.embodiments.hand import HandEmbodiment
+from rwsdk.embodiments.hand.kernels import points_and_jacobians, points_only
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import JointNotFoundError
-from rwsdk_hands import HandEmbodiment, load_spec, robots_dir
-from rwsdk_hands.kernels import points_and_jacobians, points_only
+from rwsdk_hands import robots_dir
 
 from hands_testlib import HANDS, embodiment
 

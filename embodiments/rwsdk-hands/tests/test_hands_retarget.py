@@ -9,9 +9,9 @@ import pytest
 
 from rwsdk.canonical import canonicalize
 from rwsdk.core.hand import HandTrack
+from rwsdk.embodiments.hand.objectives import human_in_palm
+from rwsdk.embodiments.hand.wrist import in_wrist_frame, wrist_frames
 from rwsdk.errors import BackendUnavailableError, ValidationError
-from rwsdk_hands.objectives import human_in_palm
-from rwsdk_hands.wrist import in_wrist_frame, wrist_frames
 
 from hands_testlib import HANDS, RIGHT_HANDS, embodiment, sample_demo
 
@@ -89,7 +89,7 @@ def test_temporal_term_smooths_noisy_input(name: str) -> None:
 
 @pytest.mark.parametrize("name", RIGHT_HANDS)
 def test_penetration_term_keeps_fingers_apart(name: str) -> None:
-    from rwsdk_hands.objectives import penetration_pairs
+    from rwsdk.embodiments.hand.objectives import penetration_pairs
 
     emb = embodiment(name)
     kp = sample_demo().hands[0].keypoints

@@ -9,10 +9,11 @@ from pathlib import Path
 import pytest
 
 from rwsdk.embodiments.model_source import resolve
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError, MissingDependencyError, PluginNotFoundError
-from rwsdk_hands import load_embodiment, load_spec, robot_ids, robots_dir
+from rwsdk_hands import load_embodiment, robot_ids, robots_dir
 
-from hands_testlib import HANDS, embodiment
+from hands_testlib import HAND_IDS, HANDS, embodiment
 
 
 def test_the_shipped_hands_and_sides() -> None:
@@ -37,7 +38,7 @@ def test_registry_loads_them_by_name() -> None:
         assert emb.name == n and emb.info()["kind"] == "hand" and emb.info()["side"] == n.rsplit("-", 1)[1]
 
 
-@pytest.mark.parametrize("rid", robot_ids())
+@pytest.mark.parametrize("rid", HAND_IDS)
 def test_spec_contract(rid: str) -> None:
     d = robots_dir() / rid
     spec = load_spec(d)
@@ -100,7 +101,7 @@ def _broken(tmp_path: Path, old: str, new: str) -> Path:
 def test_broken_specs_name_file_and_key(tmp_path: Path, old: str, new: str, message: str) -> None:
     d = _broken(tmp_path, old, new)
     with pytest.raises(FileFormatError, match=message) as info:
-        load_spec(d)
+        load_spec(d, "hand")
     assert str(d / "spec.toml") in str(info.value)
 
 

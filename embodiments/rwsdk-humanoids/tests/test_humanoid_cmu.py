@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rwsdk
-from rwsdk_humanoids.metrics import forward_points
+from rwsdk.embodiments.humanoid.metrics import forward_points
 
 from humanoid_helpers import HUMANOIDS, cmu_demo, cmu_trajectory, embodiment
 
@@ -25,7 +25,7 @@ SELF_COLLISION_FRAMES = {"g1": 10, "talos": 110, "h1": 180}
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:
-    from rwsdk_humanoids.model import configurations
+    from rwsdk.embodiments.humanoid.model import configurations
 
     return configurations(embodiment(rid).model, traj.q)
 

@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 import rwsdk
+from rwsdk.embodiments.humanoid import HumanoidEmbodiment
+from rwsdk.embodiments.humanoid.model import configurations, frame_positions
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError
-from rwsdk_humanoids import HumanoidEmbodiment, load_spec, robots_dir
-from rwsdk_humanoids.model import configurations, frame_positions
+from rwsdk_humanoids import robots_dir
 
 from humanoid_helpers import REPO, cmu_demo, edited_robot_dir, embodiment
 
@@ -39,7 +41,7 @@ def _hand_columns(emb, side: str) -> list[int]:
 def test_spec_is_g1_on_the_with_hand_model() -> None:
     g1, gh = load_spec(robots_dir() / "g1"), load_spec(robots_dir() / "g1_hands")
     assert gh.dof == 43 and gh.model.path.endswith("g1_29dof_with_hand_rev_1_0.urdf")
-    assert gh.hands == {"left": "dex3", "right": "dex3"}
+    assert gh.hands == {"left": "rwsdk_hands:dex3", "right": "rwsdk_hands:dex3"}
     assert gh.home == g1.home and gh.retarget == g1.retarget and g1.hands == {}
     assert [(p.human, p.link, p.parent, p.weight, tuple(p.offset)) for p in gh.body_map] == [
         (p.human, p.link, p.parent, p.weight, tuple(p.offset)) for p in g1.body_map
@@ -139,20 +141,21 @@ def test_unknown_hand_objective_is_a_typed_error() -> None:
 
 
 def test_unknown_hand_id_is_a_typed_error(tmp_path: Path) -> None:
-    d = edited_robot_dir(tmp_path, "g1_hands", 'left = "dex3"', 'left = "dex9"')
+    d = edited_robot_dir(tmp_path, "g1_hands", 'left = "rwsdk_hands:dex3"', 'left = "rwsdk_hands:dex9"')
     emb = HumanoidEmbodiment.from_directory(d)
-    with pytest.raises(FileFormatError, match=r"\[hands\]\.left = 'dex9'.*dex9-left") as err:
+    with pytest.raises(FileFormatError, match=r"\[hands\]\.left = 'rwsdk_hands:dex9'.*no robot directory 'dex9'") as err:
         emb.retarget(_hot3d(), floor_z=-0.9)
     assert str(d / "spec.toml") in str(err.value)
 
 
 @pytest.mark.parametrize(
     ("old", "new", "message"),
-    [('left = "dex3"', 'middle = "dex3"', "[hands].middle: unknown side"),
-     ('left = "dex3"', 'left = "dex3-left"', "[hands].left must be a hand embodiment id without its side"),
-     ('left = "dex3"', "left = 3", "[hands].left must be a hand embodiment id"),
-     ('left = "dex3"\nright = "dex3"', "", "[hands] must be a table of side -> hand embodiment id")],
-    ids=["side", "with-side", "type", "empty"],
+    [('left = "rwsdk_hands:dex3"', 'middle = "rwsdk_hands:dex3"', "[hands].middle: unknown side"),
+     ('left = "rwsdk_hands:dex3"', 'left = "rwsdk_hands:dex3-left"', "[hands].left must be a hand robot reference"),
+     ('left = "rwsdk_hands:dex3"', 'left = "dex3"', "[hands].left must be a hand robot reference"),
+     ('left = "rwsdk_hands:dex3"', "left = 3", "[hands].left must be a hand robot reference"),
+     ('left = "rwsdk_hands:dex3"\nright = "rwsdk_hands:dex3"', "", "[hands] must be a table of side -> hand robot reference")],
+    ids=["side", "with-side", "no-package", "type", "empty"],
 )  # fmt: skip
 def test_broken_hands_table_names_the_key(tmp_path: Path, old: str, new: str, message: str) -> None:
     d = edited_robot_dir(tmp_path, "g1_hands", old, new)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rwsdk_humanoids.model import configurations, frame_positions
+from rwsdk.embodiments.humanoid.model import configurations, frame_positions
 
 from humanoid_helpers import HUMANOIDS, embodiment
 
@@ -52,7 +52,7 @@ def test_fk_retarget_fk(rid: str) -> None:
 
 
 def test_configurations_invert_base_columns() -> None:
-    from rwsdk_humanoids.model import base_columns
+    from rwsdk.embodiments.humanoid.model import base_columns
 
     hm = embodiment("h1").model  # the MJCF root body is 1.1 m below the reported pelvis frame
     rng = np.random.default_rng(3)

@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from rwsdk_readers.smplh import SMPLH_JOINT_NAMES, SmplhJointsReader
 
 import rwsdk
+from rwsdk.embodiments.humanoid.sources import match_joints
+from rwsdk.embodiments.humanoid.spec import HUMAN_JOINTS
 from rwsdk.errors import FileFormatError
-from rwsdk_humanoids.smplh import SMPLH_JOINT_NAMES, SmplhJointsReader
-from rwsdk_humanoids.sources import match_joints
-from rwsdk_humanoids.spec import HUMAN_JOINTS
 
 from humanoid_helpers import embodiment
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rwsdk_humanoids.solver import FrameTargets, WholeBodyIK
+from rwsdk.embodiments.humanoid.solver import FrameTargets, WholeBodyIK
 
 from humanoid_helpers import embodiment
 
@@ -14,8 +14,8 @@ from humanoid_helpers import embodiment
 def test_compiled_forward_kinematics_matches_pinocchio(rid: str) -> None:
     import pinocchio as pin
 
-    from rwsdk_humanoids.flat import from_state, to_state
-    from rwsdk_humanoids.kernels import forward
+    from rwsdk.embodiments.humanoid.flat import from_state, to_state
+    from rwsdk.embodiments.humanoid.kernels import forward
 
     hm = embodiment(rid).model
     ik = WholeBodyIK(hm, embodiment(rid).solver_weights())
@@ -38,8 +38,8 @@ def test_compiled_forward_kinematics_matches_pinocchio(rid: str) -> None:
 def test_stacked_jacobian_matches_finite_differences(rid: str) -> None:
     import pinocchio as pin
 
-    from rwsdk_humanoids.flat import to_state
-    from rwsdk_humanoids.kernels import exp3, stack
+    from rwsdk.embodiments.humanoid.flat import to_state
+    from rwsdk.embodiments.humanoid.kernels import exp3, stack
 
     emb = embodiment(rid)
     hm = emb.model
@@ -83,7 +83,7 @@ def test_solution_stays_within_position_and_velocity_limits() -> None:
     unlimited, _ = WholeBodyIK(hm, emb.solver_weights(velocity_limits=False)).solve(t, hm.q_home, dt, max_iters=30)
     assert (np.abs(unlimited[7:] - hm.q_home[7:]) > hm.velocity * dt + 1e-6).any()  # the option turns the window off
     # targets made by FK of a posture with the left elbow 0.4 rad past its upper limit
-    from rwsdk_humanoids.model import frame_positions
+    from rwsdk.embodiments.humanoid.model import frame_positions
 
     j = hm.joints.index("left_elbow_joint")
     q_out = hm.q_home.copy()
@@ -116,8 +116,8 @@ def test_deterministic_single_frame() -> None:
 
 
 def test_position_only_sphere_frames_match_the_full_forward_kinematics() -> None:
-    from rwsdk_humanoids.flat import flatten, to_state
-    from rwsdk_humanoids.kernels import forward
+    from rwsdk.embodiments.humanoid.flat import flatten, to_state
+    from rwsdk.embodiments.humanoid.kernels import forward
 
     emb = embodiment("g1")
     flat = flatten(emb.model, emb.self_spheres)

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError
-from rwsdk_humanoids import load_spec, robot_ids, robots_dir
+from rwsdk_humanoids import robot_ids, robots_dir
 
 from humanoid_helpers import HUMANOIDS, edited_robot_dir, embodiment
 
@@ -53,12 +54,12 @@ def test_spec_contract_and_model(rid: str) -> None:
 def test_broken_spec_names_the_key(tmp_path: Path, old: str, new: str, message: str) -> None:
     d = edited_robot_dir(tmp_path, "g1", old, new)
     with pytest.raises(FileFormatError) as err:
-        load_spec(d)
+        load_spec(d, "humanoid")
     assert message in str(err.value) and str(d / "spec.toml") in str(err.value)
 
 
 def test_missing_frame_is_reported(tmp_path: Path) -> None:
-    from rwsdk_humanoids import HumanoidEmbodiment
+    from rwsdk.embodiments.humanoid import HumanoidEmbodiment
 
     d = edited_robot_dir(tmp_path, "g1", 'link = "left_knee_link"', 'link = "left_knee_lnk"')
     with pytest.raises(FileFormatError, match="left_knee_lnk"):

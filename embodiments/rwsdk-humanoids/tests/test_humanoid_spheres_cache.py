@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rwsdk_humanoids import spheres as S
+from rwsdk.embodiments.humanoid import spheres as S
 
 from humanoid_helpers import embodiment
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rwsdk
-from rwsdk_humanoids.model import configurations, frame_positions
+from rwsdk.embodiments.humanoid.model import configurations, frame_positions
 
 from humanoid_helpers import HUMANOIDS, REPO, embodiment
 
@@ -47,8 +47,8 @@ def test_wrists_follow_the_hands_and_feet_stay(rid: str, hot3d: rwsdk.HOIDemo) -
 
 
 def test_demo_without_body_or_hands_is_rejected() -> None:
+    from rwsdk.embodiments.humanoid.upper_body import upper_body_targets
     from rwsdk.errors import ValidationError
-    from rwsdk_humanoids.upper_body import upper_body_targets
 
     emb = embodiment("g1")
     demo = rwsdk.HOIDemo(timestamps=np.arange(3) / 30.0, frame="canonical", T_canonical_world=np.eye(4))

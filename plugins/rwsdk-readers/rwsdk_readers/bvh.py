@@ -128,7 +128,9 @@ class BvhReader:
         is_ref, jump, ratio = reference_first_frame(positions)
         if mode == "auto" and is_ref:  # timestamps keep the file's clock (the first kept frame is at dt)
             positions, root_pose, t = positions[1:], root_pose[1:], t[1:]
-            reference = f"frame 0 dropped: a reference pose (median joint step {jump:.3f} m to frame 1, {ratio:.1f}x any later one)"
+            reference = (
+                f"frame 0 dropped: a reference pose (median joint step {jump:.3f} m to frame 1, {ratio:.1f}x any later one)"
+            )
         else:
             reference = "frame 0 kept" + (" (reference_frame='keep')" if is_ref else "")
         body = BodyTrack(tuple(names), t, positions, parents=tuple(parents), root_pose=root_pose, skeleton="bvh")

@@ -3,6 +3,6 @@
 from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
 from rwsdk.embodiments.arm.gripper import GripperSpec
 from rwsdk.embodiments.arm.retime import RetimeOptions
-from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
+from rwsdk.embodiments.arm.spec import ArmSpec
 
-__all__ = ["ArmEmbodiment", "ArmSpec", "GripperSpec", "RetimeOptions", "load_spec"]
+__all__ = ["ArmEmbodiment", "ArmSpec", "GripperSpec", "RetimeOptions"]

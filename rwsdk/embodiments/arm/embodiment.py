@@ -27,8 +27,9 @@ from rwsdk.embodiments.arm.pan_plane import PanPlane, pan_plane_geometry, projec
 from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, rot_z
 from rwsdk.embodiments.arm.retime import RetimeOptions
 from rwsdk.embodiments.arm.retime_solve import retime_solve
-from rwsdk.embodiments.arm.spec import ArmSpec, load_spec
+from rwsdk.embodiments.arm.spec import ArmSpec
 from rwsdk.embodiments.model_source import resolve, wheel_version
+from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
 
 if TYPE_CHECKING:
@@ -53,7 +54,7 @@ class ArmEmbodiment:
     @classmethod
     def from_directory(cls, directory: str | Path) -> ArmEmbodiment:
         """Build from a robot directory (``spec.toml`` + ``README.md`` + ``LICENSE``)."""
-        return cls(load_spec(Path(directory)))
+        return cls(load_spec(Path(directory), "arm"))
 
     # --- model ---------------------------------------------------------------------------------
 

@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 from rwsdk.embodiments.arm.gripper import GripperSpec, parse_gripper
 from rwsdk.embodiments.arm.settings import GraspDefaults, SimSettings, parse_grasp, parse_sim
 from rwsdk.embodiments.model_source import ModelSource, parse_model_source
-from rwsdk.embodiments.robot_dir import open_robot_directory, retarget_weights
-from rwsdk.embodiments.toml_table import pose_from, req, req_floats, req_strs
+from rwsdk.embodiments.robot_dir import RobotHeader, retarget_weights
+from rwsdk.embodiments.toml_table import Table, pose_from, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
 
 ORIENTATION_TASKS = ("full", "pan_plane")
@@ -94,17 +94,13 @@ class ArmSpec:
         return self.directory / "spec.toml"
 
 
-def load_spec(directory: Path) -> ArmSpec:
-    """Read and validate ``directory/spec.toml``.
+def from_tables(top: Table, header: RobotHeader) -> ArmSpec:
+    """The arm tables of a spec whose shared keys are ``header`` (called by :func:`rwsdk.embodiments.spec.load_spec`).
 
     Raises:
-        FileFormatError: a required file or key is missing, or a value has the wrong type/shape.
+        FileFormatError: a required key is missing, or a value has the wrong type/shape.
     """
-    directory = Path(directory)
-    top = open_robot_directory(directory, "arm")
     path = top.path
-    rid = directory.name
-    kind = "arm"
     dof = req(top, "dof", int)
     kin = top.sub("kinematics")
     joints = tuple(req_strs(kin, "joints"))
@@ -132,14 +128,14 @@ def load_spec(directory: Path) -> ArmSpec:
     if overlap:
         raise FileFormatError(path, f"[gripper].joints {sorted(overlap)} are also arm joints")
     return ArmSpec(
-        directory=directory,
-        id=rid,
-        kind=kind,
-        name=req(top, "name", str),
-        maker=req(top, "maker", str),
+        directory=header.directory,
+        id=header.id,
+        kind=header.kind,
+        name=header.name,
+        maker=header.maker,
         dof=dof,
-        licence=req(top, "licence", str),
-        tags=tuple(req_strs(top, "tags")),
+        licence=header.licence,
+        tags=header.tags,
         model=parse_model_source(top.sub("model")),
         ee_frame=req(kin, "ee_frame", str),
         joints=joints,

@@ -12,9 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from rwsdk_readers.smplh import SMPLH_BODY
 
 import rwsdk
-from rwsdk_humanoids.smplh import SMPLH_BODY
 
 HERE = Path(__file__).resolve().parent
 BVH = HERE.parents[4] / "tests" / "data" / "bvh_cmu" / "131_01.bvh"

@@ -1,0 +1,161 @@
+"""Arm + hand composite embodiments: the arm follows the human wrist, the hand follows the fingers.
+
+A composite is data (a robot directory of kind ``arm+hand``, :mod:`rwsdk.embodiments.composite.spec`): a robot
+reference to the arm, one to the hand, the sides, and where the palm sits on the arm's flange (``mount = "model-root"``: the palm's pose in
+the hand model's root frame, for hand models written to be attached at the flange, as robosuite's are).
+One trajectory holds the arm columns then the hand columns.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.core.demo import HOIDemo
+from rwsdk.core.grasp import GraspAction
+from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
+from rwsdk.embodiments.composite.spec import CompositeSpec
+from rwsdk.embodiments.hand.embodiment import HandEmbodiment
+from rwsdk.embodiments.spec import load_spec
+from rwsdk.errors import FileFormatError, ValidationError
+
+
+class ArmHandEmbodiment:
+    """``<id>-<side>`` (``_`` in the id shown as ``-``): the spec's arm with one side of its hand on the flange."""
+
+    def __init__(self, spec: CompositeSpec, side: str):
+        if side not in spec.sides:
+            raise ValidationError("side", f"one of {list(spec.sides)} ({spec.spec_path})", repr(side))
+        self.spec, self.side = spec, side
+        self.spec_path = spec.spec_path
+        self.title, self.tags = spec.name, spec.tags
+        self.name = f"{spec.id.replace('_', '-')}-{side}"
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Picklable: the arm, hand and mount are rebuilt on first use."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("arm", "hand", "mount")}
+
+    @functools.cached_property
+    def arm(self) -> ArmEmbodiment:
+        return ArmEmbodiment(load_spec(self.spec.arm_directory, "arm"))
+
+    @functools.cached_property
+    def hand(self) -> HandEmbodiment:
+        return HandEmbodiment(load_spec(self.spec.hand_directory, "hand"), self.side)
+
+    @functools.cached_property
+    def mount(self) -> NDArray[np.float64]:
+        """(4, 4) T_flange_palm: the palm body's pose in the hand model file's world frame.
+
+        Read with MuJoCo for MJCF models (Pinocchio's MJCF parser drops the pose of the top-level body,
+        which is exactly the mounting rotation robosuite hands carry), with Pinocchio for URDF.
+        """
+        from rwsdk.embodiments.model_source import resolve
+
+        sd = self.hand.side_spec
+        path, _ = resolve(sd.model)
+        if sd.model.format == "mjcf":
+            import mujoco
+
+            from rwsdk.conventions import make_pose, quat_to_matrix
+
+            model = mujoco.MjModel.from_xml_path(str(path))
+            data = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, data)
+            i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, sd.palm_frame)
+            if i < 0:
+                raise FileFormatError(path, f"no body {sd.palm_frame!r} to mount")
+            return make_pose(quat_to_matrix(data.xquat[i]), data.xpos[i])
+        k = self.hand.kinematics
+        return np.asarray(k.model.frames[k.palm_frame].placement.homogeneous)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return tuple(self.arm.spec.joints) + tuple(self.hand.kinematics.names)
+
+    def info(self) -> dict[str, Any]:
+        """Metadata of the pair: id, kind, maker, dof, licence, tags, side, model sources of arm and hand."""
+        arm, hand = self.arm.info(), self.hand.info()
+        lics = sorted({arm["licence"], hand["licence"]})
+        model_lics = sorted({arm["model"]["licence"], hand["model"]["licence"]})
+        dof = arm["dof"] + hand["dof"] if arm.get("dof") and hand.get("dof") else None
+        return {
+            "id": self.name,
+            "name": f"{self.title} ({self.side})",
+            "kind": "arm+hand",
+            "composite": "arm+hand",
+            "side": self.side,
+            "dof": dof,
+            "maker": f"{arm['maker']} + {hand['maker']}",
+            "licence": " AND ".join(lics),
+            "spec": str(self.spec_path),
+            "tags": sorted({*self.tags, self.side}),
+            "arm": arm,
+            "hand": hand,
+            "model": {
+                "upstream": f"arm: {arm['model']['upstream']}; hand: {hand['model']['upstream']}",
+                "licence": " AND ".join(model_lics),
+                "format": "composite",
+            },
+        }
+
+    def joint_limits(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        (al, au), (hl, hu) = self.arm.joint_limits(), self.hand.joint_limits()
+        return np.concatenate([al, hl]), np.concatenate([au, hu])
+
+    def retarget(
+        self, demo: HOIDemo, *, hand: str = "right", objective: str = "vector", ik_backend: str = "builtin", **options: Any
+    ) -> RobotTrajectory:
+        """Arm + hand joints for a canonical ``demo``: arm IK to the palm poses, hand retargeting of the fingers.
+
+        ``options`` go to the hand's :meth:`~rwsdk.embodiments.hand.HandEmbodiment.retarget`. ``ee_poses`` are the arm TCP
+        poses reached; ``pos_residual`` / ``rot_residual`` the arm's; the hand's metrics sit under
+        ``metadata["hand_metrics"]`` and the arm's residuals under ``metadata["arm"]``.
+        """
+        ht = self.hand.retarget(demo, hand=hand, objective=objective, wrist="floating", **options)
+        valid = np.isfinite(ht.pos_residual)
+        flange = ht.ee_poses @ np.linalg.inv(self.mount)
+        tcp = flange @ self.arm.spec.tcp
+        grasp = GraspAction(
+            side=hand,
+            timestamps=ht.timestamps,
+            ee_poses=np.where(valid[:, None, None], tcp, np.nan),
+            closure=np.zeros(len(valid)),
+            valid=valid,
+            frame=demo.frame,
+        )
+        at = self.arm.retarget_actions(grasp, ik_backend=ik_backend)
+        dof = len(self.arm.spec.joints)
+        lo, hi = self.joint_limits()
+        q = np.hstack([at.q[:, :dof], ht.q])
+        meta = {
+            "backend": ik_backend,
+            "objective": objective,
+            "hand_metrics": ht.metadata["hand_metrics"],
+            "arm": {
+                "mean_pos_err_m": float(np.nanmean(at.pos_residual)) if valid.any() else None,
+                "max_pos_err_m": float(np.nanmax(at.pos_residual)) if valid.any() else None,
+                "max_rot_err_rad": float(np.nanmax(at.rot_residual)) if valid.any() else None,
+            },
+            "mount": "model-root",
+            "arm_embodiment": self.arm.name,
+            "hand_embodiment": self.hand.name,
+        }
+        return RobotTrajectory(
+            embodiment=self.name,
+            joint_names=self.joint_names,
+            timestamps=ht.timestamps,
+            q=q,
+            ee_poses=at.ee_poses,
+            pos_residual=at.pos_residual,
+            rot_residual=at.rot_residual,
+            converged=at.converged & ht.converged,
+            limit_violation=((q < lo - 1e-9) | (q > hi + 1e-9)).any(axis=1),
+            self_collision=at.self_collision,
+            targets=at.targets,
+            metadata=meta,
+        )

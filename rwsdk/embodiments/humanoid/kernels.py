@@ -1,0 +1,534 @@
+"""Numba-compiled floating-base kinematics and the per-frame whole-body solve.
+
+Pure array code over :class:`rwsdk.embodiments.humanoid.flat.FlatHumanoid` (a tree of 1-DoF revolute joints under
+a free root body). The state of one frame is the root pose (``p`` (3,) [m], ``R`` (3, 3)) in the world
+and the joint angles ``q`` (J,) [rad]. Its tangent (nv = 6 + J) is ``[dp (world), dtheta (world), dq]``
+with the update ``p += dp, R = exp(dtheta) R, q += dq``. ``tests/test_humanoid_solver.py`` checks FK
+against Pinocchio and every Jacobian against finite differences of this update.
+
+Frame layout of the flattened model (F = K + 2 C + 4 + S frames): the K body points, the sole corners of
+the left then the right foot (C each), the left and right foot frames, the base frame, the torso frame,
+then the S self-collision sphere centres.
+
+Weights vector ``W`` (see :data:`rwsdk.embodiments.humanoid.flat.WEIGHT_FIELDS` for the order): base_rot,
+torso_rot, foot, ground, posture, smooth, flat, ground_margin, damping, error_damping, max_step, tol,
+self_collision.
+
+Self-collision: the frames after the torso are sphere centres (S of them) bounding the model's
+collision geometry, then one bounding sphere per geometry (the broad phase: a geometry pair's sphere
+pairs are looked at only when their bounding spheres overlap); ``pairs`` (P, 2) index those frames and ``pair_d`` (P,) [m] is the distance they must keep
+(:meth:`rwsdk.embodiments.humanoid.spheres.SelfSpheres.distances`). A pair closer than that gives the one-sided residual ``self_collision * (|c_a - c_b| - d)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from rwsdk.ik.box_qp import chol_solve
+from rwsdk.kinematics.tree_kernels import joint_frames
+
+_BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
+
+
+@njit(cache=True)
+def exp3(w):
+    """Rotation (3, 3) of the rotation vector ``w`` (3,) [rad] (Rodrigues)."""
+    th = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    R = np.eye(3)
+    if th < 1e-12:
+        return R
+    x, y, z = w[0] / th, w[1] / th, w[2] / th
+    c, s = np.cos(th), np.sin(th)
+    C = 1.0 - c
+    R[0, 0], R[0, 1], R[0, 2] = c + x * x * C, x * y * C - z * s, x * z * C + y * s
+    R[1, 0], R[1, 1], R[1, 2] = y * x * C + z * s, c + y * y * C, y * z * C - x * s
+    R[2, 0], R[2, 1], R[2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
+    return R
+
+
+@njit(cache=True)
+def log3(R):
+    """Rotation vector (3,) [rad] of the rotation ``R`` (3, 3), angle in [0, pi]."""
+    c = min(1.0, max(-1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
+    th = np.arccos(c)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) * 0.5
+    if th < 1e-6:
+        return v
+    if th < np.pi - 1e-4:
+        return v * (th / np.sin(th))
+    k = 0  # near pi: the axis from the symmetric part, its sign from the skew part
+    for i in range(1, 3):
+        if R[i, i] > R[k, k]:
+            k = i
+    a = np.array([0.5 * (R[0, k] + R[k, 0]), 0.5 * (R[1, k] + R[k, 1]), 0.5 * (R[2, k] + R[k, 2])])
+    a[k] = R[k, k] - c
+    a /= np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+    if a[0] * v[0] + a[1] * v[1] + a[2] * v[2] < 0.0:
+        a = -a
+    return a * th
+
+
+@njit(cache=True)
+def jr_inv(e):
+    """(3, 3) inverse right Jacobian of SO(3) at rotation vector ``e``: d log(R0 exp(d)) / dd."""
+    th2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+    th = np.sqrt(th2)
+    if th < 1e-4:
+        a = 1.0 / 12.0
+    else:
+        a = 1.0 / th2 - (1.0 + np.cos(th)) / (2.0 * th * np.sin(th))
+    S = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    return np.eye(3) + 0.5 * S + a * (S @ S)
+
+
+@njit(cache=True)
+def quat_to_matrix(x, y, z, w):
+    """(3, 3) rotation of the unit quaternion (x, y, z, w)."""
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+@njit(cache=True)
+def matrix_to_quat(R):
+    """Unit quaternion (x, y, z, w) (4,) of the rotation ``R`` (3, 3), w >= 0 (Shepperd's method)."""
+    q = np.empty(4)
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q[3], q[0], q[1], q[2] = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        q[3], q[0], q[1], q[2] = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        q[3], q[0], q[1], q[2] = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        q[3], q[0], q[1], q[2] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
+    if q[3] < 0.0:
+        q = -q
+    return q / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+
+
+@njit(cache=True)
+def _compose(Ra, pa, Rb, pb, R_out, p_out):
+    """(R_out, p_out) = (Ra, pa) * (Rb, pb): R_out = Ra Rb, p_out = Ra pb + pa (explicit loops: no allocation)."""
+    for r in range(3):
+        p_out[r] = Ra[r, 0] * pb[0] + Ra[r, 1] * pb[1] + Ra[r, 2] * pb[2] + pa[r]
+        for c in range(3):
+            R_out[r, c] = Ra[r, 0] * Rb[0, c] + Ra[r, 1] * Rb[1, c] + Ra[r, 2] * Rb[2, c]
+
+
+@njit(cache=True)
+def forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, n_full=-1):
+    """World joint rotations (J, 3, 3), joint origins (J, 3), world joint axes (J, 3), frame rotations
+    (F, 3, 3) and frame positions (F, 3) [m] of the state (p0, R0, q).
+
+    ``n_full`` >= 0: frames from that index on get their position only (their rotation is left unset): the
+    self-collision sphere centres, which need no orientation and are most of the frames.
+    """
+    Rl, pl = joint_frames(q, parents, placements, axes)  # in the root body's frame
+    J = q.shape[0]
+    Rj = np.empty((J, 3, 3))
+    pj = np.empty((J, 3))
+    zj = np.empty((J, 3))
+    for j in range(J):
+        _compose(R0, p0, Rl[j], pl[j], Rj[j], pj[j])
+        for r in range(3):  # the axis is fixed by its own rotation
+            zj[j, r] = Rj[j, r, 0] * axes[j, 0] + Rj[j, r, 1] * axes[j, 1] + Rj[j, r, 2] * axes[j, 2]
+    F = fjoint.shape[0]
+    Rf = np.empty((F, 3, 3))
+    pf = np.empty((F, 3))
+    full = F if n_full < 0 else min(n_full, F)
+    for f in range(full):
+        j = fjoint[f]
+        if j < 0:
+            _compose(R0, p0, frot[f], ftrans[f], Rf[f], pf[f])
+        else:
+            _compose(Rj[j], pj[j], frot[f], ftrans[f], Rf[f], pf[f])
+    for f in range(full, F):
+        j = fjoint[f]
+        Rb, pb = (R0, p0) if j < 0 else (Rj[j], pj[j])
+        t = ftrans[f]
+        for r in range(3):
+            pf[f, r] = Rb[r, 0] * t[0] + Rb[r, 1] * t[1] + Rb[r, 2] * t[2] + pb[r]  # as _compose
+    return Rj, pj, zj, Rf, pf
+
+
+@njit(cache=True)
+def _jac(f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang):
+    """World linear and angular Jacobians (3, nv) of frame ``f``, written into ``lin`` and ``ang``."""
+    lin[:, :] = 0.0
+    ang[:, :] = 0.0
+    x = pf[f]
+    d0, d1, d2 = x[0] - p0[0], x[1] - p0[1], x[2] - p0[2]
+    for r in range(3):
+        lin[r, r] = 1.0
+        ang[r, 3 + r] = 1.0
+    lin[1, 3], lin[2, 3] = -d2, d1  # e_k x d
+    lin[0, 4], lin[2, 4] = d2, -d0
+    lin[0, 5], lin[1, 5] = -d1, d0
+    j = fjoint[f]
+    if j < 0:
+        return
+    for a in range(pj.shape[0]):
+        if anc[j, a]:
+            z = zj[a]
+            e0, e1, e2 = x[0] - pj[a, 0], x[1] - pj[a, 1], x[2] - pj[a, 2]
+            lin[0, 6 + a] = z[1] * e2 - z[2] * e1
+            lin[1, 6 + a] = z[2] * e0 - z[0] * e2
+            lin[2, 6 + a] = z[0] * e1 - z[1] * e0
+            ang[0, 6 + a], ang[1, 6 + a], ang[2, 6 + a] = z[0], z[1], z[2]
+
+
+@njit(cache=True)
+def _rot_rows(f, Rf, target, scale, ang, e, Jm, row):
+    """Rows ``row:row+3``: scale * log3(target^T R_f) and its Jacobian (local frame of the target)."""
+    err = log3(target.T @ Rf[f])
+    Jl = jr_inv(err) @ Rf[f].T @ ang
+    for r in range(3):
+        e[row + r] = scale[r] * err[r]
+        Jm[row + r] = scale[r] * Jl[r]
+
+
+@njit(cache=True)
+def _sole_centre(s, K, C, foot_f, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, nv, lin, ang):
+    """Contact point of locked foot ``s`` (3,), its target (3,) and, left in ``lin``, its Jacobian (3, nv)
+    (``ang`` is scratch).
+
+    x, y: the sole centre (mean of the C corners), held where the lock ``feet[s]`` puts it (a sole
+    tilting about its centre does not slide); z: the lowest corner, held on the floor (a flat sole's
+    centre is then on the floor; a sole that cannot lie flat, e.g. H1's without ankle roll, rests on its
+    edge instead of being pulled into the floor that the floor rows push it out of).
+    """
+    centre = np.zeros(3)
+    acc = np.zeros((3, nv))
+    low, low_z = 0, np.inf
+    for i in range(C):
+        c = K + s * C + i
+        centre += pf[c]
+        if pf[c, 2] < low_z:
+            low, low_z = c, pf[c, 2]
+        _jac(c, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+        acc += lin
+    centre /= C
+    local = Rf[foot_f].T @ (centre - pf[foot_f])  # constant: the corners are rigid with the foot frame
+    target = feet[s, :3, 3] + feet[s, :3, :3] @ local
+    _jac(low, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+    lin[0] = acc[0] / C
+    lin[1] = acc[1] / C
+    centre[2], target[2] = low_z, floor
+    return centre, target
+
+
+@njit(cache=True)
+def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W):
+    """Task residuals (m,), their Jacobian (m, nv), swing/contact sole-corner heights above the floor
+    (minus the margin for a swing foot) (2 C,) and their Jacobian rows (2 C, nv).
+
+    Tasks: weighted point positions, base and torso orientation, contact feet (position, yaw held,
+    roll and pitch softer by ``flat``), self-collision sphere pairs closer than their radii (one row
+    each). Smoothness and posture are diagonal and added by the solve.
+    """
+    parents, placements, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
+    J = q.shape[0]
+    nv = 6 + J
+    Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
+    close = np.zeros(pairs.shape[0], np.bool_)
+    n_close = 0
+    if W[_SELF] > 0.0:
+        for g in range(gpairs.shape[0]):  # broad phase: the geometries' bounding spheres
+            a, b = gpairs[g, 0], gpairs[g, 1]
+            d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
+            if d0 * d0 + d1 * d1 + d2 * d2 >= gpair_d[g] * gpair_d[g]:
+                continue
+            for k in range(granges[g, 0], granges[g, 1]):
+                a, b = pairs[k, 0], pairs[k, 1]
+                d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
+                if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
+                    close[k] = True
+                    n_close += 1
+    m = n_close
+    for k in range(K):
+        if wts[k] > 0.0:
+            m += 3
+    m += 3 * (int(has_base) + int(has_torso)) + 6 * (int(has_foot[0]) + int(has_foot[1]))
+    e = np.zeros(m)
+    Jm = np.zeros((m, nv))
+    lin = np.empty((3, nv))
+    ang = np.empty((3, nv))
+    row = 0
+    for k in range(K):
+        wk = wts[k]
+        if wk > 0.0:
+            _jac(k, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            for r in range(3):
+                e[row + r] = wk * (pf[k, r] - pts[k, r])
+                Jm[row + r] = wk * lin[r]
+            row += 3
+    base_f, torso_f = K + 2 * C + 2, K + 2 * C + 3
+    if has_base:
+        _jac(base_f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+        _rot_rows(base_f, Rf, base_R, np.full(3, W[_BASE_ROT]), ang, e, Jm, row)
+        row += 3
+    if has_torso:
+        _jac(torso_f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+        _rot_rows(torso_f, Rf, torso_R, np.full(3, W[_TORSO_ROT]), ang, e, Jm, row)
+        row += 3
+    cz = np.empty(2 * C)
+    cJ = np.empty((2 * C, nv))
+    for s in range(2):
+        foot_f = K + 2 * C + s
+        if has_foot[s]:
+            centre, target = _sole_centre(s, K, C, foot_f, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            for r in range(3):  # the sole centre is held: a sole tilting about its centre does not slide
+                e[row + r] = W[_FOOT] * (centre[r] - target[r])
+                Jm[row + r] = W[_FOOT] * lin[r]
+            _jac(foot_f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            tilt = np.array([W[_FOOT] * W[_FLAT], W[_FOOT] * W[_FLAT], W[_FOOT]])  # roll, pitch soft; yaw held
+            _rot_rows(foot_f, Rf, np.ascontiguousarray(feet[s, :3, :3]), tilt, ang, e, Jm, row + 3)
+            row += 6
+        margin = 0.0 if has_foot[s] else W[_MARGIN]
+        for i in range(C):
+            c = K + s * C + i
+            _jac(c, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            cz[s * C + i] = pf[c, 2] - floor - margin
+            cJ[s * C + i] = lin[2]
+    if n_close:
+        lin_b = np.empty((3, nv))
+        for k in range(pairs.shape[0]):
+            if close[k]:
+                a, b = pairs[k, 0], pairs[k, 1]
+                u = pf[a] - pf[b]
+                dist = max(np.sqrt(u @ u), 1e-9)
+                u /= dist
+                _jac(a, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+                _jac(b, pf, p0, pj, zj, fjoint, anc, nv, lin_b, ang)
+                e[row] = W[_SELF] * (dist - pair_d[k])
+                for i in range(nv):
+                    Jm[row, i] = W[_SELF] * (
+                        u[0] * (lin[0, i] - lin_b[0, i]) + u[1] * (lin[1, i] - lin_b[1, i]) + u[2] * (lin[2, i] - lin_b[2, i])
+                    )
+                row += 1
+    return e, Jm, cz, cJ
+
+
+@njit(cache=True)
+def _regularizers(p0, R0, q, p_ref, R_ref, q_ref, q_home, W):
+    """Smoothness residual (nv,) towards the reference state, its rotation block's Jacobian (3, 3), and
+    the posture residual (J,) towards ``q_home``."""
+    J = q.shape[0]
+    rs = np.empty(6 + J)
+    rs[:3] = W[_SMOOTH] * (p0 - p_ref)
+    er = log3(R0 @ R_ref.T)
+    rs[3:6] = W[_SMOOTH] * er
+    rs[6:] = W[_SMOOTH] * (q - q_ref)
+    return rs, jr_inv(-er), W[_POSTURE] * (q - q_home)
+
+
+@njit(cache=True)
+def cost(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor,
+         p_ref, R_ref, q_ref, q_home, W):  # fmt: skip
+    """0.5 |all weighted residuals|^2 of the state, the floor barrier included."""
+    e, _, cz, _ = stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W)
+    rs, _, rp = _regularizers(p0, R0, q, p_ref, R_ref, q_ref, q_home, W)
+    c = e @ e + rs @ rs + rp @ rp
+    for i in range(cz.shape[0]):
+        if cz[i] < 0.0:
+            c += (W[_GROUND] * cz[i]) ** 2
+    return 0.5 * c
+
+
+@njit(cache=True)
+def _spd_solve(A, b):
+    """x with A x = b for the damped (symmetric positive definite) normal equations; more damping if
+    rounding made A indefinite."""
+    n = b.shape[0]
+    idx, L, x = np.arange(n), np.empty((n, n)), np.empty(n)
+    bump = 1e-9
+    while not chol_solve(A, b, idx, n, L, x):
+        A = A + bump * np.eye(n)
+        bump *= 10.0
+    return x
+
+
+@njit(cache=True)
+def _clamped_step(A, b, q, lo, hi):
+    """Step solving A dq = b with the joints that would leave [lo, hi] clamped to their bound and the
+    rest re-solved (active-set passes until no joint is added)."""
+    nv = b.shape[0]
+    J = nv - 6
+    dq = _spd_solve(A, b)
+    fixed = np.zeros(nv, np.bool_)
+    for _ in range(4):
+        added = False
+        for i in range(J):
+            if not fixed[6 + i]:
+                qa = q[i] + dq[6 + i]
+                if qa < lo[i] - 1e-12 or qa > hi[i] + 1e-12:
+                    fixed[6 + i] = True
+                    added = True
+        if not added:
+            break
+        for i in range(J):
+            if fixed[6 + i]:
+                dq[6 + i] = min(hi[i], max(lo[i], q[i] + dq[6 + i])) - q[i]
+        free = np.flatnonzero(~fixed)
+        fix = np.flatnonzero(fixed)
+        Af = np.empty((free.shape[0], free.shape[0]))
+        bf = np.empty(free.shape[0])
+        for r in range(free.shape[0]):
+            acc = b[free[r]]
+            for c in range(fix.shape[0]):
+                acc -= A[free[r], fix[c]] * dq[fix[c]]
+            bf[r] = acc
+            for c in range(free.shape[0]):
+                Af[r, c] = A[free[r], free[c]]
+        sol = _spd_solve(Af, bf)
+        for r in range(free.shape[0]):
+            dq[free[r]] = sol[r]
+    return dq
+
+
+@njit(cache=True)
+def _objective(e, rs, rp, cz, ground):
+    """0.5 |residuals|^2 with the floor barrier (corners below the floor / margin)."""
+    c = e @ e + rs @ rs + rp @ rp
+    for i in range(cz.shape[0]):
+        if cz[i] < 0.0:
+            c += (ground * cz[i]) ** 2
+    return 0.5 * c
+
+
+@njit(cache=True)
+def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor,
+                p_ref, R_ref, q_ref, q_home, lo, hi, W, max_iters):  # fmt: skip
+    """Levenberg-Marquardt from (p0, R0, q0): returns (p, R, q, iterations).
+
+    Each step solves (J^T J + S^T S + P^T P + lambda I) dx = -(...) with lambda = damping +
+    error_damping |e|^2 + mu, adds the floor rows of the corners below the margin (or predicted to go
+    below it: an active set within the step), clamps joints that would leave [lo, hi] and limits the
+    step norm to ``max_step``. A step that does not lower the objective is rejected and mu raised
+    (x10, from 1e-3); an accepted one lowers mu (/3). Stops when the step is shorter than ``tol``.
+    Without the acceptance test a leg stretched past its reach flips its knee between the two edges
+    of the velocity window on alternate iterations.
+    """
+    J = q0.shape[0]
+    nv = 6 + J
+    p, R, q = p0.copy(), R0.copy(), q0.copy()
+    for i in range(J):  # the start projected into the box: every returned state is within [lo, hi]
+        q[i] = min(hi[i], max(lo[i], q[i]))
+    g2 = W[_GROUND] * W[_GROUND]
+    s2 = W[_SMOOTH] * W[_SMOOTH]
+    p2 = W[_POSTURE] * W[_POSTURE]
+    e, Jm, cz, cJ = stack(p, R, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W)
+    rs, Jsr, rp = _regularizers(p, R, q, p_ref, R_ref, q_ref, q_home, W)
+    f0 = _objective(e, rs, rp, cz, W[_GROUND])
+    mu = 0.0
+    iters = 0
+    for _ in range(max_iters):
+        iters += 1
+        A = Jm.T @ Jm
+        b = -(Jm.T @ e)
+        for i in range(3):
+            A[i, i] += s2
+            b[i] -= W[_SMOOTH] * rs[i]
+        Sr = Jsr.T @ Jsr
+        gr = Jsr.T @ rs[3:6]
+        for i in range(3):
+            b[3 + i] -= W[_SMOOTH] * gr[i]
+            for j in range(3):
+                A[3 + i, 3 + j] += s2 * Sr[i, j]
+        for i in range(J):
+            A[6 + i, 6 + i] += s2 + p2
+            b[6 + i] -= W[_SMOOTH] * rs[6 + i] + W[_POSTURE] * rp[i]
+        lam = W[_DAMP] + W[_EDAMP] * (e @ e + rs @ rs + rp @ rp) + mu
+        for i in range(nv):
+            A[i, i] += lam
+        active = cz < 0.0
+        dq = np.zeros(nv)
+        for _ in range(4):  # floor active set
+            Af, bf = A.copy(), b.copy()
+            for c in range(cz.shape[0]):
+                if active[c]:
+                    nz = np.flatnonzero(cJ[c])
+                    for i in nz:
+                        ci = g2 * cJ[c, i]
+                        bf[i] -= ci * cz[c]
+                        for j in nz:
+                            Af[i, j] += ci * cJ[c, j]
+            dq = _clamped_step(Af, bf, q, lo, hi)
+            pred = cz + cJ @ dq
+            added = False
+            for c in range(cz.shape[0]):
+                if not active[c] and pred[c] < 0.0:
+                    active[c] = True
+                    added = True
+            if not added:
+                break
+        norm = np.sqrt(dq @ dq)
+        if norm > W[_MAX_STEP]:  # trust region: a near-singular leg must not throw the solve away
+            dq *= W[_MAX_STEP] / norm
+            norm = W[_MAX_STEP]
+        p_n = p + dq[:3]
+        R_n = exp3(dq[3:6]) @ R
+        q_n = np.empty(J)
+        for i in range(J):
+            q_n[i] = min(hi[i], max(lo[i], q[i] + dq[6 + i]))
+        e_n, Jm_n, cz_n, cJ_n = stack(p_n, R_n, q_n, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W)  # fmt: skip
+        rs_n, Jsr_n, rp_n = _regularizers(p_n, R_n, q_n, p_ref, R_ref, q_ref, q_home, W)
+        f_n = _objective(e_n, rs_n, rp_n, cz_n, W[_GROUND])
+        if f_n <= f0:
+            p, R, q, e, Jm, cz, cJ, rs, Jsr, rp, f0 = p_n, R_n, q_n, e_n, Jm_n, cz_n, cJ_n, rs_n, Jsr_n, rp_n, f_n
+            mu /= 3.0
+        else:
+            mu = max(10.0 * mu, 1e-3)
+        if norm < W[_TOL]:
+            break
+    return p, R, q, iters
+
+
+@njit(cache=True)
+def foot_miss(p0, R0, q, kin, K, C, feet, has_foot, floor, foot_tol):
+    """True when a locked foot's sole centre is off its lock by more than ``foot_tol`` [m] or a sole
+    corner is below the floor by more than 1 mm."""
+    parents, placements, axes, anc, fjoint, frot, ftrans = kin[:7]
+    _, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
+    nv = 6 + q.shape[0]
+    lin, ang = np.empty((3, nv)), np.empty((3, nv))
+    for s in range(2):
+        if has_foot[s]:
+            centre, target = _sole_centre(s, K, C, K + 2 * C + s, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, nv, lin, ang)
+            d = centre - target
+            if np.sqrt(d @ d) > foot_tol:
+                return True
+        for i in range(C):
+            if pf[K + s * C + i, 2] < floor - 0.001:
+                return True
+    return False
+
+
+@njit(cache=True)
+def pair_hits(qs, kin, first_sphere):
+    """(P,) how many of the joint configurations ``qs`` (N, J) (root at the origin) bring each sphere pair
+    of ``kin`` closer than its radius sum; ``first_sphere``: frame index of the first sphere."""
+    parents, placements, axes, _, fjoint, frot, ftrans, pairs, pair_d = kin[:9]
+    hits = np.zeros(pairs.shape[0], np.int64)
+    p0 = np.zeros(3)
+    R0 = np.eye(3)
+    for n in range(qs.shape[0]):
+        _, _, _, _, pf = forward(p0, R0, qs[n], parents, placements, axes, fjoint, frot, ftrans, first_sphere)
+        for k in range(pairs.shape[0]):
+            a, b = pairs[k, 0], pairs[k, 1]
+            d0, d1, d2 = pf[a, 0] - pf[b, 0], pf[a, 1] - pf[b, 1], pf[a, 2] - pf[b, 2]
+            if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
+                hits[k] += 1
+    return hits

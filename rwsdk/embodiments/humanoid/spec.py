@@ -1,0 +1,172 @@
+"""The declarative humanoid spec (``robots/<id>/spec.toml``) and its validation.
+
+A robot directory holds ``spec.toml``, ``README.md`` and ``LICENSE``; the model file stays in the wheel
+that ships it. The spec names the floating-base frame, the feet (frame + sole corners), the map from
+human joints to robot points (link + offset, the parent joint for limb-length scaling, a weight) and
+the IK weights, and optionally (``[hands]``) the hand embodiment whose retargeting fills each side's
+finger joints (:mod:`rwsdk.embodiments.humanoid.hands`). Every problem raises :class:`rwsdk.errors.FileFormatError`
+naming the file and the key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rwsdk.conventions import HAND_SIDES
+from rwsdk.embodiments.model_source import ModelSource, parse_model_source
+from rwsdk.embodiments.robot_dir import RobotHeader, retarget_weights
+from rwsdk.embodiments.toml_table import Table, req, req_floats
+from rwsdk.errors import FileFormatError
+
+HUMAN_JOINTS = (
+    "pelvis", "left_hip", "left_knee", "left_ankle", "left_toe", "right_hip", "right_knee", "right_ankle", "right_toe",
+    "left_shoulder", "left_elbow", "left_wrist", "right_shoulder", "right_elbow", "right_wrist",
+)  # fmt: skip
+RETARGET_KEYS = (
+    "pelvis_rot_weight", "torso_rot_weight", "foot_weight", "foot_flat", "ground_weight", "posture_weight",
+    "smooth_weight", "max_iters", "self_collision_weight", "damping",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class BodyPoint:
+    """One human joint's robot point: ``link`` frame + ``offset`` (3,) [m] in it; ``parent`` human joint."""
+
+    human: str
+    link: str
+    offset: NDArray[np.float64]
+    parent: str | None
+    weight: float
+
+
+@dataclass(frozen=True)
+class FootSpec:
+    """A foot: its frame and the sole corners (4, 3) [m] in that frame."""
+
+    side: str
+    frame: str
+    corners: NDArray[np.float64]
+
+    @property
+    def sole_center(self) -> NDArray[np.float64]:
+        """(3,) [m] mean of the corners, in the foot frame."""
+        return self.corners.mean(axis=0)
+
+
+@dataclass(frozen=True)
+class HumanoidSpec:
+    """One humanoid as declared in its ``spec.toml`` (see the module docstring)."""
+
+    directory: Path
+    id: str
+    name: str
+    maker: str
+    dof: int
+    licence: str
+    tags: tuple[str, ...]
+    model: ModelSource
+    base_frame: str
+    torso_frame: str
+    home: dict[str, float]
+    feet: tuple[FootSpec, FootSpec]
+    body_map: tuple[BodyPoint, ...]
+    retarget: dict[str, float]
+    joints: tuple[str, ...] = ()
+    collision_srdf: str | None = None
+    hands: dict[str, str] = field(default_factory=dict)
+    kind: str = "humanoid"
+
+    @property
+    def spec_path(self) -> Path:
+        return self.directory / "spec.toml"
+
+    def point(self, human: str) -> BodyPoint:
+        """The body point of human joint ``human``."""
+        for p in self.body_map:
+            if p.human == human:
+                return p
+        raise KeyError(human)
+
+
+def _point(t: Table, human: str) -> BodyPoint:
+    if human not in HUMAN_JOINTS:
+        raise FileFormatError(t.path, f"[body_map].{human}: unknown human joint (expected one of {', '.join(HUMAN_JOINTS)})")
+    sub = t.sub(human)
+    offset = np.array(req_floats(sub, "offset", 3)) if "offset" in sub.data else np.zeros(3)
+    parent = req(sub, "parent", str) if "parent" in sub.data else None
+    if parent is not None and parent not in t.data:
+        raise FileFormatError(t.path, f"[body_map].{human}.parent {parent!r} is not a key of [body_map]")
+    weight = req(sub, "weight", float)
+    if weight < 0:
+        raise FileFormatError(t.path, f"[body_map].{human}.weight must be >= 0, got {weight}")
+    return BodyPoint(human, req(sub, "link", str), offset, parent, weight)
+
+
+def _foot(t: Table, side: str) -> FootSpec:
+    sub = t.sub(side)
+    corners = req(sub, "corners", list)
+    ok = len(corners) >= 3 and all(isinstance(c, list) and len(c) == 3 for c in corners)
+    arr = np.array(corners, dtype=float) if ok else np.zeros((0, 3))
+    if not ok or not np.isfinite(arr).all():
+        raise FileFormatError(t.path, f"[feet.{side}].corners must be >= 3 points [x, y, z] [m], got {corners!r}")
+    return FootSpec(side, req(sub, "frame", str), arr)
+
+
+def _hands(top: Table) -> dict[str, str]:
+    """The optional ``[hands]`` table: side (``left`` / ``right``) -> robot reference ``"<package>:<id>"`` of a hand
+    directory (:mod:`rwsdk.embodiments.package`), resolved when the humanoid retargets."""
+    if "hands" not in top.data:
+        return {}
+    raw = top.data["hands"]
+    if not isinstance(raw, dict) or not raw:
+        raise FileFormatError(top.path, f"[hands] must be a table of side -> hand robot reference, got {raw!r}")
+    out = {}
+    for side, ref in raw.items():
+        if side not in HAND_SIDES:
+            raise FileFormatError(top.path, f"[hands].{side}: unknown side (expected one of {', '.join(HAND_SIDES)})")
+        if not isinstance(ref, str) or ":" not in ref or ref.endswith(HAND_SIDES):
+            raise FileFormatError(
+                top.path, f'[hands].{side} must be a hand robot reference "<package>:<id>" without a side '
+                f'(e.g. "rwsdk_hands:dex3"), got {ref!r}',
+            )  # fmt: skip
+        out[side] = ref
+    return out
+
+
+def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
+    """The humanoid tables of a spec whose shared keys are ``header`` (called by :func:`rwsdk.embodiments.spec.load_spec`).
+
+    Raises:
+        FileFormatError: a required key is missing, or a value has the wrong type/shape.
+    """
+    path = top.path
+    kin = top.sub("kinematics")
+    home_t = kin.sub("home")
+    home = {k: req(home_t, k, float) for k in home_t.data}
+    bm = top.sub("body_map")
+    body_map = tuple(_point(bm, h) for h in bm.data)
+    if "pelvis" not in bm.data or bm.data["pelvis"].get("parent") is not None:
+        raise FileFormatError(path, "[body_map].pelvis is required and is the root (no parent)")
+    feet_t = top.sub("feet")
+    return HumanoidSpec(
+        directory=header.directory,
+        id=header.id,
+        name=header.name,
+        maker=header.maker,
+        dof=req(top, "dof", int),
+        licence=header.licence,
+        tags=header.tags,
+        model=parse_model_source(top.sub("model")),
+        base_frame=req(kin, "base_frame", str),
+        torso_frame=req(kin, "torso_frame", str),
+        collision_srdf=req(kin, "collision_srdf", str) if "collision_srdf" in kin.data else None,
+        home=home,
+        feet=(_foot(feet_t, "left"), _foot(feet_t, "right")),
+        body_map=body_map,
+        retarget=retarget_weights(top.sub("retarget"), RETARGET_KEYS),
+        hands=_hands(top),
+    )
