@@ -7,6 +7,7 @@ positions (F, 3) in place of the TCP pose.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -17,6 +18,20 @@ from rwsdk.conformance.registry import CheckFailed
 JAC_TOL = 1e-5  # [m/rad] point Jacobian vs central differences, eps = 1e-6 (as for the TCP Jacobian)
 ROUNDTRIP_RATE = 0.95
 ROUNDTRIP_N = 24  # configurations per round trip (one retargeted sequence)
+
+
+def expect_typed_error(label: str, fn: Callable[[], Any], allow: tuple[type, ...], problems: list[str]) -> None:
+    """Call ``fn``; append to ``problems`` unless it raised an :mod:`rwsdk.errors` error or one of ``allow``."""
+    from rwsdk.errors import RwsdkError
+
+    try:
+        fn()
+    except (RwsdkError, *allow):
+        return
+    except Exception as exc:
+        problems.append(f"{label}: raised {type(exc).__name__} ({exc}), expected an rwsdk.errors error")
+        return
+    problems.append(f"{label}: accepted without an error")
 
 
 def posture_problems(plugin: Any, joint_names: Any, neutral: Any, lo: np.ndarray, hi: np.ndarray, source: str) -> list[str]:
@@ -152,18 +167,16 @@ def unreachable_within_limits(ctx: Context) -> str:
 
 
 def typed_errors(ctx: Context) -> str:
-    from rwsdk.conformance.checks_embodiment_ik import _typed
-
     fk, p = ctx.frames(), ctx.plugin
     n = len(fk.joint_names)
     problems: list[str] = []
-    _typed("frame_positions(NaN q)", lambda: fk.frame_positions(np.full(n, np.nan)), (), problems)
-    _typed("frame_positions(inf q)", lambda: fk.frame_positions(np.full(n, np.inf)), (), problems)
-    _typed(f"frame_positions(q of {n + 1} values)", lambda: fk.frame_positions(np.zeros(n + 1)), (), problems)
-    _typed("frame_jacobians((n, 1) q)", lambda: fk.frame_jacobians(np.zeros((n, 1))), (), problems)
-    _typed("frame_jacobians(NaN q)", lambda: fk.frame_jacobians(np.full(n, np.nan)), (), problems)
+    expect_typed_error("frame_positions(NaN q)", lambda: fk.frame_positions(np.full(n, np.nan)), (), problems)
+    expect_typed_error("frame_positions(inf q)", lambda: fk.frame_positions(np.full(n, np.inf)), (), problems)
+    expect_typed_error(f"frame_positions(q of {n + 1} values)", lambda: fk.frame_positions(np.zeros(n + 1)), (), problems)
+    expect_typed_error("frame_jacobians((n, 1) q)", lambda: fk.frame_jacobians(np.zeros((n, 1))), (), problems)
+    expect_typed_error("frame_jacobians(NaN q)", lambda: fk.frame_jacobians(np.full(n, np.nan)), (), problems)
     if callable(getattr(p, "retarget", None)):
-        _typed("retarget(an ndarray)", lambda: p.retarget(np.zeros((3, 21, 3))), (TypeError,), problems)
+        expect_typed_error("retarget(an ndarray)", lambda: p.retarget(np.zeros((3, 21, 3))), (TypeError,), problems)
     if problems:
         raise CheckFailed("; ".join(problems), problems=problems)
     return "every bad input raised a typed error"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -12,6 +11,7 @@ from rwsdk.conformance.checks_embodiment_model import _pose_err
 from rwsdk.conformance.context import Context
 from rwsdk.conformance.fixtures import arm_columns, canonical_demo, grasp_from_poses, random_configurations, world_demo
 from rwsdk.conformance.registry import CheckFailed, check
+from rwsdk.retargeting import retarget
 
 ROUNDTRIP_RATE = 0.95
 POS_OK, ROT_OK = 1e-3, 1e-2  # [m], [rad]: a reached pose
@@ -83,19 +83,6 @@ def unreachable_within_limits(ctx: Context) -> str:
     return "6 frames (5 unreachable, 1 invalid): q within limits, none converged"
 
 
-def _typed(label: str, fn: Callable[[], Any], allow: tuple[type, ...], problems: list[str]) -> None:
-    from rwsdk.errors import RwsdkError
-
-    try:
-        fn()
-    except (RwsdkError, *allow):
-        return
-    except Exception as exc:
-        problems.append(f"{label}: raised {type(exc).__name__} ({exc}), expected an rwsdk.errors error")
-        return
-    problems.append(f"{label}: accepted without an error")
-
-
 @check("embodiment.typed_errors", "embodiment", requires=("kinematics|frame_kinematics",))
 def typed_errors(ctx: Context) -> str:
     """Bad input (NaN / wrong-shape q, a grasp or demo in the wrong frame, a wrong type) raises a typed rwsdk error."""
@@ -103,19 +90,19 @@ def typed_errors(ctx: Context) -> str:
         return frames.typed_errors(ctx)
     m, p, n = ctx.model(), ctx.plugin, ctx.model().nq
     problems: list[str] = []
-    _typed("fk(NaN q)", lambda: m.fk(np.full(n, np.nan)), (), problems)
-    _typed("fk(inf q)", lambda: m.fk(np.full(n, np.inf)), (), problems)
-    _typed(f"fk(q of {n + 1} values)", lambda: m.fk(np.zeros(n + 1)), (), problems)
-    _typed("jacobian((n, 1) q)", lambda: m.jacobian(np.zeros((n, 1))), (), problems)
-    _typed("fk_batch((T, n, 1) Q)", lambda: m.fk_batch(np.zeros((3, n, 1))), (), problems)
+    frames.expect_typed_error("fk(NaN q)", lambda: m.fk(np.full(n, np.nan)), (), problems)
+    frames.expect_typed_error("fk(inf q)", lambda: m.fk(np.full(n, np.inf)), (), problems)
+    frames.expect_typed_error(f"fk(q of {n + 1} values)", lambda: m.fk(np.zeros(n + 1)), (), problems)
+    frames.expect_typed_error("jacobian((n, 1) q)", lambda: m.jacobian(np.zeros((n, 1))), (), problems)
+    frames.expect_typed_error("fk_batch((T, n, 1) Q)", lambda: m.fk_batch(np.zeros((3, n, 1))), (), problems)
     if "ik" in ctx.declaration.capabilities:
         pose = m.fk(m.neutral())[None]
         from rwsdk.core.grasp import GraspAction
 
         world = GraspAction(side="right", timestamps=np.zeros(1), ee_poses=pose, closure=np.zeros(1), frame="world")
-        _typed("retarget_actions(grasp in the world frame)", lambda: p.retarget_actions(world), (), problems)
-        _typed("retarget_actions(an ndarray)", lambda: p.retarget_actions(pose), (TypeError,), problems)
-    _typed("retarget(demo in the world frame)", lambda: p.retarget(world_demo(ctx.seed)), (), problems)
+        frames.expect_typed_error("retarget_actions(grasp in the world frame)", lambda: p.retarget_actions(world), (), problems)
+        frames.expect_typed_error("retarget_actions(an ndarray)", lambda: p.retarget_actions(pose), (TypeError,), problems)
+    frames.expect_typed_error("retarget(demo in the world frame)", lambda: p.retarget(world_demo(ctx.seed)), (), problems)
     if problems:
         raise CheckFailed("; ".join(problems), problems=problems)
     return "every bad input raised a typed error"
@@ -138,7 +125,7 @@ def trajectory_roundtrip(ctx: Context) -> str:
         except Exception:  # pragma: no cover - the synthetic demo is core
             demo = None
         if demo is not None:
-            trajs.append(ctx.plugin.retarget(demo))
+            trajs.append(retarget(demo, ctx.plugin))
     for i, traj in enumerate(trajs):
         path = save(traj, ctx.tmpdir / f"trajectory_{i}.npz")
         diff = differences(traj, load_trajectory(path), "RobotTrajectory")

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from rwsdk.conventions import HAND_SIDES
-from rwsdk.embodiments.package import resolve_reference
+from rwsdk.embodiments.reference import resolve_reference
 from rwsdk.embodiments.robot_dir import RobotHeader
 from rwsdk.embodiments.toml_table import Table, req, req_strs
 from rwsdk.errors import FileFormatError

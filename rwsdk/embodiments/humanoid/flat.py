@@ -9,14 +9,17 @@ feet, base, torso) as (joint, placement) pairs. Conversions between Pinocchio co
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.embodiments.humanoid.kernels import matrix_to_quat, quat_to_matrix
 from rwsdk.embodiments.humanoid.model import HumanoidModel
-from rwsdk.embodiments.humanoid.spheres import SelfSpheres
 from rwsdk.errors import UnsupportedJointError
+
+if TYPE_CHECKING:  # only the annotation: spheres.py builds spheres with flatten (a runtime import would loop)
+    from rwsdk.embodiments.humanoid.spheres import SelfSpheres
 
 WEIGHT_FIELDS = ("base_rot", "torso_rot", "foot", "ground", "posture", "smooth", "flat", "ground_margin",
                  "damping", "error_damping", "max_step", "tol", "self_collision")  # fmt: skip

@@ -23,7 +23,7 @@ from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.hand.embodiment import HandEmbodiment
 from rwsdk.embodiments.humanoid.model import HumanoidModel
 from rwsdk.embodiments.humanoid.spec import HumanoidSpec
-from rwsdk.embodiments.package import resolve_reference
+from rwsdk.embodiments.reference import resolve_reference
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError, ValidationError
 
