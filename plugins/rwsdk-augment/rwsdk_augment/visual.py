@@ -22,9 +22,9 @@ NAME = "visual"
 
 def _randomization_type() -> Any:
     try:
-        from rwsdk_mujoco.randomize import VisualRandomization
+        from rwsdk_mujoco import VisualRandomization
     except ImportError:
-        raise MissingDependencyError("rwsdk_mujoco", "visual", "rwsdk-mujoco") from None
+        raise MissingDependencyError("rwsdk_mujoco", "visual", "rwsdk-augment") from None
     return VisualRandomization
 
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.conventions import matrix_to_quat
+from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.resample import check_source_time, resample_demo
 from rwsdk.core.trajectory import RobotTrajectory
@@ -156,7 +156,7 @@ def _pos_quat(poses: NDArray[np.float64] | None, n: int) -> tuple[NDArray[np.flo
     ok = np.isfinite(poses).all(axis=(1, 2))
     pos[ok] = poses[ok, :3, 3]
     for i in np.flatnonzero(ok):
-        quat[i] = matrix_to_quat(poses[i, :3, :3])
+        quat[i] = matrix_to_quat_wxyz(poses[i, :3, :3])
     return pos, quat
 
 
@@ -197,11 +197,9 @@ def _units_of(embodiment: str, names: tuple[str, ...]) -> tuple[str, ...]:
     files = [Path(emb.model.source_path)]
     gripper = getattr(getattr(emb, "spec", None), "gripper", None)
     if gripper is not None:
-        try:
-            from rwsdk_mujoco.gripper_mjcf import gripper_file
-        except ImportError:
-            gripper_file = None
-        extra = gripper_file(gripper) if gripper_file is not None else None
+        from rwsdk_mujoco import gripper_file
+
+        extra = gripper_file(gripper)
         if extra is not None:
             files.append(Path(extra))
     types: dict[str | None, str] = {}

@@ -48,7 +48,7 @@ def replay_with_frames(
     if width <= 0 or height <= 0 or width % 2 or height % 2:
         raise ValidationError("replay_with_frames size", "positive even width and height [px]", f"{width} x {height}")
     if randomize is not None:
-        from rwsdk_mujoco.randomize import RandomizedView, VisualRandomization
+        from rwsdk_mujoco import RandomizedView, VisualRandomization
 
         randomize = VisualRandomization.of(randomize)
     grabbed: dict[str, list[NDArray[np.uint8]]] = {c: [] for c in cameras}

@@ -93,14 +93,10 @@ def _randomize(path: Path, value: int | dict[str, Any] | None) -> int | dict[str
         return None
     if isinstance(value, bool):
         raise FileFormatError(path, f"key 'randomize': expected a seed (int) or a table, got {value!r}")
+    from rwsdk_mujoco import VisualRandomization
+
     from rwsdk.errors import ValidationError
 
-    try:
-        from rwsdk_mujoco.randomize import VisualRandomization
-    except ImportError:
-        from rwsdk.errors import MissingDependencyError
-
-        raise MissingDependencyError("rwsdk_mujoco", "render", "rwsdk-mujoco") from None
     try:
         VisualRandomization.of(value)
     except ValidationError as exc:
