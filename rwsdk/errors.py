@@ -172,6 +172,23 @@ class MissingDependencyError(RwsdkError, ImportError):
         super().__init__(f"{module} is required for this feature: pip install '{distribution}[{extra}]'")
 
 
+class MissingModelWheelError(MissingDependencyError):
+    """The wheel that ships a robot's model file is neither installed nor fetched; the message says what provides it.
+
+    Attributes:
+        wheel: the distribution named by the spec's ``[model] wheel``.
+        hint: the command that provides it (``pip install 'rwsdk[models]'``, ``rwsdk models fetch robosuite``, ...).
+    """
+
+    def __init__(self, wheel: str, hint: str):
+        self.module = wheel
+        self.extra = "models"
+        self.wheel = wheel
+        self.hint = hint
+        message = f"the robot model is shipped by the {wheel!r} wheel, which is not installed: {hint}"
+        super(MissingDependencyError, self).__init__(message)
+
+
 # --- kinematics and inverse kinematics ---------------------------------------------------------
 
 

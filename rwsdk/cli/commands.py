@@ -242,11 +242,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("rwsdk-demo-out"))
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_demo)
-    from rwsdk.cli import check, new, render, replay, run, view  # sub-commands that live in their own modules
+    from rwsdk.cli import check, models, new, render, replay, run, view  # sub-commands in their own modules
 
     run.register(sub)
     view.register(sub)
     replay.register(sub)
     render.register(sub)
     check.register(sub)
+    models.register(sub)
     new.register(sub)

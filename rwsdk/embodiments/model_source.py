@@ -1,7 +1,9 @@
-"""Resolving a model file inside the installed wheel that ships it (no copies, no network).
+"""Resolving a model file inside the wheel that ships it (no copies, no network).
 
 A spec names a distribution (``wheel``) and a path relative to that distribution's install root
-(for a normal wheel: site-packages). The file is found with ``importlib.metadata``; the wheel is
+(for a normal wheel: site-packages). The file is found with ``importlib.metadata``: in the environment
+first, then, for the wheels whose declared dependencies break rwsdk's (robosuite, gymnasium-robotics), in
+the directory ``rwsdk models fetch`` unpacked them into (:mod:`rwsdk.embodiments.model_cache`). The wheel is
 never imported (robosuite, for one, would pull its own heavy dependencies at import).
 """
 
@@ -13,11 +15,14 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
+
+from rwsdk.embodiments.model_cache import FETCHED, cache_dir, cached_distribution
 from rwsdk.embodiments.toml_table import Table, req, req_strs
-from rwsdk.errors import FileFormatError, MissingDependencyError
+from rwsdk.errors import FileFormatError, MissingModelWheelError
 
 FORMATS = ("urdf", "mjcf")
-_INSTALL_HINTS = {"robosuite": "pip install --no-deps robosuite==1.5.2"}
 
 
 @dataclass(frozen=True)
@@ -69,25 +74,58 @@ def parse_model_source(t: Table) -> ModelSource:
     return ModelSource(*src, rename_links=dict(renames))
 
 
+def models_extra() -> frozenset[str]:
+    """The distributions of the ``rwsdk[models]`` extra, read from rwsdk's installed metadata."""
+    try:
+        lines = metadata.requires("rwsdk") or []
+    except metadata.PackageNotFoundError:  # rwsdk run from a source tree that is not installed
+        return frozenset()
+    reqs = [Requirement(line) for line in lines]
+    return frozenset(canonicalize_name(r.name) for r in reqs if r.marker is not None and r.marker.evaluate({"extra": "models"}))
+
+
+def install_hint(wheel: str) -> str:
+    """The command that makes model wheel ``wheel`` available (what really works for that wheel)."""
+    fetched = FETCHED.get(wheel)
+    if fetched is not None:
+        where = f"the {wheel} {fetched.version} wheel unpacked into {cache_dir()} without its dependencies"
+        return f"rwsdk models fetch {wheel} ({where}: {fetched.reason})"
+    if canonicalize_name(wheel) in models_extra():
+        return "pip install 'rwsdk[models]'"
+    return f"pip install {wheel}"
+
+
+def distribution(wheel: str) -> metadata.Distribution:
+    """Distribution ``wheel``: installed in the environment, else fetched by ``rwsdk models fetch``.
+
+    Raises:
+        MissingModelWheelError: neither; the message names the command that provides it (:func:`install_hint`).
+    """
+    try:
+        return metadata.distribution(wheel)
+    except metadata.PackageNotFoundError as exc:
+        dist = cached_distribution(wheel)
+        if dist is not None:
+            return dist
+        raise MissingModelWheelError(wheel, install_hint(wheel)) from exc
+
+
 def wheel_root(wheel: str) -> Path:
     """Install root of distribution ``wheel`` (the directory its RECORD paths are relative to).
 
     Raises:
-        MissingDependencyError: the distribution is not installed; the message says how to install it.
+        MissingDependencyError: the distribution is neither installed nor fetched; the message says how to get it.
     """
-    try:
-        dist = metadata.distribution(wheel)
-    except metadata.PackageNotFoundError as exc:
-        hint = _INSTALL_HINTS.get(wheel, f"pip install {wheel}")
-        err = MissingDependencyError(module=wheel, extra="models", distribution="rwsdk")
-        err.args = (f"the robot model is shipped by the {wheel!r} wheel, which is not installed: {hint}",)
-        raise err from exc
-    return Path(str(dist.locate_file("")))
+    return Path(str(distribution(wheel).locate_file("")))
 
 
 def wheel_version(wheel: str) -> str:
-    """Installed version of ``wheel``."""
-    return metadata.version(wheel)
+    """Version of ``wheel`` (installed or fetched).
+
+    Raises:
+        MissingDependencyError: the distribution is neither installed nor fetched.
+    """
+    return distribution(wheel).version
 
 
 def resolve(source: ModelSource) -> tuple[Path, tuple[str, ...]]:

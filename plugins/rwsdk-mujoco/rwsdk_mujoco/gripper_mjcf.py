@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from rwsdk.embodiments.model_cache import fetched_roots
 from rwsdk.errors import FileFormatError
 
 PREFIX = "gripper_"
@@ -25,11 +26,14 @@ FINGER_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)  # impedance 0.95 -> 0.99 over 1 m
 
 
 def gripper_file(gripper: Any) -> Path | None:
-    """The gripper MJCF named by ``gripper.source`` (first word, ``.xml``), or None when it names none."""
+    """The gripper MJCF named by ``gripper.source`` (first word, ``.xml``), or None when it names none.
+
+    The path is looked up under every ``sys.path`` entry, then under the wheels ``rwsdk models fetch`` unpacked.
+    """
     word = str(getattr(gripper, "source", "")).split(" ", 1)[0]
     if not word.endswith(".xml"):
         return None
-    for root in sys.path:
+    for root in [*sys.path, *map(str, fetched_roots())]:
         if root and (Path(root) / word).is_file():
             return Path(root) / word
     return None

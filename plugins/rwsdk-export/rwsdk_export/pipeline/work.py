@@ -63,7 +63,7 @@ def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str
 
 
 def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: str, stage: _Stage) -> tuple[dict, list, Path]:
-    from rwsdk_augment.check import AugmentationRejected, acting_hand
+    from rwsdk_augment import AugmentationRejected, acting_hand
 
     from rwsdk.canonical import canonicalize
     from rwsdk.io.native import save
@@ -101,7 +101,7 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
         stage.name = "replay"
         visual = None
         if cfg.get("render"):
-            from rwsdk_augment.visual import render_randomization
+            from rwsdk_augment import render_randomization
 
             from rwsdk_export.render import episode_randomization, replay_with_frames
 
