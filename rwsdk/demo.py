@@ -15,14 +15,13 @@ from pathlib import Path
 
 from rwsdk.canonical import canonicalize
 from rwsdk.io.native import save
+from rwsdk.plotting import plot_trajectories
+from rwsdk.report_table import print_report_table
 from rwsdk.retargeting import expand_embodiments, retarget_many, write_json
+from rwsdk.synthetic import load_sample
 
 
 def run_demo(out: Path, as_json: bool = False, embodiments: tuple[str, ...] = ("all-arms",)) -> int:
-    from rwsdk.cli.commands import print_report_table
-    from rwsdk.plotting import plot_trajectories
-    from rwsdk.synthetic import load_sample
-
     out = Path(out)
     demo = load_sample("pick_and_place")
     canon, frame = canonicalize(demo)

@@ -41,14 +41,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "rwsdk"
 
-# Temporary, issue 19 item 5 (in progress): rwsdk/cli/run.py and rwsdk/cli/view.py reach rwsdk_export /
-# rwsdk_viewer directly until they move into those plugins, and rwsdk.demo imports print_report_table from
-# rwsdk.cli.commands (which imports rwsdk.demo) until the table moves out of the CLI. Remove each entry with its
-# move; test_allow_lists_are_still_needed fails on an entry that no longer matches.
-ISSUE_19_ITEM_5_PLUGIN_IMPORTS: frozenset[tuple[str, str]] = frozenset(
-    {("rwsdk.cli.run", "rwsdk_export"), ("rwsdk.cli.view", "rwsdk_viewer")}
-)
-ISSUE_19_ITEM_5_CYCLES: frozenset[frozenset[str]] = frozenset({frozenset({"rwsdk.cli.commands", "rwsdk.demo"})})
+# Temporary allow-lists (empty since issue 19 item 5: rwsdk run / rwsdk view are command plugins of rwsdk-export /
+# rwsdk-viewer, and the report table lives in rwsdk.report_table). Add an entry only with the issue that removes it;
+# test_allow_lists_are_still_needed fails on an entry that no longer matches.
+ISSUE_19_ITEM_5_PLUGIN_IMPORTS: frozenset[tuple[str, str]] = frozenset()
+ISSUE_19_ITEM_5_CYCLES: frozenset[frozenset[str]] = frozenset()
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from rwsdk.report_table import print_report_table
+
 
 def _emit_json(doc: Any) -> None:
     json.dump(doc, sys.stdout, indent=2, default=str)
@@ -89,36 +91,6 @@ def cmd_retarget(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-REPORT_COLUMNS = (
-    ("embodiment", "EMBODIMENT", "{}"),
-    ("converged_frames", "CONVERGED", "{}"),
-    ("frames", "FRAMES", "{}"),
-    ("max_pos_err_m", "MAX_POS_ERR[mm]", "{:.3f}", 1e3),
-    ("max_rot_err_rad", "MAX_ROT_ERR[mrad]", "{:.3f}", 1e3),
-    ("limit_violations", "LIMIT_VIOL", "{}"),
-    ("self_collisions", "SELF_COLL", "{}"),
-    ("gripper_switches", "GRIP_SWITCH", "{}"),
-    ("ms_per_frame", "MS/FRAME", "{:.3f}"),
-)
-
-
-def print_report_table(reports: list[dict]) -> None:
-    """One row per embodiment; an embodiment that failed shows its error."""
-    rows = [[c[1] for c in REPORT_COLUMNS]]
-    for r in reports:
-        if "error" in r:
-            rows.append([r["embodiment"], "error: " + r["error"]] + [""] * (len(REPORT_COLUMNS) - 2))
-            continue
-        row = []
-        for key, _, fmt, *scale in REPORT_COLUMNS:
-            v = r.get(key)
-            row.append("-" if v is None else fmt.format(v * scale[0] if scale else v))
-        rows.append(row)
-    widths = [max(len(r[i]) for r in rows) for i in range(len(REPORT_COLUMNS))]
-    for line in rows:
-        print("  ".join(x.ljust(w) for x, w in zip(line, widths)).rstrip())
-
-
 def _parse_options(pairs: list[str]) -> dict[str, Any]:
     """``KEY=VALUE`` pairs; a VALUE that parses as JSON is used as such, else kept as a string."""
     from rwsdk.errors import ValidationError
@@ -189,7 +161,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return run_demo(Path(args.out), as_json=args.json)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+CORE_COMMANDS = frozenset(
+    {"plugins", "inspect", "canonicalize", "retarget", "estimate", "demo", "replay", "render", "check", "new", "models"}
+)
+"""The core's own sub-commands; the others come from command plugins (:mod:`rwsdk.cli.plugin_commands`)."""
+
+
+def register(sub: argparse._SubParsersAction, registry: Any = None) -> None:
+    """Add every sub-command to ``sub``: the core's, and one per command plugin of ``registry`` (default: installed)."""
     from rwsdk.plugins.protocols import KINDS
 
     p = sub.add_parser("plugins", help="list installed plugins and their status")
@@ -242,10 +221,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("rwsdk-demo-out"))
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_demo)
-    from rwsdk.cli import check, models, new, render, replay, run, view  # sub-commands in their own modules
+    from rwsdk.cli import check, models, new, plugin_commands, render, replay  # sub-commands in their own modules
+    from rwsdk.plugins.registry import default_registry
 
-    run.register(sub)
-    view.register(sub)
+    plugin_commands.register(sub, default_registry() if registry is None else registry, CORE_COMMANDS)
     replay.register(sub)
     render.register(sub)
     check.register(sub)

@@ -7,19 +7,21 @@ import contextlib
 import os
 import sys
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 from rwsdk._version import __version__
 from rwsdk.errors import RwsdkError
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(registry: Any = None) -> argparse.ArgumentParser:
+    """The ``rwsdk`` parser: the core's sub-commands and those of the command plugins of ``registry`` (default: installed)."""
     from rwsdk.cli import commands
 
     parser = argparse.ArgumentParser(prog="rwsdk", description="Cross-embodiment retargeting of human hand-object interaction.")
     parser.add_argument("--version", action="version", version=f"rwsdk {__version__}")
     parser.add_argument("--debug", action="store_true", help="show the full traceback on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    commands.register(sub)
+    commands.register(sub, registry)
     return parser
 
 
@@ -49,8 +51,9 @@ def native_output_to_stderr() -> Iterator[None]:
         real.close()
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+def main(argv: Sequence[str] | None = None, registry: Any = None) -> int:
+    """Run ``rwsdk`` with ``argv`` (default: the process's arguments); the exit code."""
+    parser = build_parser(registry)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)

@@ -2,8 +2,9 @@
 
 Plugins are discovered through ``importlib.metadata`` entry points in the groups
 ``rwsdk.embodiments``, ``rwsdk.estimators``, ``rwsdk.simulators``, ``rwsdk.readers``,
-``rwsdk.exporters`` and ``rwsdk.augmenters``. Discovery reads metadata only; a plugin's code is
-imported the first time it is asked for, validated against its protocol, and cached. A plugin
+``rwsdk.exporters``, ``rwsdk.augmenters`` and ``rwsdk.commands``. Discovery reads metadata only; a plugin's code
+is imported the first time it is asked for, validated against its protocol (its name, the required methods, and
+the members of each capability it declares), and cached. A plugin
 that fails to import or validate is recorded as ``broken`` with its error and never affects the
 others. The same name claimed by two distributions in one group is an error for that name.
 """
@@ -18,7 +19,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from rwsdk.errors import DuplicatePluginError, PluginLoadError, PluginNotFoundError, ValidationError
-from rwsdk.plugins.protocols import KINDS, REQUIRED_METHODS, group_of
+from rwsdk.plugins.capabilities import capability_problems
+from rwsdk.plugins.protocols import KINDS, REQUIRED_METHODS, REQUIRED_TEXT, group_of
 
 
 @dataclass(frozen=True)
@@ -171,6 +173,14 @@ class Registry:
             raise PluginLoadError(
                 kind, name, None, f"missing method(s) {', '.join(m + '()' for m in missing)} of the {kind} protocol"
             )
+        blank = [
+            a for a in REQUIRED_TEXT.get(kind, ()) if not isinstance(getattr(plugin, a, None), str) or not getattr(plugin, a)
+        ]
+        if blank:
+            raise PluginLoadError(kind, name, None, f"{', '.join(blank)} must be a non-empty string ({kind} protocol)")
+        problems = capability_problems(kind, plugin)
+        if problems:
+            raise PluginLoadError(kind, name, None, "; ".join(problems))
 
 
 @functools.cache

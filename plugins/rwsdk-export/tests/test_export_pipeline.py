@@ -40,11 +40,10 @@ workers = {workers}
 
 
 def _parser() -> argparse.ArgumentParser:
-    from rwsdk.cli.run import register
+    """The ``rwsdk`` parser, with ``run`` reached through this distribution's ``rwsdk.commands`` entry point."""
+    from rwsdk.cli.main import build_parser
 
-    p = argparse.ArgumentParser(prog="rwsdk")
-    register(p.add_subparsers(dest="command", required=True))
-    return p
+    return build_parser()
 
 
 @pytest.fixture()
@@ -109,7 +108,7 @@ def test_kill9_and_resume(folder):
     toml = _write(folder, 1)
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "rwsdk.cli.run", str(toml), "--no-progress"],
+        [sys.executable, "-m", "rwsdk", "run", str(toml), "--no-progress"],
         cwd=folder,
         env=env,
         stdout=subprocess.DEVNULL,

@@ -1,4 +1,4 @@
-"""``rwsdk view`` through its own register() (the lead wires it into rwsdk/cli/commands.py)."""
+"""``rwsdk view``: the command this distribution contributes through its ``rwsdk.commands`` entry point."""
 
 from __future__ import annotations
 
@@ -9,18 +9,17 @@ import time
 import urllib.request
 
 import pytest
+from rwsdk_viewer.command import ViewCommand
 from viewer_testlib import free_port, write_files
 
-from rwsdk.cli import view as view_cli
+from rwsdk.cli.main import build_parser
 from rwsdk.errors import FileFormatError, ValidationError
 
 pytest.importorskip("viser")
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rwsdk")
-    view_cli.register(parser.add_subparsers(dest="command"))
-    return parser
+    return build_parser()
 
 
 def test_arguments() -> None:
@@ -31,7 +30,7 @@ def test_arguments() -> None:
         9001,
         True,
     )
-    assert args.func is view_cli.cmd_view
+    assert isinstance(args.func.__self__, ViewCommand)
     defaults = _parser().parse_args(["view", "demo.npz"])
     assert (defaults.trajectories, defaults.port, defaults.no_browser, defaults.host) == ([], 8080, False, "127.0.0.1")
 
@@ -48,11 +47,7 @@ def test_bad_arguments(tmp_path) -> None:
 def test_serves_the_page(tmp_path) -> None:
     demo_path, traj_paths = write_files(tmp_path, ("so100",))
     port = free_port()
-    script = (
-        "import argparse, sys\nfrom rwsdk.cli import view\np = argparse.ArgumentParser()\nview.register(p.add_subparsers())\n"
-        "a = p.parse_args(sys.argv[1:])\nsys.exit(a.func(a))\n"
-    )
-    argv = [sys.executable, "-c", script, "view", str(demo_path), *map(str, traj_paths), "--port", str(port), "--no-browser"]
+    argv = [sys.executable, "-m", "rwsdk", "view", str(demo_path), *map(str, traj_paths), "--port", str(port), "--no-browser"]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         line = ""
