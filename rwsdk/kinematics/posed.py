@@ -3,7 +3,8 @@ arm (a floating-base humanoid) kinematically.
 
 An embodiment offers ``posed_model(trajectory) -> PosedModel``; the simulator loads ``source_path`` itself, puts
 the model's root body at ``root_poses[k]``, sets ``joints`` and checks its own kinematics against ``links`` (the
-embodiment's forward kinematics of a few links), so a replay shows what the embodiment computed.
+embodiment's forward kinematics of a few links), so a replay shows what the embodiment computed. Every kind offers it (a fixed-base arm too: its root is the base
+pose); a composite's hand, a second model file, is ``attached`` to its arm's posed model.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ class PosedModel:
         root_poses: (T, 4, 4) world pose of the model's root body (the URDF root link / the MJCF top body).
         joints: joint name -> (T,) values [rad or m], the model file's joint names.
         links: link (body) name -> (T, 3) [m] world positions by the embodiment's own forward kinematics.
+        attached: other model files posed over the same T frames with this one (an arm + hand composite: the
+            hand on the arm's flange), each a PosedModel of its own.
     """
 
     name: str
@@ -38,6 +41,7 @@ class PosedModel:
     root_poses: NDArray[np.float64]
     joints: dict[str, NDArray[np.float64]]
     links: dict[str, NDArray[np.float64]]
+    attached: tuple[PosedModel, ...] = ()
 
     def __post_init__(self) -> None:
         where = f"PosedModel({self.name})"
@@ -52,7 +56,15 @@ class PosedModel:
                 arr = np.asarray(value, float)
                 if arr.shape != shape or not np.isfinite(arr).all():
                     raise ValidationError(f"{where}.{kind}[{key!r}]", f"finite {shape} values", str(arr.shape))
+        for part in self.attached:
+            if not isinstance(part, PosedModel) or part.num_frames != n:
+                raise ValidationError(f"{where}.attached", f"PosedModels of {n} frames", repr(part))
 
     @property
     def num_frames(self) -> int:
         return len(self.root_poses)
+
+    @property
+    def parts(self) -> tuple[PosedModel, ...]:
+        """This model and every attached one (depth first): each model file to load and pose."""
+        return (self, *(p for a in self.attached for p in a.parts))

@@ -324,5 +324,13 @@ class ArmEmbodiment:
             raise ValidationError(f"estimator {grasp_estimator!r}.estimate", "a GraspAction", type(grasp).__name__)
         return self.retarget_actions(grasp, ik_backend=ik_backend, options=options, retime=retime)
 
+    def posed_model(self, trajectory: RobotTrajectory) -> Any:
+        """The model file posed by ``trajectory`` (arm columns first, then gripper columns), the base where the
+        trajectory put it (``metadata["base_pose"]``, else the spec's): :func:`rwsdk.embodiments.arm.posed.posed_arm`."""
+        from rwsdk.embodiments.arm.posed import posed_arm
+
+        base = trajectory.metadata.get("base_pose")
+        return posed_arm(self, trajectory.q, tuple(trajectory.joint_names), None if base is None else np.asarray(base, float))
+
     def __repr__(self) -> str:
         return f"ArmEmbodiment({self.name!r}, {self.spec.model.wheel}:{self.spec.model.path})"

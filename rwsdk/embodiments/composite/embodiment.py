@@ -107,6 +107,13 @@ class ArmHandEmbodiment:
         (al, au), (hl, hu) = self.arm.joint_limits(), self.hand.joint_limits()
         return np.concatenate([al, hl]), np.concatenate([au, hu])
 
+    def posed_model(self, trajectory: RobotTrajectory) -> Any:
+        """The arm's model file posed by the arm columns with the hand's attached on its flange
+        (:func:`rwsdk.embodiments.composite.posed.posed_composite`)."""
+        from rwsdk.embodiments.composite.posed import posed_composite
+
+        return posed_composite(self, trajectory)
+
     def retarget(
         self, demo: HOIDemo, *, hand: str = "right", objective: str = "vector", ik_backend: str = "builtin", **options: Any
     ) -> RobotTrajectory:
