@@ -7,8 +7,12 @@
 - Poses are 4x4 homogeneous matrices ``T_a_b`` mapping points in frame b to frame a.
 - Hand keypoints: 21 points in MediaPipe / OpenPose order (:data:`HAND_KEYPOINT_NAMES`).
 
-Rotation arithmetic is delegated to :mod:`scipy.spatial.transform` (well kept, vectorised,
-explicit about scalar order); this module only fixes the order and wraps shapes.
+Every function that takes or returns a quaternion says its order in its name (``quat_wxyz_to_matrix``,
+``matrix_to_quat_wxyz``); no name here means two orders. Rotation arithmetic is delegated to
+:mod:`scipy.spatial.transform` (well kept, vectorised, explicit about scalar order); this module only fixes the
+order and wraps shapes. The one pose error of the SDK is :func:`pose_errors` (angle by :func:`rotation_angle`).
+Compiled kernels use the twins in :mod:`rwsdk.kinematics.rotation_kernels` (numba; scalar-last quaternions
+there, as Pinocchio's configurations store them, and said so in the names).
 """
 
 from __future__ import annotations
@@ -58,7 +62,7 @@ def quat_wxyz_to_xyzw(q: ArrayLike) -> NDArray[np.float64]:
     return np.concatenate([q[..., 1:4], q[..., 0:1]], axis=-1)
 
 
-def quat_to_matrix(q_wxyz: ArrayLike) -> NDArray[np.float64]:
+def quat_wxyz_to_matrix(q_wxyz: ArrayLike) -> NDArray[np.float64]:
     """Unit quaternions (..., 4) in (w, x, y, z) order -> rotation matrices (..., 3, 3).
 
     The caller validates the norm first (:func:`rwsdk.core.validation.check_unit_quaternions`);
@@ -72,7 +76,7 @@ def quat_to_matrix(q_wxyz: ArrayLike) -> NDArray[np.float64]:
     return mats.reshape(q.shape[:-1] + (3, 3))
 
 
-def matrix_to_quat(R: ArrayLike) -> NDArray[np.float64]:
+def matrix_to_quat_wxyz(R: ArrayLike) -> NDArray[np.float64]:
     """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4), (w, x, y, z), w >= 0."""
     from scipy.spatial.transform import Rotation
 
@@ -94,9 +98,9 @@ def make_pose(R: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
     return T
 
 
-def pose_from_quat(t: ArrayLike, q_wxyz: ArrayLike) -> NDArray[np.float64]:
+def pose_from_quat_wxyz(t: ArrayLike, q_wxyz: ArrayLike) -> NDArray[np.float64]:
     """Translations (..., 3) [m] and (w, x, y, z) quaternions (..., 4) -> poses (..., 4, 4)."""
-    return make_pose(quat_to_matrix(q_wxyz), t)
+    return make_pose(quat_wxyz_to_matrix(q_wxyz), t)
 
 
 def invert_pose(T: ArrayLike) -> NDArray[np.float64]:
@@ -129,3 +133,27 @@ def normalize(v: ArrayLike, axis: int = -1, eps: float = 1e-12) -> NDArray[np.fl
     n = np.linalg.norm(v, axis=axis, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > eps, v / np.where(n > eps, n, 1.0), np.nan)
+
+
+def rotation_angle(R: ArrayLike) -> NDArray[np.float64]:
+    """Angle [rad] in [0, pi] of rotations (..., 3, 3): atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2).
+
+    Accurate near 0 and near pi (unlike arccos of the trace alone, which loses ~1e-8 rad near 0).
+    """
+    R = np.asarray(R, dtype=float)
+    s = 0.5 * np.linalg.norm(
+        np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1), axis=-1
+    )
+    c = 0.5 * (np.trace(R, axis1=-2, axis2=-1) - 1.0)
+    return np.arctan2(s, c)
+
+
+def pose_errors(achieved: ArrayLike, targets: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Position error (...,) [m] and geodesic orientation error (...,) [rad] between poses (..., 4, 4).
+
+    The angle is :func:`rotation_angle` of ``R_achieved^T R_target``. Frames whose target holds NaN give NaN.
+    """
+    achieved = np.asarray(achieved, dtype=float)
+    targets = np.asarray(targets, dtype=float)
+    pos = np.linalg.norm(achieved[..., :3, 3] - targets[..., :3, 3], axis=-1)
+    return pos, rotation_angle(np.swapaxes(achieved[..., :3, :3], -1, -2) @ targets[..., :3, :3])

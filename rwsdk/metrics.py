@@ -92,14 +92,3 @@ def trajectory_report(
         # kind-specific metrics the embodiment computed (e.g. hand_metrics, humanoid_metrics)
         **{k: v for k, v in traj.metadata.items() if k.endswith("_metrics") and isinstance(v, dict)},
     }
-
-
-def pose_errors(reached: NDArray, targets: NDArray) -> tuple[NDArray, NDArray]:
-    """Per-frame (position [m], rotation angle [rad]) between reached and target poses (T, 4, 4).
-
-    Frames whose target holds NaN give NaN.
-    """
-    dp = np.linalg.norm(reached[:, :3, 3] - targets[:, :3, 3], axis=1)
-    Rrel = np.einsum("nji,njk->nik", targets[:, :3, :3], reached[:, :3, :3])
-    cos = np.clip((np.trace(Rrel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
-    return dp, np.arccos(cos)

@@ -12,7 +12,7 @@ def random_rotation(rng: np.random.Generator, n: int | None = None) -> np.ndarra
     """Uniform random rotations via normalised Gaussian quaternions (w, x, y, z)."""
     q = rng.normal(size=(n or 1, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    R = rwsdk.conventions.quat_to_matrix(q)
+    R = rwsdk.conventions.quat_wxyz_to_matrix(q)
     return R if n else R[0]
 
 

@@ -9,7 +9,7 @@ import pytest
 from test_cli import assert_one_line_error, run
 
 import rwsdk
-from rwsdk.metrics import pose_errors
+from rwsdk.conventions import pose_errors
 
 pytest.importorskip("rwsdk_arms", reason="the first-party arms distribution is not installed")
 REPORT_KEYS = {

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rwsdk import GraspAction, HandTrack, ObjectTrack, RobotTrajectory
-from rwsdk.conventions import quat_to_matrix
+from rwsdk.conventions import quat_wxyz_to_matrix
 from rwsdk.core.validation import check_unit_quaternions
 from rwsdk.errors import LengthMismatchError, NonFiniteError, QuaternionError, RotationError, TimestampError, ValidationError
 
@@ -120,7 +120,7 @@ def test_non_unit_quaternions(q):
     q = np.array(q)
     norm = np.linalg.norm(q)
     if abs(norm - 1) < 1e-3:
-        np.testing.assert_allclose(np.linalg.det(quat_to_matrix(q / norm)), 1.0, atol=1e-9)
+        np.testing.assert_allclose(np.linalg.det(quat_wxyz_to_matrix(q / norm)), 1.0, atol=1e-9)
         return
     with pytest.raises(QuaternionError):
         check_unit_quaternions("q", q[None])

@@ -7,10 +7,10 @@ from typing import Any
 import numpy as np
 
 from rwsdk.conformance import checks_embodiment_frames as frames
-from rwsdk.conformance.checks_embodiment_model import _pose_err
 from rwsdk.conformance.context import Context
 from rwsdk.conformance.fixtures import arm_columns, canonical_demo, grasp_from_poses, random_configurations, world_demo
 from rwsdk.conformance.registry import CheckFailed, check
+from rwsdk.conventions import pose_errors
 from rwsdk.retargeting import retarget
 
 ROUNDTRIP_RATE = 0.95
@@ -31,7 +31,7 @@ def ik_roundtrip(ctx: Context) -> tuple[str, dict]:
     for T in targets:
         traj = ctx.plugin.retarget_actions(grasp_from_poses(T[None]))
         q = arm_columns(traj, m.joint_names)[0]
-        pos, rot = _pose_err(m.fk(q), T)
+        pos, rot = (float(e) for e in pose_errors(m.fk(q), T))
         ok += pos < POS_OK and rot < ROT_OK
         if traj.pos_residual is not None and np.isfinite(traj.pos_residual[0]):
             worst_report = max(worst_report, abs(float(traj.pos_residual[0]) - pos))

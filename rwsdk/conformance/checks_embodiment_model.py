@@ -11,6 +11,7 @@ from rwsdk.conformance import checks_embodiment_frames as frames
 from rwsdk.conformance.context import Context
 from rwsdk.conformance.fixtures import random_configurations
 from rwsdk.conformance.registry import CheckFailed, CheckSkipped, check
+from rwsdk.conventions import pose_errors
 
 FK_TOL = 1e-9  # [m] plugin FK vs an independent load of the same file with Pinocchio
 MJ_TOL = 1e-6  # [m, rad] Pinocchio vs MuJoCo FK (MuJoCo composes quaternions in float64 too)
@@ -55,14 +56,6 @@ def _continuous(m: Any) -> np.ndarray:
     return np.zeros(len(m.joint_names), bool) if c is None else np.asarray(c, bool)
 
 
-def _pose_err(A: np.ndarray, B: np.ndarray) -> tuple[float, float]:
-    from scipy.spatial.transform import Rotation
-
-    pos = float(np.linalg.norm(A[:3, 3] - B[:3, 3]))
-    rot = float(np.linalg.norm(Rotation.from_matrix(A[:3, :3] @ B[:3, :3].T).as_rotvec()))
-    return pos, rot
-
-
 @check("embodiment.pinocchio_model", "embodiment", requires=("kinematics", "model_file"))
 def pinocchio_model(ctx: Context) -> tuple[str, dict]:
     """The model file loads in Pinocchio on its own; every controlled joint is a 1-DoF joint of it; FK agrees."""
@@ -81,7 +74,7 @@ def pinocchio_model(ctx: Context) -> tuple[str, dict]:
     for q in random_configurations(m, ctx.rng(1), 10, collision_free=False):
         pin.framesForwardKinematics(full, data, _full_q(full, m, q))
         ref = m.base_pose @ data.oMf[fid].homogeneous @ m.tcp_offset
-        worst = max(worst, *_pose_err(ref, m.fk(q)))
+        worst = max(worst, *map(float, pose_errors(ref, m.fk(q))))
     if worst > FK_TOL:
         raise CheckFailed(f"plugin FK differs from Pinocchio on {m.source_path} by {worst:.3g} (tol {FK_TOL:g})", max_err=worst)
     return f"{full.njoints - 1} joints in file, {m.nq} controlled, FK max err {worst:.2g}", {"max_err": worst}
@@ -136,7 +129,7 @@ def mujoco_agreement(ctx: Context) -> tuple[str, dict]:
         T = np.eye(4)
         T[:3, :3] = (d.xmat[body] if body >= 0 else d.site_xmat[site]).reshape(3, 3)
         T[:3, 3] = d.xpos[body] if body >= 0 else d.site_xpos[site]
-        worst = max(worst, *_pose_err(m.base_pose @ T @ m.tcp_offset, m.fk(q)))
+        worst = max(worst, *map(float, pose_errors(m.base_pose @ T @ m.tcp_offset, m.fk(q))))
     if worst > MJ_TOL:
         raise CheckFailed(f"MuJoCo FK differs from the plugin's by {worst:.3g} (tol {MJ_TOL:g})", max_err=worst)
     return f"MuJoCo {mujoco.__version__}: {mj.njnt} joints, FK max err {worst:.2g}", {"max_err": worst}

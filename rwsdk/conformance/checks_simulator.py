@@ -56,13 +56,13 @@ def state_restore(ctx: Context) -> str:
 @check("simulator.fk_agreement", "simulator", requires=("fk",))
 def fk_agreement(ctx: Context) -> str:
     """tcp_pose(embodiment, q) in the simulator equals the embodiment's FK (1e-6 m / rad)."""
-    from rwsdk.conformance.checks_embodiment_model import _pose_err
+    from rwsdk.conventions import pose_errors
 
     emb, traj = _setup(ctx)
     m = emb.model
     worst = 0.0
     for q in traj.q[:, : m.nq]:
-        worst = max(worst, *_pose_err(np.asarray(ctx.plugin.tcp_pose(emb, q)), m.fk(q)))
+        worst = max(worst, *map(float, pose_errors(np.asarray(ctx.plugin.tcp_pose(emb, q)), m.fk(q))))
     if worst > 1e-6:
         raise CheckFailed(f"simulator TCP differs from the embodiment's FK by {worst:.3g}")
     return f"max err {worst:.2g}"

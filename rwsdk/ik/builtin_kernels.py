@@ -16,7 +16,8 @@ import numpy as np
 from numba import njit
 
 from rwsdk.ik.box_qp import box_qp, chol_solve
-from rwsdk.kinematics.chain_kernels import fk_jac, pose_error
+from rwsdk.kinematics.chain_kernels import fk_jac
+from rwsdk.kinematics.rotation_kernels import pose_error
 
 
 @njit(cache=True)

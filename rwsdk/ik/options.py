@@ -130,7 +130,7 @@ class IKResult:
             IKCheckError: a residual differs by more than ``tol``, a frame leaves the joint limits, or a
                 converged flag disagrees with the tolerances.
         """
-        from rwsdk.ik.errors_math import pose_errors
+        from rwsdk.conventions import pose_errors
 
         pos, rot = pose_errors(self.model.fk_batch(self.q), self.targets)
         for name, mine, ref in (("pos_err", self.pos_err, pos), ("rot_err", self.rot_err, rot)):

@@ -60,8 +60,8 @@ def solve_sequence(
         ShapeError / NonFiniteError / RotationError: bad targets or q_init.
         BackendUnavailableError: the backend is missing or cannot handle this model.
     """
+    from rwsdk.conventions import pose_errors
     from rwsdk.ik.backends import get_backend
-    from rwsdk.ik.errors_math import pose_errors
 
     start = time.perf_counter()
     options = options or IKOptions()

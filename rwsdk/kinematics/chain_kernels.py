@@ -1,4 +1,4 @@
-"""numba kernels: FK, TCP Jacobian and SE(3) pose error of a :class:`~rwsdk.kinematics.chain.SerialChain`.
+"""numba kernels: FK, TCP Jacobian and residual of a :class:`~rwsdk.kinematics.chain.SerialChain`.
 
 Pure scalar loops over small fixed-size arrays, compiled once (``cache=True`` keeps the machine code
 between processes). Verified against Pinocchio in ``tests/test_kinematics.py``. Importing this
@@ -15,6 +15,8 @@ try:
     from numba import njit
 except ImportError as exc:  # pragma: no cover - numba is part of the robotics extra
     raise MissingDependencyError(module="numba", extra="robotics") from exc
+
+from rwsdk.kinematics.rotation_kernels import pose_error
 
 
 @njit(cache=True)
@@ -96,52 +98,6 @@ def fk_jac(q, placements, axes, types, q_index, tip, R_out, p_out, J_out, with_j
                 J_out[0, col] += a[0]
                 J_out[1, col] += a[1]
                 J_out[2, col] += a[2]
-
-
-@njit(cache=True)
-def pose_error(R, p, target, e_out):
-    """e_out (6,) = [p_target - p; log(R_target R^T)] (world-frame rotation vector); returns the angle [rad]."""
-    for i in range(3):
-        e_out[i] = target[i, 3] - p[i]
-    # E = R_target @ R^T
-    # E = R_target @ R^T, entry by entry (no allocation)
-    e00 = target[0, 0] * R[0, 0] + target[0, 1] * R[0, 1] + target[0, 2] * R[0, 2]
-    e01 = target[0, 0] * R[1, 0] + target[0, 1] * R[1, 1] + target[0, 2] * R[1, 2]
-    e02 = target[0, 0] * R[2, 0] + target[0, 1] * R[2, 1] + target[0, 2] * R[2, 2]
-    e10 = target[1, 0] * R[0, 0] + target[1, 1] * R[0, 1] + target[1, 2] * R[0, 2]
-    e11 = target[1, 0] * R[1, 0] + target[1, 1] * R[1, 1] + target[1, 2] * R[1, 2]
-    e12 = target[1, 0] * R[2, 0] + target[1, 1] * R[2, 1] + target[1, 2] * R[2, 2]
-    e20 = target[2, 0] * R[0, 0] + target[2, 1] * R[0, 1] + target[2, 2] * R[0, 2]
-    e21 = target[2, 0] * R[1, 0] + target[2, 1] * R[1, 1] + target[2, 2] * R[1, 2]
-    e22 = target[2, 0] * R[2, 0] + target[2, 1] * R[2, 1] + target[2, 2] * R[2, 2]
-    tr = e00 + e11 + e22
-    c = min(1.0, max(-1.0, 0.5 * (tr - 1.0)))
-    angle = np.arccos(c)
-    vx = 0.5 * (e21 - e12)
-    vy = 0.5 * (e02 - e20)
-    vz = 0.5 * (e10 - e01)
-    if angle < 1e-6:
-        e_out[3], e_out[4], e_out[5] = vx, vy, vz
-    elif angle < np.pi - 1e-4:
-        f = angle / np.sin(angle)
-        e_out[3], e_out[4], e_out[5] = f * vx, f * vy, f * vz
-    else:
-        # near pi: axis from the largest diagonal entry of (E + I) / 2
-        s01, s02, s12 = 0.5 * (e01 + e10), 0.5 * (e02 + e20), 0.5 * (e12 + e21)
-        if e00 >= e11 and e00 >= e22:
-            x = np.sqrt(max(1e-300, 0.5 * (e00 + 1.0)))
-            ax, ay, az = x, s01 / (2 * x), s02 / (2 * x)
-        elif e11 >= e22:
-            y = np.sqrt(max(1e-300, 0.5 * (e11 + 1.0)))
-            ax, ay, az = s01 / (2 * y), y, s12 / (2 * y)
-        else:
-            z = np.sqrt(max(1e-300, 0.5 * (e22 + 1.0)))
-            ax, ay, az = s02 / (2 * z), s12 / (2 * z), z
-        if ax * vx + ay * vy + az * vz < 0:
-            ax, ay, az = -ax, -ay, -az
-        n = np.sqrt(ax * ax + ay * ay + az * az)
-        e_out[3], e_out[4], e_out[5] = angle * ax / n, angle * ay / n, angle * az / n
-    return angle
 
 
 def scratch_for(chain) -> np.ndarray:

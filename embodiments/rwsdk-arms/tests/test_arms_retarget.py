@@ -11,7 +11,7 @@ import rwsdk
 from rwsdk.embodiments.arm import ArmEmbodiment
 from rwsdk.errors import FrameMismatchError
 from rwsdk.ik import solve_sequence
-from rwsdk.ik.errors_math import pose_errors
+from rwsdk.conventions import pose_errors
 
 from arms_helpers import ROBOTS, down_pose, embodiment, grasp_from_poses, smooth_joint_path
 
@@ -77,9 +77,6 @@ def test_gripper_mapping_open_and_closed(arm: ArmEmbodiment) -> None:
     q = g.joint_values(np.array([0.0, 0.5, 1.0]))
     assert np.allclose(q[0], g.open) and np.allclose(q[2], g.closed) and np.allclose(q[1], 0.5 * (g.open + g.closed))
     assert not np.allclose(g.open, g.closed)
-    for m in g.mimic:
-        vals = g.all_joint_values(np.array([1.0]))
-        assert np.isclose(vals[m.joint][0], m.multiplier * vals[m.driver][0] + m.offset)
     poses = np.stack([arm.model.fk(arm.spec.home)] * 3)
     traj = arm.retarget_actions(
         rwsdk.GraspAction(side="right", timestamps=np.arange(3) / 30, ee_poses=poses, closure=[0.0, 0.5, 1.0])

@@ -10,7 +10,7 @@ import pytest
 import rwsdk
 from rwsdk.conventions import invert_pose, make_pose, transform_points
 from rwsdk.errors import FrameMismatchError, PluginNotFoundError
-from rwsdk.ik.errors_math import pose_errors
+from rwsdk.conventions import pose_errors
 
 from arms_helpers import embodiment
 

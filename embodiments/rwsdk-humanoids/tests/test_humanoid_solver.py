@@ -39,7 +39,8 @@ def test_stacked_jacobian_matches_finite_differences(rid: str) -> None:
     import pinocchio as pin
 
     from rwsdk.embodiments.humanoid.flat import to_state
-    from rwsdk.embodiments.humanoid.kernels import exp3, stack
+    from rwsdk.embodiments.humanoid.kernels import stack
+    from rwsdk.kinematics.rotation_kernels import exp3
 
     emb = embodiment(rid)
     hm = emb.model

@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from rwsdk.conventions import invert_pose, pose_from_quat
+from rwsdk.conventions import invert_pose, pose_from_quat_wxyz
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.errors import FileFormatError
 from rwsdk_adapters._common import check_fps, check_options, check_positive, numbers_in
@@ -90,7 +90,7 @@ def read_images(path: Path) -> list[tuple[str, np.ndarray, int]]:
         norm = float(np.linalg.norm(q))
         if not 0.999 < norm < 1.001:
             raise FileFormatError(path, f"line {n}: quaternion (QW, QX, QY, QZ) has norm {norm:.6g}, expected 1")
-        out.append((" ".join(parts[9:]), pose_from_quat(v[4:7], q / norm), int(v[7])))
+        out.append((" ".join(parts[9:]), pose_from_quat_wxyz(v[4:7], q / norm), int(v[7])))
         i += 2  # the POINTS2D line follows every image line, even when empty
     return out
 

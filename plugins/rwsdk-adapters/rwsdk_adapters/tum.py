@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from rwsdk.conventions import pose_from_quat, quat_xyzw_to_wxyz
+from rwsdk.conventions import pose_from_quat_wxyz, quat_xyzw_to_wxyz
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.errors import FileFormatError
 from rwsdk_adapters._common import check_options, check_positive, numbers_in
@@ -81,7 +81,7 @@ class TumTrajectoryReader:
         if off.size:
             raise FileFormatError(path, f"line {linenos[off[0]]}: quaternion norm {norms[off[0]]:.6g}, expected 1")
         q = quat_xyzw_to_wxyz(a[:, 4:8] / norms[:, None])
-        T_wc = pose_from_quat(a[:, 1:4] * scale, q)
+        T_wc = pose_from_quat_wxyz(a[:, 1:4] * scale, q)
         t = a[:, 0] - a[0, 0]
         prov = {
             "dataset": f"TUM trajectory {path.name}",

@@ -27,13 +27,13 @@ def mirror_poses(T: NDArray[np.float64], hand: bool) -> NDArray[np.float64]:
 
 def twist_about_z(R: NDArray[np.float64]) -> NDArray[np.float64]:
     """(T, 3, 3) rotations -> (T,) [rad] twist of R_t R_0^T about world z (swing-twist), NaN where R is NaN."""
-    from rwsdk.conventions import matrix_to_quat
+    from rwsdk.conventions import matrix_to_quat_wxyz
 
     out = np.full(len(R), np.nan)
     ok = np.isfinite(R).all(axis=(1, 2))
     if not ok.any():
         return out
     R0 = R[np.flatnonzero(ok)[0]]
-    q = matrix_to_quat(R[ok] @ R0.T)
+    q = matrix_to_quat_wxyz(R[ok] @ R0.T)
     out[ok] = 2.0 * np.arctan2(q[:, 3], q[:, 0])
     return np.where(out > np.pi, out - 2 * np.pi, np.where(out < -np.pi, out + 2 * np.pi, out))

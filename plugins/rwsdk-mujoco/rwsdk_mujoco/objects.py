@@ -122,9 +122,9 @@ def add_object(spec: Any, geom: ObjectGeometry, pose: np.ndarray, density: float
     moves under physics); else fixed in the world where it is (an obstacle that does not rest on the table)."""
     import mujoco
 
-    from rwsdk.conventions import matrix_to_quat
+    from rwsdk.conventions import matrix_to_quat_wxyz
 
-    body = spec.worldbody.add_body(name=f"obj_{geom.name}", pos=pose[:3, 3], quat=matrix_to_quat(pose[:3, :3]))
+    body = spec.worldbody.add_body(name=f"obj_{geom.name}", pos=pose[:3, 3], quat=matrix_to_quat_wxyz(pose[:3, :3]))
     if free:
         body.add_freejoint(name=f"obj_{geom.name}_free")
     for i, verts in enumerate(geom.pieces):

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from rwsdk.conventions import matrix_to_quat
+from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.errors import ValidationError
 from rwsdk_mujoco.scene import Scene, _look_at
 
@@ -127,7 +127,7 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
         eye = centre + distance * np.asarray(direction) / np.linalg.norm(direction)
         x, y = np.reshape(_look_at(eye, centre), (2, 3))
         cam = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, name)
-        m.cam_quat[cam] = matrix_to_quat(np.column_stack([x, y, np.cross(x, y)]))
+        m.cam_quat[cam] = matrix_to_quat_wxyz(np.column_stack([x, y, np.cross(x, y)]))
         offsets[cam] = eye - com
     return offsets
 
@@ -135,7 +135,7 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
 def _set_frame(m: Any, d: Any, pm: Any, k: int, free: int, columns: dict[str, int]) -> None:
     root = pm.root_poses[k]
     d.qpos[free : free + 3] = root[:3, 3]
-    d.qpos[free + 3 : free + 7] = matrix_to_quat(root[:3, :3])
+    d.qpos[free + 3 : free + 7] = matrix_to_quat_wxyz(root[:3, :3])
     for name, adr in columns.items():
         d.qpos[adr] = pm.joints[name][k]
 
@@ -157,7 +157,7 @@ def run_posed(
         for mid, obj in shown:
             f = int(played[k])
             if obj.valid[f]:  # an invalid frame keeps the last valid pose
-                d.mocap_pos[mid], d.mocap_quat[mid] = obj.poses[f][:3, 3], matrix_to_quat(obj.poses[f][:3, :3])
+                d.mocap_pos[mid], d.mocap_quat[mid] = obj.poses[f][:3, 3], matrix_to_quat_wxyz(obj.poses[f][:3, :3])
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)  # the cameras follow the centre of mass
         for cam, offset in offsets.items():

@@ -84,12 +84,12 @@ def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
 def _pose_demo(dm: Any, dd: Any, demo: Any, k: int) -> None:
     import mujoco
 
-    from rwsdk.conventions import matrix_to_quat
+    from rwsdk.conventions import matrix_to_quat_wxyz
 
     for obj in demo.objects:
         mid = dm.body_mocapid[mujoco.mj_name2id(dm, mujoco.mjtObj.mjOBJ_BODY, f"obj_{obj.name}")]
         if obj.valid[k]:
-            dd.mocap_pos[mid], dd.mocap_quat[mid] = obj.poses[k][:3, 3], matrix_to_quat(obj.poses[k][:3, :3])
+            dd.mocap_pos[mid], dd.mocap_quat[mid] = obj.poses[k][:3, 3], matrix_to_quat_wxyz(obj.poses[k][:3, :3])
     for hand in demo.hands:
         for j in range(21):
             mid = dm.body_mocapid[mujoco.mj_name2id(dm, mujoco.mjtObj.mjOBJ_BODY, f"{hand.side}_kp{j}")]

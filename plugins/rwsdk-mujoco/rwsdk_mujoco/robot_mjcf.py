@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from rwsdk.conventions import matrix_to_quat, quat_to_matrix
+from rwsdk.conventions import matrix_to_quat_wxyz, quat_wxyz_to_matrix
 from rwsdk.errors import FileFormatError
 
 
@@ -69,7 +69,7 @@ def load_robot_spec(model: Any) -> Any:
         quat = np.asarray(body.quat, float)
         local = pose_of(body.pos, quat / np.linalg.norm(quat))
         placed = base @ local
-        body.pos, body.quat = placed[:3, 3], matrix_to_quat(placed[:3, :3])
+        body.pos, body.quat = placed[:3, 3], matrix_to_quat_wxyz(placed[:3, :3])
     for body in spec.bodies:
         body.gravcomp = 1.0
     for joint in spec.joints:
@@ -84,5 +84,5 @@ def load_robot_spec(model: Any) -> Any:
 def pose_of(pos: Any, quat: Any) -> np.ndarray:
     """(4, 4) pose from MuJoCo position (3,) and (w, x, y, z) quaternion (4,)."""
     T = np.eye(4)
-    T[:3, :3], T[:3, 3] = quat_to_matrix(np.asarray(quat, float)), np.asarray(pos, float)
+    T[:3, :3], T[:3, 3] = quat_wxyz_to_matrix(np.asarray(quat, float)), np.asarray(pos, float)
     return T

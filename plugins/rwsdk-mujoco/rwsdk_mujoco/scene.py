@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from rwsdk.conventions import matrix_to_quat
+from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.errors import ValidationError
 from rwsdk_mujoco.objects import ObjectGeometry, add_object
 from rwsdk_mujoco.robot_mjcf import load_robot_spec
@@ -174,14 +174,14 @@ def build_scene(
     if ee is None:
         raise ValidationError(f"mujoco scene({model.name}).ee_frame", "a body of the MuJoCo model", repr(model.ee_frame))
     tcp = np.asarray(model.tcp_offset, float)
-    ee.add_site(name="tcp", pos=tcp[:3, 3], quat=matrix_to_quat(tcp[:3, :3]), size=[0.005, 0.005, 0.005], rgba=[0, 1, 0, 1])
+    ee.add_site(name="tcp", pos=tcp[:3, 3], quat=matrix_to_quat_wxyz(tcp[:3, :3]), size=[0.005, 0.005, 0.005], rgba=[0, 1, 0, 1])
     # wrist camera: 10 cm behind the TCP and 7 cm off to the palm side, looking at a point 3 cm beyond the TCP
     eye_l = np.array([0.07, 0.0, -0.10])
     fwd = np.array([0.0, 0.0, 0.03]) - eye_l
     fwd /= np.linalg.norm(fwd)
     cam_x = np.array([0.0, -1.0, 0.0])  # image right = -y of the TCP (the closing axis lies across the image)
     cam_R_l = np.column_stack([cam_x, np.cross(-fwd, cam_x), -fwd])  # MuJoCo cameras look along their -z
-    ee.add_camera(name="wrist", pos=tcp[:3, :3] @ eye_l + tcp[:3, 3], quat=matrix_to_quat(tcp[:3, :3] @ cam_R_l), fovy=70.0)
+    ee.add_camera(name="wrist", pos=tcp[:3, :3] @ eye_l + tcp[:3, 3], quat=matrix_to_quat_wxyz(tcp[:3, :3] @ cam_R_l), fovy=70.0)
     inertia = {n: float(j.armature) for n, j in joints.items()}
     for m in () if gripper is None else gripper.mimic:  # a linkage driver moves its followers' armature too
         if m.joint in tied and m.driver in inertia:

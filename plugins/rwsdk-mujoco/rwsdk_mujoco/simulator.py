@@ -7,13 +7,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from rwsdk.conventions import rotation_angle
 from rwsdk.errors import FrameMismatchError, ValidationError
 from rwsdk_mujoco.episode import Tolerances, Trace, run_kinematic, run_physics, tcp_pose
 from rwsdk_mujoco.report import MODES, ReplayReport
-
-
-def _rot_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
 def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, source: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -359,7 +356,7 @@ class MujocoSimulator:
             goal = target.poses[int(np.flatnonzero(target.valid)[-1])]
             final = tr.obj[-1]
             pos_err = float(np.linalg.norm(final[:3, 3] - goal[:3, 3]))
-            rot_err = _rot_angle(goal[:3, :3].T @ final[:3, :3])
+            rot_err = float(rotation_angle(goal[:3, :3].T @ final[:3, :3]))
             tilt = float(np.arccos(np.clip(goal[:3, 2] @ final[:3, 2], -1.0, 1.0)))
             if held and not tr.grasp_frames:
                 fail, reason = n - 1, "no grasp established in a hold segment (object not within reach of the closed gripper)"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.conventions import NUM_HAND_KEYPOINTS, pose_from_quat, quat_xyzw_to_wxyz
+from rwsdk.conventions import NUM_HAND_KEYPOINTS, pose_from_quat_wxyz, quat_xyzw_to_wxyz
 from rwsdk.core.hand import HandTrack
 from rwsdk.errors import FileFormatError
 from rwsdk_readers import _aria_layout as L
@@ -53,7 +53,7 @@ def _wrist_pose(table: NumericTable, side: str, valid: NDArray[np.bool_]) -> tup
             f"quaternion norm {norm[r]:.6f}, expected 1 within {QUATERNION_NORM_TOL}",
         )
     pose = np.full((len(q), 4, 4), np.nan)
-    pose[valid] = pose_from_quat(table.cols(t_cols)[valid], q[valid] / norm[valid, None])
+    pose[valid] = pose_from_quat_wxyz(table.cols(t_cols)[valid], q[valid] / norm[valid, None])
     return pose, float(dev.max(initial=0.0))
 
 

@@ -9,7 +9,7 @@ from typing import Final
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.conventions import pose_from_quat
+from rwsdk.conventions import pose_from_quat_wxyz
 from rwsdk.errors import FileFormatError
 from rwsdk_readers.hot3d_files import HandStream, as_arrays, read_json, read_umetrack_jsonl
 from rwsdk_readers.hot3d_umetrack import NUM_FINGER_JOINTS, UmeTrackSkeleton, mediapipe_keypoints, parse_skeleton
@@ -61,7 +61,7 @@ def hand_tracks(
             notes.append(f"hand {hid} ({side}): no samples, no track")
             continue
         t, q = as_arrays(samples)
-        W = pose_from_quat(t, q)
+        W = pose_from_quat_wxyz(t, q)
         kp_h = mediapipe_keypoints(skeleton, np.asarray(samples.angles), W, right=side == "right")
         at = rows[samples.rows]
         n = len(timeline)

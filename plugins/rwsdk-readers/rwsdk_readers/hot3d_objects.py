@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.conventions import pose_from_quat
+from rwsdk.conventions import pose_from_quat_wxyz
 from rwsdk.core.object import ObjectTrack
 from rwsdk.errors import FileFormatError
 from rwsdk_readers.hot3d_files import PoseTrack, as_arrays, read_json
@@ -122,7 +122,7 @@ def object_tracks(
             )
         poses = np.full((len(timeline_ns), 4, 4), np.nan)
         valid = np.zeros(len(timeline_ns), bool)
-        world = pose_from_quat(t[hit], q[hit])
+        world = pose_from_quat_wxyz(t[hit], q[hit])
         world[:, :3, :3] = R_up @ world[:, :3, :3]
         world[:, :3, 3] = world[:, :3, 3] @ R_up.T
         poses[idx[hit]] = world

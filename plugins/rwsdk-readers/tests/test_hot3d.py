@@ -13,7 +13,7 @@ from rwsdk_readers.hot3d_umetrack import MEDIAPIPE_FROM_UMETRACK, bone_frames, m
 from scipy.spatial.transform import Rotation
 
 import rwsdk
-from rwsdk.conventions import HAND_KEYPOINT_NAMES, pose_from_quat
+from rwsdk.conventions import HAND_KEYPOINT_NAMES, pose_from_quat_wxyz
 from rwsdk.inspect import summarize
 from rwsdk.plugins.registry import default_registry
 
@@ -96,7 +96,7 @@ def test_wrist_is_wrist_xform_exactly(demo: rwsdk.HOIDemo) -> None:
     for hid, side in (("0", "left"), ("1", "right")):
         h = demo.hand(side)
         assert np.array_equal(h.keypoints[:, 0], raw[hid]["t"])
-        np.testing.assert_allclose(h.wrist_pose, pose_from_quat(raw[hid]["t"], raw[hid]["q"]), atol=1e-15)
+        np.testing.assert_allclose(h.wrist_pose, pose_from_quat_wxyz(raw[hid]["t"], raw[hid]["q"]), atol=1e-15)
         assert np.linalg.det(h.wrist_pose[:, :3, :3]) == pytest.approx(np.ones(68))
 
 
@@ -122,7 +122,7 @@ def test_bone_lengths_look_like_a_hand_and_stay_constant(demo: rwsdk.HOIDemo, sk
 
 def test_rest_pose_reproduces_profile_landmarks(skeleton) -> None:
     rng = np.random.default_rng(3)
-    W = pose_from_quat(rng.normal(size=(1, 3)), Rotation.random(1, random_state=4).as_quat(scalar_first=True))
+    W = pose_from_quat_wxyz(rng.normal(size=(1, 3)), Rotation.random(1, random_state=4).as_quat(scalar_first=True))
     angles = np.zeros((1, skeleton.num_joints))
     order = np.array(MEDIAPIPE_FROM_UMETRACK)
     for right in (False, True):
@@ -141,7 +141,7 @@ def test_proximal_frame_origin_is_the_mcp_landmark(skeleton) -> None:
     rng = np.random.default_rng(7)
     lo, hi = skeleton.limits[:, 0], skeleton.limits[:, 1]
     angles = rng.uniform(lo, hi, size=(16, skeleton.num_joints))
-    W = pose_from_quat(rng.normal(size=(16, 3)), Rotation.random(16, random_state=8).as_quat(scalar_first=True))
+    W = pose_from_quat_wxyz(rng.normal(size=(16, 3)), Rotation.random(16, random_state=8).as_quat(scalar_first=True))
     frames = bone_frames(skeleton, angles, W)
     kp = mediapipe_keypoints(skeleton, angles, W, right=False)
     for digit, mcp in zip(range(1, 5), MCPS):
@@ -151,7 +151,7 @@ def test_proximal_frame_origin_is_the_mcp_landmark(skeleton) -> None:
 
 def test_hinge_rotates_children_about_its_world_axis(skeleton) -> None:
     """Only the index PIP hinge (joint 6) bent by 0.7 rad: DIP and tip turn by +0.7 rad about W * axis6."""
-    W = pose_from_quat(np.array([[0.1, -0.2, 0.3]]), Rotation.random(1, random_state=11).as_quat(scalar_first=True))
+    W = pose_from_quat_wxyz(np.array([[0.1, -0.2, 0.3]]), Rotation.random(1, random_state=11).as_quat(scalar_first=True))
     zero = np.zeros((1, skeleton.num_joints))
     bent = zero.copy()
     bent[0, 6] = 0.7

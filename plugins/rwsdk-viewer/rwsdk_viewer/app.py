@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from rwsdk.conventions import matrix_to_quat
+from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.errors import ValidationError
 
 ROBOT_TINTS: tuple[tuple[int, int, int] | None, ...] = (None, (120, 170, 255), (255, 170, 90), (200, 120, 255))
@@ -100,7 +100,7 @@ class Viewer:
             for traj, frames, handles, visual, index in self._robots:
                 poses = visual.poses(traj.q[frames[i]], index)
                 for h, T in zip(handles, poses):
-                    h.position, h.wxyz = T[:3, 3], matrix_to_quat(T[:3, :3])
+                    h.position, h.wxyz = T[:3, 3], matrix_to_quat_wxyz(T[:3, :3])
             self.time_text.value = f"{self.clock[i]:.3f}"
 
     def play_forever(self, stop: threading.Event | None = None) -> None:

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from rwsdk.conventions import matrix_to_quat
+from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.errors import FileFormatError
 
 # MediaPipe 21-keypoint hand: five finger chains from the wrist (0), plus the palm's knuckle line.
@@ -112,7 +112,7 @@ class DemoLayer:
             ok = o.valid is None or bool(o.valid[i])
             handle.visible = ok
             if ok:
-                handle.position, handle.wxyz = o.poses[i][:3, 3], matrix_to_quat(o.poses[i][:3, :3])
+                handle.position, handle.wxyz = o.poses[i][:3, 3], matrix_to_quat_wxyz(o.poses[i][:3, :3])
         if self._body is not None:
             b, (pts, lines, edges) = self.demo.body, self._body
             ok = b.valid is None or bool(b.valid[i])

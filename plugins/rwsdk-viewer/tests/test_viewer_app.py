@@ -9,7 +9,7 @@ import pytest
 from viewer_testlib import demo, free_port, trajectory, write_files
 
 import rwsdk
-from rwsdk.conventions import matrix_to_quat
+from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.errors import FileFormatError, ValidationError
 
 pytest.importorskip("viser")
@@ -44,7 +44,7 @@ def test_slider_poses_demo_and_robot() -> None:
         viewer.slider.value = 30  # what a browser's slider drag does on the server
         np.testing.assert_allclose(pts.points, h.keypoints[30], atol=1e-6)
         np.testing.assert_allclose(obj.position, o.poses[30][:3, 3], atol=1e-6)
-        np.testing.assert_allclose(np.abs(np.dot(obj.wxyz, matrix_to_quat(o.poses[30][:3, :3]))), 1.0, atol=1e-6)
+        np.testing.assert_allclose(np.abs(np.dot(obj.wxyz, matrix_to_quat_wxyz(o.poses[30][:3, :3]))), 1.0, atol=1e-6)
         assert pts.visible and lines.visible
         _, frames, handles, visual, index = viewer._robots[0]
         expected = visual.poses(traj.q[frames[30]], index)

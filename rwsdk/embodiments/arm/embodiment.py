@@ -230,7 +230,7 @@ class ArmEmbodiment:
         self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None, placement: tuple[RobotModel, float]
     ) -> RobotTrajectory:  # fmt: skip
         """:meth:`retarget_actions` of ``grasp`` on the placed model ``placement`` = (model, base yaw [rad]), no retiming."""
-        from rwsdk.ik.errors_math import pose_errors
+        from rwsdk.conventions import pose_errors
 
         t, n = grasp.timestamps, grasp.num_frames
         valid = np.asarray(grasp.valid, bool)

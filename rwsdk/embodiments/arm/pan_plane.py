@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.conventions import rotation_angle
 from rwsdk.errors import ValidationError
 
 if TYPE_CHECKING:
@@ -164,7 +165,7 @@ def project_targets(
     def store(k: int, Rp: NDArray[np.float64] | None) -> None:
         if Rp is not None:
             R = out[k, :3, :3]
-            angle[k] = float(np.arccos(np.clip((np.trace(R.T @ Rp) - 1.0) / 2.0, -1.0, 1.0)))
+            angle[k] = float(rotation_angle(R.T @ Rp))
             out[k, :3, :3] = Rp
 
     Ra = None if anchor is None else _fixed_point(out[anchor, :3, :3], out[anchor, :3, 3], geom, _project)

@@ -61,7 +61,7 @@ class ArmHandEmbodiment:
         if sd.model.format == "mjcf":
             import mujoco
 
-            from rwsdk.conventions import make_pose, quat_to_matrix
+            from rwsdk.conventions import make_pose, quat_wxyz_to_matrix
 
             model = mujoco.MjModel.from_xml_path(str(path))
             data = mujoco.MjData(model)
@@ -69,7 +69,7 @@ class ArmHandEmbodiment:
             i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, sd.palm_frame)
             if i < 0:
                 raise FileFormatError(path, f"no body {sd.palm_frame!r} to mount")
-            return make_pose(quat_to_matrix(data.xquat[i]), data.xpos[i])
+            return make_pose(quat_wxyz_to_matrix(data.xquat[i]), data.xpos[i])
         k = self.hand.kinematics
         return np.asarray(k.model.frames[k.palm_frame].placement.homogeneous)
 

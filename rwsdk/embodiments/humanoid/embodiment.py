@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rwsdk.conventions import rotation_angle
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.humanoid.spec import HumanoidSpec
 from rwsdk.embodiments.model_source import resolve, wheel_version
@@ -264,7 +265,7 @@ class HumanoidEmbodiment:
         for t, q in enumerate(res.qs):
             pin.framesForwardKinematics(hm.model, hm.data, q)
             ee[t] = hm.data.oMf[wrist].homogeneous
-            rot[t] = np.linalg.norm(pin.log3(res.targets.base_rot[t].T @ hm.data.oMf[hm.base_id].rotation))
+            rot[t] = rotation_angle(res.targets.base_rot[t].T @ hm.data.oMf[hm.base_id].rotation)
         base = base_columns(hm, res.qs)
         limit = ((res.qs[:, 7:] < hm.lower - 1e-9) | (res.qs[:, 7:] > hm.upper + 1e-9)).any(axis=1)
         collide = self._self_collisions(res.qs)

@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.embodiments.humanoid.kernels import matrix_to_quat, quat_to_matrix
 from rwsdk.embodiments.humanoid.model import HumanoidModel
 from rwsdk.errors import UnsupportedJointError
+from rwsdk.kinematics.rotation_kernels import matrix_to_quat_xyzw, quat_xyzw_to_matrix
 
 if TYPE_CHECKING:  # only the annotation: spheres.py builds spheres with flatten (a runtime import would loop)
     from rwsdk.embodiments.humanoid.spheres import SelfSpheres
@@ -101,9 +101,9 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
 
 def to_state(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
     """Pinocchio configuration (nq,) -> (root position (3,), root rotation (3, 3), joints (J,))."""
-    return q[:3].copy(), quat_to_matrix(q[3], q[4], q[5], q[6]), q[7:].copy()
+    return q[:3].copy(), quat_xyzw_to_matrix(q[3], q[4], q[5], q[6]), q[7:].copy()
 
 
 def from_state(p: NDArray, R: NDArray, qj: NDArray) -> NDArray[np.float64]:
     """(root position, root rotation, joints) -> Pinocchio configuration (nq,)."""
-    return np.concatenate([p, matrix_to_quat(R), qj])
+    return np.concatenate([p, matrix_to_quat_xyzw(R), qj])

@@ -26,96 +26,10 @@ import numpy as np
 from numba import njit
 
 from rwsdk.ik.box_qp import chol_solve
+from rwsdk.kinematics.rotation_kernels import exp3, jr_inv, log3
 from rwsdk.kinematics.tree_kernels import joint_frames
 
 _BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
-
-
-@njit(cache=True)
-def exp3(w):
-    """Rotation (3, 3) of the rotation vector ``w`` (3,) [rad] (Rodrigues)."""
-    th = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    R = np.eye(3)
-    if th < 1e-12:
-        return R
-    x, y, z = w[0] / th, w[1] / th, w[2] / th
-    c, s = np.cos(th), np.sin(th)
-    C = 1.0 - c
-    R[0, 0], R[0, 1], R[0, 2] = c + x * x * C, x * y * C - z * s, x * z * C + y * s
-    R[1, 0], R[1, 1], R[1, 2] = y * x * C + z * s, c + y * y * C, y * z * C - x * s
-    R[2, 0], R[2, 1], R[2, 2] = z * x * C - y * s, z * y * C + x * s, c + z * z * C
-    return R
-
-
-@njit(cache=True)
-def log3(R):
-    """Rotation vector (3,) [rad] of the rotation ``R`` (3, 3), angle in [0, pi]."""
-    c = min(1.0, max(-1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
-    th = np.arccos(c)
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]]) * 0.5
-    if th < 1e-6:
-        return v
-    if th < np.pi - 1e-4:
-        return v * (th / np.sin(th))
-    k = 0  # near pi: the axis from the symmetric part, its sign from the skew part
-    for i in range(1, 3):
-        if R[i, i] > R[k, k]:
-            k = i
-    a = np.array([0.5 * (R[0, k] + R[k, 0]), 0.5 * (R[1, k] + R[k, 1]), 0.5 * (R[2, k] + R[k, 2])])
-    a[k] = R[k, k] - c
-    a /= np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
-    if a[0] * v[0] + a[1] * v[1] + a[2] * v[2] < 0.0:
-        a = -a
-    return a * th
-
-
-@njit(cache=True)
-def jr_inv(e):
-    """(3, 3) inverse right Jacobian of SO(3) at rotation vector ``e``: d log(R0 exp(d)) / dd."""
-    th2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
-    th = np.sqrt(th2)
-    if th < 1e-4:
-        a = 1.0 / 12.0
-    else:
-        a = 1.0 / th2 - (1.0 + np.cos(th)) / (2.0 * th * np.sin(th))
-    S = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
-    return np.eye(3) + 0.5 * S + a * (S @ S)
-
-
-@njit(cache=True)
-def quat_to_matrix(x, y, z, w):
-    """(3, 3) rotation of the unit quaternion (x, y, z, w)."""
-    n = np.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-@njit(cache=True)
-def matrix_to_quat(R):
-    """Unit quaternion (x, y, z, w) (4,) of the rotation ``R`` (3, 3), w >= 0 (Shepperd's method)."""
-    q = np.empty(4)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0.0:
-        s = 2.0 * np.sqrt(1.0 + tr)
-        q[3], q[0], q[1], q[2] = 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q[3], q[0], q[1], q[2] = (R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q[3], q[0], q[1], q[2] = (R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s
-    else:
-        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q[3], q[0], q[1], q[2] = (R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s
-    if q[3] < 0.0:
-        q = -q
-    return q / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
 
 
 @njit(cache=True)
