@@ -4,8 +4,11 @@
     .venv/bin/python benchmarks/arm_ik.py --models panda-erd ur5e all-arms --json-out ik.json
 
 ``--models`` takes the arms built here from example-robot-data (``panda-erd``, ``ur5-erd``), any installed
-embodiment plugin that exposes a ``.model`` RobotModel (``rwsdk.get_plugin("embodiment", name)``), and
-``all-arms`` for every installed embodiment plugin tagged ``arm``.
+embodiment plugin of kind ``arm`` (its ``.model`` RobotModel, ``rwsdk.get_plugin("embodiment", name)``), and
+``all-arms`` for every installed embodiment of kind ``arm``. Other kinds are left out with a printed reason
+(``skipped`` rows): an arm + hand composite such as ``ur5e-inspire-right`` (tagged ``arm``) mounts an arm that is
+benchmarked under its own name (the same model, the same numbers), and its hand has no TCP IK to time
+(``benchmarks/hand_retarget.py`` times the hands).
 
 Sequences (reachable by construction, the solvers only see the TCP poses): the TCP path of a smooth
 joint-space motion around the arm's home posture (each joint a sinusoid of 0.25 rad with its own
@@ -38,8 +41,22 @@ BUILTIN_ARMS = {
 VARIANTS = {"smooth": 1.0, "fast": 4.0}
 
 
+def not_an_arm(name: str) -> str | None:
+    """Why embodiment ``name`` is not benchmarked here (its kind is not ``arm``), or None for an arm."""
+    import rwsdk
+
+    info = rwsdk.get_plugin("embodiment", name).info()
+    kind = info.get("kind")
+    if kind == "arm":
+        return None
+    if isinstance(info.get("arm"), dict):  # a composite reports its parts' info
+        arm = info["arm"].get("id")
+        return f"kind {kind!r}: its arm {arm!r} is benchmarked under its own name (same model); the hand has no TCP IK"
+    return f"kind {kind!r}: no single TCP chain to solve (see benchmarks/hand_retarget.py, humanoid_retarget.py)"
+
+
 def load_arm(name: str) -> tuple[Any, np.ndarray]:
-    """(RobotModel, home q) of a built-in arm or an embodiment plugin exposing ``.model``."""
+    """(RobotModel, home q) of a built-in arm or an embodiment plugin of kind ``arm``."""
     from rwsdk.kinematics import RobotModel, example_robot
 
     if name in BUILTIN_ARMS:
@@ -55,7 +72,8 @@ def load_arm(name: str) -> tuple[Any, np.ndarray]:
 
 
 def expand(names: list[str]) -> list[str]:
-    """Replace ``all-arms`` by every installed embodiment plugin tagged ``arm`` (sorted), keep the rest."""
+    """Replace ``all-arms`` by every installed embodiment tagged ``arm`` (sorted; those of another kind, such as
+    an arm + hand composite, stay in the list and are skipped with their reason), keep the rest."""
     out: list[str] = []
     for name in names:
         if name == "all-arms":
@@ -121,6 +139,10 @@ def main(argv: list[str] | None = None) -> int:
     base = IKOptions(avoid_self_collision=False)
     rows = []
     for name in expand(args.models):
+        why = None if name in BUILTIN_ARMS else not_an_arm(name)
+        if why is not None:
+            rows.append({"model": name, "variant": "-", "backend": "-", "skipped": why})
+            continue
         try:
             model, home = load_arm(name)
         except Exception as exc:  # a plugin that cannot build its model is reported, not hidden
@@ -139,9 +161,9 @@ def main(argv: list[str] | None = None) -> int:
                 except Exception as exc:  # a backend that cannot run this arm is reported, not hidden
                     row = {"error": f"{type(exc).__name__}: {exc}"}
                 rows.append({"model": name, "variant": variant, "backend": label, **row})
-    ref = {(r["model"], r["variant"]): r["ms_per_frame"] for r in rows if r["backend"] == "builtin" and "error" not in r}
+    ref = {(r["model"], r["variant"]): r["ms_per_frame"] for r in rows if r["backend"] == "builtin" and "ms_per_frame" in r}
     for r in rows:
-        if "error" not in r and (r["model"], r["variant"]) in ref:
+        if "ms_per_frame" in r and (r["model"], r["variant"]) in ref:
             r["x_builtin"] = r["ms_per_frame"] / ref[(r["model"], r["variant"])]
     print_table(rows)
     if args.json_out:
@@ -157,13 +179,14 @@ COLUMNS = (("model", "<12", "model"), ("seq", "<7", "variant"), ("backend", "<18
 
 
 def print_table(rows: list[dict[str, Any]]) -> None:
-    """One line per (arm, sequence, backend); errors printed in place of numbers."""
+    """One line per (arm, sequence, backend); errors and skip reasons printed in place of numbers."""
     head = " ".join(f"{title:{fmt[0]}{fmt[1:].split('.')[0].rstrip('sf')}}" for title, fmt, _ in COLUMNS)
     print(head)
     print("-" * len(head))
     for r in rows:
-        if "error" in r:
-            print(f"{r['model']:<12} {r['variant']:<7} {r['backend']:<18} {r['error']}")
+        if "error" in r or "skipped" in r:
+            why = r["error"] if "error" in r else f"skipped: {r['skipped']}"
+            print(f"{r['model']:<12} {r['variant']:<7} {r['backend']:<18} {why}")
             continue
         shown = {**r, "conv_pct": 100 * r["converged"], "pos_mm": 1e3 * r["max_pos_err_m"]}
         shown["rot_mrad"] = 1e3 * r["max_rot_err_rad"]
