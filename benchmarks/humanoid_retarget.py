@@ -124,7 +124,7 @@ def main() -> None:
     best = np.inf
     for _ in range(args.repeats):
         traj = emb.retarget(canon)
-        best = min(best, traj.metadata["ms_per_frame"])
+        best = min(best, traj.metadata["solver_ms_per_frame"])
     ours = configurations(hm, traj.q)
     free = emb.retarget(canon, foot_contacts=False, ground_weight=0.0, self_collision_weight=0.0, velocity_limits=False)
     unconstrained = configurations(hm, free.q)
@@ -136,7 +136,7 @@ def main() -> None:
         q_mink, sec = mink_loop(emb, targets, fps)
         mink_best = min(mink_best, 1e3 * sec / len(ts))
     rows = {}
-    for name, qs, ms in (("rwsdk", ours, best), ("rwsdk-free", unconstrained, free.metadata["ms_per_frame"]),
+    for name, qs, ms in (("rwsdk", ours, best), ("rwsdk-free", unconstrained, free.metadata["solver_ms_per_frame"]),
                          ("mink-2stage", q_mink, mink_best)):  # fmt: skip
         m, _ = humanoid_metrics(hm, qs, targets.points, active, targets.contact, ts, targets.floor)
         rows[name] = {"ms_per_frame": ms, **m}

@@ -23,7 +23,7 @@ def main(bvh: Path, out: Path) -> None:
         traj = robot.retarget(canon)  # feet locked in contact, floor, self-collision avoided
         rwsdk.save(traj, out / f"{name}.npz")
         m = traj.metadata["humanoid_metrics"]
-        print(json.dumps({"embodiment": name, "ms_per_frame": round(traj.metadata["ms_per_frame"], 3),
+        print(json.dumps({"embodiment": name, "solver_ms_per_frame": round(traj.metadata["solver_ms_per_frame"], 3),
                           **{k: m[k] for k in ("keypoint_error_mean_m", "foot_sliding_m_per_contact_frame",
                                                "max_ground_penetration_m", "self_collision_frames")}}))  # fmt: skip
 

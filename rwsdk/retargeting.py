@@ -56,10 +56,12 @@ def to_canonical(demo: HOIDemo) -> HOIDemo:
 def retarget(demo: HOIDemo, embodiment: str | Any, **options: Any) -> RobotTrajectory:
     """Retarget ``demo`` (canonicalized first if needed) to one embodiment (name or plugin)."""
     emb = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
+    canon = to_canonical(demo)
     start = time.perf_counter()
-    traj = emb.retarget(to_canonical(demo), **options)
+    traj = emb.retarget(canon, **options)
+    seconds = time.perf_counter() - start
     meta = dict(traj.metadata)
-    meta.setdefault("ms_per_frame", 1e3 * (time.perf_counter() - start) / max(traj.num_frames, 1))
+    meta["ms_per_frame"] = 1e3 * seconds / max(traj.num_frames, 1)  # every kind alike: the whole call (docs/cli.md)
     return traj if meta == traj.metadata else _with_metadata(traj, meta)
 
 

@@ -272,7 +272,7 @@ class ArmEmbodiment:
             targets=asked,
             metadata={
                 "backend": ik_backend,
-                "ms_per_frame": ms,
+                "solver_ms_per_frame": ms,
                 "iterations": iters,
                 "valid_frames": int(valid.sum()),
                 "anchor_frame": anchor,

@@ -275,7 +275,7 @@ class HumanoidEmbodiment:
             ee_poses=ee, self_collision=collide, pos_residual=per_frame, rot_residual=rot, converged=per_frame < 0.05,
             limit_violation=limit,
             metadata={
-                "backend": "builtin", "ms_per_frame": 1e3 * res.seconds / len(res.qs), "iterations": res.iterations,
+                "backend": "builtin", "solver_ms_per_frame": 1e3 * res.seconds / len(res.qs), "iterations": res.iterations,
                 "humanoid_metrics": metrics, "scales": res.scales, "hand": hand, "base_columns": list(BASE_COLUMNS),
                 "contact": res.targets.contact.tolist(), "floor_z": res.targets.floor,
                 "model_source": f"{spec.model.wheel}:{spec.model.path}", "model_format": spec.model.format,
