@@ -5,13 +5,16 @@ The small public vocabulary::
     demo = rwsdk.load_demo("recording/")            # any installed reader
     canon, frame = rwsdk.canonicalize(demo)         # world -> canonical action space A
     rwsdk.save(canon, "demo.npz")                   # native, lossless, atomic
-    traj = rwsdk.retarget(canon, "panda")           # joint trajectory with residuals and flags
+    actions = rwsdk.canonical_actions(canon)        # gripper actions (grasp estimator), hands, body, objects
+    traj = rwsdk.get_embodiment("panda").retarget(actions)  # joint trajectory with residuals and flags
+    traj = rwsdk.retarget(canon, "panda")           # the last two steps in one
     rwsdk.list_plugins("reader")                    # entry-point plugins
 
 ``import rwsdk`` imports numpy and scipy's rotations only; solvers and simulators load when used.
 """
 
 from rwsdk._version import __version__
+from rwsdk.actions import CanonicalActions, canonical_actions
 from rwsdk.canonical import build_canonical_frame, canonicalize, decanonicalize, lift_to_world
 from rwsdk.core import (
     GESTURES,
@@ -48,6 +51,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "BodyTrack",
     "Camera",
+    "CanonicalActions",
     "CanonicalFrame",
     "GraspAction",
     "HOIDemo",
@@ -62,6 +66,7 @@ __all__ = [
     "Segment",
     "__version__",
     "build_canonical_frame",
+    "canonical_actions",
     "canonicalize",
     "decanonicalize",
     "find_reader",

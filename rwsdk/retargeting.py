@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from rwsdk.actions import DEFAULT_GRASP_ESTIMATOR, CanonicalActions, canonical_actions
 from rwsdk.canonical import canonicalize
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
@@ -16,6 +17,7 @@ from rwsdk.errors import RwsdkError, ValidationError
 from rwsdk.io.atomic import atomic_write
 from rwsdk.io.native import save
 from rwsdk.metrics import trajectory_report
+from rwsdk.plugins.capabilities import has_capability
 from rwsdk.plugins.registry import Registry, default_registry
 
 GROUP_ALIASES = {"all-arms": "arm", "all-hands": "hand", "all-humanoids": "humanoid"}
@@ -53,16 +55,51 @@ def to_canonical(demo: HOIDemo) -> HOIDemo:
     return demo if demo.frame == "canonical" else canonicalize(demo)[0]
 
 
-def retarget(demo: HOIDemo, embodiment: str | Any, **options: Any) -> RobotTrajectory:
-    """Retarget ``demo`` (canonicalized first if needed) to one embodiment (name or plugin)."""
+def actions_for(
+    demo: HOIDemo | CanonicalActions,
+    emb: Any,
+    hand: str = "right",
+    grasp_estimator: str = DEFAULT_GRASP_ESTIMATOR,
+    estimator_options: dict[str, Any] | None = None,
+) -> CanonicalActions:
+    """The canonical actions ``emb`` consumes (its declared ``consumes``) from ``demo``; actions pass through.
+
+    Gripper actions are made for ``hand`` when the embodiment consumes ``"gripper_actions"`` (arms), with its
+    ``grasp_options`` (spec ``[grasp]`` defaults) under ``estimator_options``.
+    """
+    if isinstance(demo, CanonicalActions):
+        return demo
+    consumes = getattr(type(emb), "consumes", frozenset())  # a declared class attribute (rwsdk.actions.CONSUMES)
+    if "gripper_actions" not in consumes:
+        return canonical_actions(demo, hands=())
+    options = emb.grasp_options(grasp_estimator, estimator_options)
+    return canonical_actions(demo, hands=(hand,), grasp_estimator=grasp_estimator, estimator_options=options)
+
+
+def retarget(
+    demo: HOIDemo | CanonicalActions,
+    embodiment: str | Any,
+    *,
+    grasp_estimator: str = DEFAULT_GRASP_ESTIMATOR,
+    estimator_options: dict[str, Any] | None = None,
+    **options: Any,
+) -> RobotTrajectory:
+    """Retarget ``demo`` to one embodiment (name or plugin): canonical actions (:func:`rwsdk.canonical_actions`:
+    canonicalize, then the grasp estimator where the embodiment consumes gripper actions), then the embodiment's
+    ``retarget(actions, **options)``.
+
+    ``options`` (``hand``, ``ik_backend``, ``retime``, ``objective``, ...) go to the embodiment; ``estimator_options`` to
+    the grasp estimator. The stage's provenance is kept in ``metadata["canonical_actions"]``.
+    """
     emb = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
-    canon = to_canonical(demo)
+    actions = actions_for(demo, emb, options.get("hand", "right"), grasp_estimator, estimator_options)
     start = time.perf_counter()
-    traj = emb.retarget(canon, **options)
+    traj = emb.retarget(actions, **options)
     seconds = time.perf_counter() - start
     meta = dict(traj.metadata)
     meta["ms_per_frame"] = 1e3 * seconds / max(traj.num_frames, 1)  # every kind alike: the whole call (docs/cli.md)
-    return traj if meta == traj.metadata else _with_metadata(traj, meta)
+    meta["canonical_actions"] = dict(actions.provenance)
+    return _with_metadata(traj, meta)
 
 
 def _with_metadata(traj: RobotTrajectory, meta: dict) -> RobotTrajectory:
@@ -73,7 +110,7 @@ def _with_metadata(traj: RobotTrajectory, meta: dict) -> RobotTrajectory:
 
 def report_for(emb: Any, traj: RobotTrajectory) -> dict[str, Any]:
     """``trajectory_report`` with the embodiment's limits when it exposes ``joint_limits()``."""
-    lims = emb.joint_limits() if callable(getattr(emb, "joint_limits", None)) else None
+    lims = emb.joint_limits() if has_capability(emb, "joint_limits") else None
     return trajectory_report(traj, *(lims or (None, None)))
 
 

@@ -9,7 +9,7 @@ import pytest
 
 import rwsdk
 from rwsdk.conventions import invert_pose, make_pose, transform_points
-from rwsdk.errors import FrameMismatchError, PluginNotFoundError
+from rwsdk.errors import FrameMismatchError, PluginNotFoundError, ValidationError
 from rwsdk.conventions import pose_errors
 
 from arms_helpers import embodiment
@@ -74,8 +74,11 @@ def test_retarget_demo_reports_truthfully(rid: str) -> None:
     demo, hold = pick_and_carry()
     canon, _ = rwsdk.canonicalize(demo)
     arm = embodiment(rid)
-    traj = arm.retarget(canon, hand="right")
+    actions = rwsdk.canonical_actions(canon, hands=["right"], estimator_options=arm.grasp_options("robowheel_grasp"))
+    traj = arm.retarget(actions, hand="right")
     grasp = rwsdk.get_plugin("estimator", "robowheel_grasp").estimate(canon, side="right")
+    assert actions.provenance["grasp_estimators"]["right"]["distribution"] == "rwsdk-grasp"
+    assert np.array_equal(actions.grasp("right", "test").ee_poses, grasp.ee_poses, equal_nan=True)
     assert traj.num_frames == len(demo.timestamps) and v_frac(grasp) > 0.9
     v = grasp.valid
     pos, rot = pose_errors(arm.model.fk_batch(traj.q[v, : arm.spec.dof]), grasp.ee_poses[v])
@@ -89,12 +92,32 @@ def test_retarget_demo_reports_truthfully(rid: str) -> None:
 def test_retarget_refuses_a_world_frame_demo() -> None:
     _estimator_or_skip()
     demo, _ = pick_and_carry()
+    world = rwsdk.CanonicalActions(demo, {}, {})
     with pytest.raises(FrameMismatchError, match="canonical"):
-        embodiment("panda").retarget(demo)
+        embodiment("panda").retarget(world)
+
+
+def test_retarget_takes_canonical_actions_not_a_demo() -> None:
+    """The grasp estimator runs in the canonical-actions stage, never inside the arm: a demo is a typed error."""
+    demo, _ = pick_and_carry()
+    canon, _ = rwsdk.canonicalize(demo)
+    with pytest.raises(ValidationError, match="canonical_actions"):
+        embodiment("panda").retarget(canon)
+    with pytest.raises(ValidationError, match="gripper actions of the left hand"):
+        embodiment("panda").retarget(rwsdk.canonical_actions(canon, hands=["right"]), hand="left")
+
+
+def test_rwsdk_retarget_records_the_canonical_actions_stage() -> None:
+    _estimator_or_skip()
+    demo, _ = pick_and_carry()
+    traj = rwsdk.retarget(demo, "panda")
+    stage = traj.metadata["canonical_actions"]
+    assert stage["frame"] == "canonical" and stage["grasp_estimators"]["right"]["name"] == "robowheel_grasp"
+    assert stage["grasp_estimators"]["right"]["options"] == {}
 
 
 def test_unknown_estimator_is_a_typed_error() -> None:
     demo, _ = pick_and_carry()
     canon, _ = rwsdk.canonicalize(demo)
     with pytest.raises(PluginNotFoundError, match="no_such_estimator"):
-        embodiment("panda").retarget(canon, grasp_estimator="no_such_estimator")
+        rwsdk.retarget(canon, embodiment("panda"), grasp_estimator="no_such_estimator")

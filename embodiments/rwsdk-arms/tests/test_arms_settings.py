@@ -91,9 +91,9 @@ def test_grasp_defaults_go_to_their_estimator_only_and_a_caller_wins() -> None:
 def test_so100_retargets_through_a_straight_approach_unless_told_otherwise() -> None:
     demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=0))[0]
     arm = embodiment("so100")
-    straight = arm.retarget(demo).metadata["grasp"]
+    straight = rwsdk.retarget(demo, arm).metadata["grasp"]
     assert "approach" in straight, straight
-    plain = arm.retarget(demo, approach_straight=False).metadata.get("grasp", {})
+    plain = rwsdk.retarget(demo, arm, estimator_options={"approach_straight": False}).metadata.get("grasp", {})
     assert "approach" not in plain
 
 

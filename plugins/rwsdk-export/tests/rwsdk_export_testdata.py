@@ -26,7 +26,7 @@ def rendered_episodes() -> tuple:
     eps = []
     for seed in (0, 1):
         demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=seed))[0]
-        traj = emb.retarget(demo)
+        traj = rwsdk.retarget(demo, emb)
         rep, frames = replay_with_frames(sim, emb, traj, demo, cameras=("third_person",), width=64, height=48)
         eps.append(Episode(f"seed{seed}__panda", demo, traj, rep.to_dict(), frames))
     return tuple(eps)

@@ -125,7 +125,7 @@ def test_lerobot_v3_schema(episodes, tmp_path):
 
 def test_lerobot_refuses_mixed_embodiments(episodes, tmp_path):
     demo = episodes[0].demo
-    other = Episode("ur5e", demo, rwsdk.get_embodiment("ur5e").retarget(demo))
+    other = Episode("ur5e", demo, rwsdk.retarget(demo, "ur5e"))
     from rwsdk_export.episode import joint_units
 
     assert joint_units(other) == ["rad"] * 7  # the Robotiq finger_joint is a hinge of the gripper MJCF

@@ -29,11 +29,11 @@ def retimed():
     """(canonical demo, retimed panda trajectory, the same demo retargeted without retiming)."""
     demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=1, speed=2))[0]
     emb = rwsdk.get_embodiment("panda")
-    traj = emb.retarget(demo, retime=True)
+    traj = rwsdk.retarget(demo, emb, retime=True)
     info = traj.metadata["retime"]
     assert info["retimed"], info  # the premise: this demo is too fast for Panda's joints
     assert traj.num_frames > demo.num_frames
-    return demo, traj, emb.retarget(demo)
+    return demo, traj, rwsdk.retarget(demo, emb)
 
 
 def _expected_object(demo, src):

@@ -13,6 +13,8 @@ import rwsdk
 from rwsdk import errors
 from rwsdk.core import GraspAction
 
+REFINED = {"align_closing": True, "approach_straight": True}  # the robowheel_grasp refinements under test
+
 
 def _demo(seed: int = 2, grasp: str = "whole_hand"):
     return rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=seed, grasp=grasp))[0]
@@ -102,9 +104,9 @@ def test_refined_pinch_is_held_by_the_simulated_gripper_where_the_raw_one_is_not
     sim = rwsdk.get_plugin("simulator", "mujoco")
     emb = rwsdk.get_embodiment("panda")
     demo = _demo(601, "finger_only")
-    raw = sim.replay(emb, emb.retarget(demo, retime=True), demo)
-    refined = sim.replay(emb, emb.retarget(demo, retime=True, align_closing=True, approach_straight=True), demo)
+    raw = sim.replay(emb, rwsdk.retarget(demo, emb, retime=True), demo)
+    refined = sim.replay(emb, rwsdk.retarget(demo, emb, retime=True, estimator_options=REFINED), demo)
     assert not raw.success
     assert refined.success, refined.reason
-    traj = emb.retarget(demo, align_closing=True, approach_straight=True)
+    traj = rwsdk.retarget(demo, emb, estimator_options=REFINED)
     assert set(traj.metadata["grasp"]) == {"closing_alignment", "approach"}  # the arm records what the estimator did

@@ -99,7 +99,7 @@ def test_real_hot3d_scene_with_six_objects_replays() -> None:
     cellphone; the excerpt ships no mesh for the others), hands that do not grasp."""
     d = rwsdk.canonicalize(rwsdk.load_demo(HOT3D))[0]
     emb = embodiment("ur5e")
-    traj = emb.retarget(d)
+    traj = rwsdk.retarget(d, emb)
     rep = simulator().replay(emb, traj, d)
     assert rep.mode == "physics"
     assert len(rep.other_objects) + len(rep.omitted_objects) == len(d.objects) - 1
@@ -116,7 +116,9 @@ def test_real_hot3d_scene_renders_with_its_mesh_less_objects_as_markers(tmp_path
 
     d = rwsdk.canonicalize(rwsdk.load_demo(HOT3D))[0]
     emb = embodiment("ur5e")
-    out, rep = render_replay(simulator(), emb, emb.retarget(d), d, tmp_path / "hot3d.mp4", width=64, height=48, progress=False)
+    out, rep = render_replay(
+        simulator(), emb, rwsdk.retarget(d, emb), d, tmp_path / "hot3d.mp4", width=64, height=48, progress=False
+    )
     frames = iio.imread(out)
     assert frames.shape == (d.num_frames, 48, 3 * 64, 3) and rep.success
     assert frames[:, :, :64].std() > 5.0  # the demo panel draws the table, objects and hands

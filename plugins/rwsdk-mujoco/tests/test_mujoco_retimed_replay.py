@@ -25,7 +25,7 @@ def _fast_demo():
 @functools.cache
 def _solves():
     emb = embodiment("kinova_gen3")
-    return emb.retarget(_fast_demo()), emb.retarget(_fast_demo(), retime=True)
+    return rwsdk.retarget(_fast_demo(), emb), rwsdk.retarget(_fast_demo(), emb, retime=True)
 
 
 def test_retimed_kinova_places_the_box_it_misplaces_without_retiming() -> None:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from rwsdk.actions import CanonicalActions
 from rwsdk.core.grasp import GraspAction
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
@@ -33,7 +34,6 @@ from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
 
 if TYPE_CHECKING:
-    from rwsdk.core.demo import HOIDemo
     from rwsdk.ik import IKOptions
     from rwsdk.kinematics import RobotModel
 
@@ -43,6 +43,11 @@ _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "po
 
 class ArmEmbodiment:
     """An arm with a parallel gripper, from ``spec``; the robot model loads on first use of :attr:`model`."""
+
+    # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
+    capabilities = frozenset({"ik", "joint_limits", "kinematics", "model_file", "posed_model", "retime"})
+
+    consumes = frozenset({"gripper_actions", "objects"})  # what rwsdk.canonical_actions must make for it (rwsdk.actions)
 
     def __init__(self, spec: ArmSpec):
         bad = sorted(set(spec.retarget) - set(_IK_FIELDS))
@@ -158,6 +163,7 @@ class ArmEmbodiment:
             "dof": s.dof,
             "licence": s.licence,
             "tags": list(s.tags),
+            "capabilities": sorted(self.capabilities),
             "model": {**dataclasses.asdict(s.model), "wheel_version": version},
             "ee_frame": s.ee_frame,
             "joints": list(s.joints),
@@ -297,31 +303,41 @@ class ArmEmbodiment:
         columns come from the stroke mapping and lie in their open..closed range by construction."""
         return self.model.lower.copy(), self.model.upper.copy()
 
+    def grasp_options(self, estimator: str, given: dict[str, Any] | None = None) -> dict[str, Any]:
+        """Options for the grasp ``estimator`` that makes this arm's gripper actions: the spec's ``[grasp]`` defaults
+        for that estimator (:class:`rwsdk.embodiments.arm.settings.GraspDefaults`) under the ``given`` ones (a given
+        option wins). Read by :func:`rwsdk.retarget` before the canonical-actions stage."""
+        return self.spec.grasp.for_estimator(estimator, dict(given or {}))
+
     def retarget(
         self,
-        demo: HOIDemo,
+        actions: CanonicalActions,
         *,
         hand: str = "right",
         ik_backend: str = "builtin",
-        grasp_estimator: str = "robowheel_grasp",
         options: IKOptions | None = None,
         retime: bool | RetimeOptions = False,
-        **estimator_options: Any,
     ) -> RobotTrajectory:
-        """Retarget a canonical demo: the ``grasp_estimator`` plugin makes the GraspAction of ``hand``.
+        """Retarget the gripper actions of ``hand`` (:class:`rwsdk.actions.CanonicalActions`, canonical frame).
 
-        ``estimator_options`` go to the estimator's ``estimate``, over the spec's ``[grasp]`` defaults for that
-        estimator (:class:`rwsdk.embodiments.arm.settings.GraspDefaults`; a given option wins); ``options`` are the
-        IK options; ``retime`` as in :meth:`retarget_actions`.
+        The actions come from :func:`rwsdk.canonical_actions` (the grasp estimator runs there, with
+        :meth:`grasp_options`); :func:`rwsdk.retarget` does both steps from a demo. ``options`` are the IK options;
+        ``retime`` as in :meth:`retarget_actions`.
+
+        Raises:
+            ValidationError: ``actions`` is not a CanonicalActions (a demo: make its actions first) or has no gripper
+                actions for ``hand``.
+            FrameMismatchError: the actions are not in the canonical frame.
         """
-        from rwsdk.plugins.registry import get_plugin
-
-        if demo.frame != "canonical":
-            raise FrameMismatchError("canonical", demo.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
-        estimator_options = self.spec.grasp.for_estimator(grasp_estimator, estimator_options)
-        grasp = get_plugin("estimator", grasp_estimator).estimate(demo, side=hand, **estimator_options)
-        if not isinstance(grasp, GraspAction):
-            raise ValidationError(f"estimator {grasp_estimator!r}.estimate", "a GraspAction", type(grasp).__name__)
+        if not isinstance(actions, CanonicalActions):
+            raise ValidationError(
+                f"{self.name}.retarget(actions)",
+                "rwsdk.CanonicalActions (from rwsdk.canonical_actions(demo); or call rwsdk.retarget(demo, embodiment))",
+                type(actions).__name__,
+            )
+        if actions.frame != "canonical":
+            raise FrameMismatchError("canonical", actions.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
+        grasp = actions.grasp(hand, f"{self.name}.retarget")
         return self.retarget_actions(grasp, ik_backend=ik_backend, options=options, retime=retime)
 
     def posed_model(self, trajectory: RobotTrajectory) -> Any:

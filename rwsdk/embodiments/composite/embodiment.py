@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.actions import CanonicalActions
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.grasp import GraspAction
 from rwsdk.core.trajectory import RobotTrajectory
@@ -26,6 +27,11 @@ from rwsdk.errors import FileFormatError, ValidationError
 
 class ArmHandEmbodiment:
     """``<id>-<side>`` (``_`` in the id shown as ``-``): the spec's arm with one side of its hand on the flange."""
+
+    # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
+    capabilities = frozenset({"joint_limits", "posed_model"})
+
+    consumes = frozenset({"hand_keypoints", "objects"})  # what rwsdk.canonical_actions must make for it (rwsdk.actions)
 
     def __init__(self, spec: CompositeSpec, side: str):
         if side not in spec.sides:
@@ -94,6 +100,7 @@ class ArmHandEmbodiment:
             "licence": " AND ".join(lics),
             "spec": str(self.spec_path),
             "tags": sorted({*self.tags, self.side}),
+            "capabilities": sorted(self.capabilities),
             "arm": arm,
             "hand": hand,
             "model": {
@@ -115,7 +122,13 @@ class ArmHandEmbodiment:
         return posed_composite(self, trajectory)
 
     def retarget(
-        self, demo: HOIDemo, *, hand: str = "right", objective: str = "vector", ik_backend: str = "builtin", **options: Any
+        self,
+        demo: CanonicalActions | HOIDemo,
+        *,
+        hand: str = "right",
+        objective: str = "vector",
+        ik_backend: str = "builtin",
+        **options: Any,
     ) -> RobotTrajectory:
         """Arm + hand joints for a canonical ``demo``: arm IK to the palm poses, hand retargeting of the fingers.
 
@@ -123,6 +136,7 @@ class ArmHandEmbodiment:
         poses reached; ``pos_residual`` / ``rot_residual`` the arm's; the hand's metrics sit under
         ``metadata["hand_metrics"]`` and the arm's residuals under ``metadata["arm"]``.
         """
+        demo = CanonicalActions.of(demo).demo  # the hand keypoints: no estimator needed
         ht = self.hand.retarget(demo, hand=hand, objective=objective, wrist="floating", **options)
         valid = np.isfinite(ht.pos_residual)
         flange = ht.ee_poses @ np.linalg.inv(self.mount)

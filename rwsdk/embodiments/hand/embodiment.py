@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.actions import CanonicalActions
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.hand.contact_solve import contact_metrics, solve_with_contact
@@ -39,6 +40,11 @@ class KeypointSolve:
 
 class HandEmbodiment:
     """One side (``right`` / ``left``) of a hand directory; ``name`` = ``<id>-<side>``."""
+
+    # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
+    capabilities = frozenset({"frame_kinematics", "joint_limits", "posed_model"})
+
+    consumes = frozenset({"hand_keypoints", "objects"})  # what rwsdk.canonical_actions must make for it (rwsdk.actions)
 
     def __init__(self, spec: HandSpec, side: str):
         if side not in spec.sides:
@@ -96,6 +102,7 @@ class HandEmbodiment:
             "dof": dof,
             "licence": s.licence,
             "tags": sorted({*s.tags, "hand", self.side}),
+            "capabilities": sorted(self.capabilities),
             "side": self.side,
             "model": {
                 "wheel": sd.model.wheel,
@@ -281,7 +288,7 @@ class HandEmbodiment:
 
     def retarget(
         self,
-        demo: HOIDemo,
+        demo: CanonicalActions | HOIDemo,
         *,
         hand: str = "right",
         objective: str = "vector",
@@ -305,8 +312,9 @@ class HandEmbodiment:
             ValidationError: not an HOIDemo, side mismatch, missing hand, unknown objective or wrist mode.
             BackendUnavailableError: ``ik_backend`` is not ``"builtin"``.
         """
-        if not isinstance(demo, HOIDemo):
-            raise ValidationError(f"{self.name}.retarget(demo)", "an rwsdk.HOIDemo", type(demo).__name__)
+        if not isinstance(demo, (HOIDemo, CanonicalActions)):
+            raise ValidationError(f"{self.name}.retarget(demo)", "rwsdk.CanonicalActions or an rwsdk.HOIDemo", type(demo).__name__)
+        demo = CanonicalActions.of(demo).demo  # the hand keypoints and objects: no estimator needed
         if hand != self.side:
             raise ValidationError("hand", f"{self.side!r} (the side of embodiment {self.name})", repr(hand))
         if ik_backend != "builtin":

@@ -27,6 +27,7 @@ from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
 
 if TYPE_CHECKING:
+    from rwsdk.actions import CanonicalActions
     from rwsdk.core.demo import HOIDemo
     from rwsdk.embodiments.humanoid.model import HumanoidModel
     from rwsdk.embodiments.humanoid.pipeline import SequenceResult
@@ -48,6 +49,11 @@ _WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "f
 
 class HumanoidEmbodiment:
     """A floating-base humanoid from ``spec``; the Pinocchio model loads on first use of :attr:`model`."""
+
+    # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
+    capabilities = frozenset({"frame_kinematics", "joint_limits", "posed_model"})
+
+    consumes = frozenset({"body", "hand_keypoints", "objects"})  # what rwsdk.canonical_actions must make for it (rwsdk.actions)
 
     def __init__(self, spec: HumanoidSpec):
         self.spec = spec
@@ -92,6 +98,7 @@ class HumanoidEmbodiment:
         return {
             "id": s.id, "name": s.name, "kind": "humanoid", "maker": s.maker, "dof": s.dof, "licence": s.licence,
             "tags": list(s.tags), "model": {**dataclasses.asdict(s.model), "wheel_version": version},
+            "capabilities": sorted(self.capabilities),
             "base_frame": s.base_frame, "feet": [f.frame for f in s.feet], "base_columns": list(BASE_COLUMNS),
             "body_map": {
                 p.human: {"link": p.link, "offset": p.offset.tolist(), "parent": p.parent, "weight": p.weight}
@@ -173,15 +180,19 @@ class HumanoidEmbodiment:
                              self.solver_weights(**options), self.self_spheres, **contact_opts)  # fmt: skip
         return self._trajectory(res, np.asarray(timestamps, float), hand)
 
-    def retarget(self, demo: HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any) -> RobotTrajectory:
+    def retarget(
+        self, demo: CanonicalActions | HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any
+    ) -> RobotTrajectory:
         """Retarget a canonical demo with a body track (see the module docstring); a demo without one goes to
         :meth:`retarget_upper_body`. With a ``[hands]`` table the finger columns come from the hand
         retargeting (:mod:`rwsdk.embodiments.humanoid.hands`; option ``hand_objective``, default ``"vector"``)."""
+        from rwsdk.actions import CanonicalActions
         from rwsdk.core.demo import HOIDemo
         from rwsdk.embodiments.humanoid.sources import body_keypoints
 
-        if not isinstance(demo, HOIDemo):
-            raise ValidationError(f"{self.name}.retarget(demo)", "an rwsdk.HOIDemo", type(demo).__name__)
+        if not isinstance(demo, (HOIDemo, CanonicalActions)):
+            raise ValidationError(f"{self.name}.retarget(demo)", "rwsdk.CanonicalActions or an rwsdk.HOIDemo", type(demo).__name__)
+        demo = CanonicalActions.of(demo).demo  # the body targets, hands and objects: no estimator needed
         if demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
         if ik_backend != "builtin":
