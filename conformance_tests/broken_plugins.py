@@ -257,6 +257,7 @@ class Closure:
 
 class Base:
     name = "closure_est"
+    capabilities = frozenset({"demo_input"})
 
     def estimate(self, demo, side="right", **options):
         g = get_plugin("estimator", "robowheel_grasp").estimate(demo, side=side)
@@ -273,13 +274,13 @@ ESTIMATORS = {
         "estimator.deterministic",
     ),
     "batch_est": (
-        "class Plugin(Base):\n    name = 'batch_est'\n"
+        "class Plugin(Base):\n    name = 'batch_est'\n    capabilities = frozenset({'demo_input', 'batch'})\n"
         "    def estimate_batch(self, demos, **options):\n"
         "        return [self.estimate(d, **options) for d in demos]\n",
         None,
     ),
     "batch_reversed": (
-        "class Plugin(Base):\n    name = 'batch_reversed'\n"
+        "class Plugin(Base):\n    name = 'batch_reversed'\n    capabilities = frozenset({'demo_input', 'batch'})\n"
         "    def estimate_batch(self, demos, **options):\n"
         "        return [self.estimate(d, **options) for d in demos][::-1]  # outputs in the wrong order\n",
         "estimator.batch_equals_single",
@@ -296,7 +297,8 @@ ESTIMATORS = {
 VIDEO_ESTIMATOR = """
 class Plugin:
     name = "video_unavailable"
-    conformance = {"capabilities": ["sample_input", "batch"], "samples": [], "unavailable": "its runtime is not installed here"}
+    capabilities = frozenset({"sample_input", "batch"})
+    conformance = {"samples": [], "unavailable": "its runtime is not installed here"}
 
     def estimate(self, source, **options):
         raise RuntimeError("never called: the plugin says it cannot run here")
@@ -316,8 +318,8 @@ HERE = Path(__file__).parent
 
 class Base:
     name = "recording_est"
-    conformance = {"capabilities": ["sample_input"],
-                   "samples": [{"path": str(HERE / "csv_hands_sample.csv"), "frames": 10, "valid_frames": {"hand:right": 8}}]}
+    capabilities = frozenset({"sample_input"})
+    conformance = {"samples": [{"path": str(HERE / "csv_hands_sample.csv"), "frames": 10, "valid_frames": {"hand:right": 8}}]}
 
     def estimate(self, source, **options):  # the csv sample stands for a recording the estimator turns into a demo
         return CsvHands().read(source)

@@ -82,8 +82,8 @@ def test_bad_spec_reports_every_problem_at_once(site: Path) -> None:
     assert len(r.details["problems"]) == 4, r.details["problems"]  # kind, maker, dof, tags
 
 
-def test_detected_capabilities_gate_checks(site: Path) -> None:
-    """An estimator without estimate_batch skips batch_equals_single with the capability named."""
+def test_declared_capabilities_gate_checks(site: Path) -> None:
+    """An estimator that does not declare ``batch`` skips batch_equals_single with the capability named."""
     r = _report(site, "estimator", "closure_est").result("estimator.batch_equals_single")
     assert r.status == "skip" and "batch" in r.reason
 

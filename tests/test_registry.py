@@ -113,3 +113,55 @@ def test_installed_first_party_native_reader_is_found():
 
     rec = [r for r in default_registry().records("reader") if r.name == "native"]
     assert rec and rec[0].status == "loaded" and rec[0].distribution == "rwsdk"
+
+
+CAPABLE = """
+class Sim:
+    name = "sim"
+    capabilities = frozenset({"render", "state"})
+    def replay(self, embodiment, trajectory, demo=None, **options): return {}
+    def render(self, embodiment, trajectory, demo, out, **options): return out, {}
+    def get_state(self): return 0
+    def set_state(self, state): pass
+
+
+class Claims(Sim):
+    name = "claims"
+    capabilities = frozenset({"render", "state", "fk"})  # fk needs tcp_pose(), which it lacks
+
+
+class Letters(Sim):
+    name = "letters"
+    capabilities = "render"  # a string, not a set: would read as r, e, n, d, e, r
+"""
+
+
+def test_declared_capabilities_are_verified_once_at_load(site):
+    from rwsdk.plugins import has_capability
+
+    make_dist(
+        site,
+        "rwtest-sims",
+        "0.1.0",
+        {"rwtest_sims": CAPABLE},
+        {"rwsdk.simulators": {"sim": "rwtest_sims:Sim", "claims": "rwtest_sims:Claims", "letters": "rwtest_sims:Letters"}},
+    )
+    reg = Registry(paths=[str(site)])
+    sim = reg.get("simulator", "sim")
+    assert has_capability(sim, "render") and not has_capability(sim, "fk")
+    with pytest.raises(errors.PluginLoadError, match=r"declares capability 'fk' without tcp_pose\(\)"):
+        reg.get("simulator", "claims")
+    with pytest.raises(errors.PluginLoadError, match="a frozenset of capability names"):
+        reg.get("simulator", "letters")
+    assert {r.name: r.status for r in reg.records("simulator")} == {"claims": "broken", "letters": "broken", "sim": "loaded"}
+    with pytest.raises(errors.ValidationError, match="capability: expected one of"):
+        has_capability(sim, "rendr")  # a typo in the caller is an error, never a silent False
+
+
+def test_first_party_embodiments_list_their_declared_capabilities():
+    import rwsdk
+
+    for name, has, lacks in [("panda", "retime", "frame_kinematics"), ("allegro-right", "posed_model", "retime")]:
+        emb = rwsdk.get_embodiment(name)
+        assert emb.info()["capabilities"] == sorted(emb.capabilities)
+        assert has in emb.capabilities and lacks not in emb.capabilities

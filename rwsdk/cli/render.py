@@ -54,6 +54,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from rwsdk.errors import ValidationError
     from rwsdk.io.native import load_trajectory
     from rwsdk.loading import load_demo
+    from rwsdk.plugins import has_capability
     from rwsdk.plugins.registry import get_plugin
     from rwsdk.retargeting import get_embodiment
 
@@ -68,8 +69,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         demo = load_demo(args.demo, reader=args.reader)
         demo = demo if demo.frame == "canonical" else canonicalize(demo)[0]
     sim = get_plugin("simulator", args.simulator)
-    if not hasattr(sim, "render"):
-        raise ValidationError(f"--simulator {args.simulator}", "a simulator plugin with a render method", "none")
+    if not has_capability(sim, "render"):
+        raise ValidationError(f"--simulator {args.simulator}", "a simulator plugin declaring the 'render' capability", "none")
     emb = get_embodiment(traj.embodiment)
     opts = dict(width=args.width, height=args.height, mode=args.mode, progress=not args.no_progress)
     if args.randomize is not None:

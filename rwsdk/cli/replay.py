@@ -84,9 +84,9 @@ def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
 def run_table(args: argparse.Namespace) -> dict[str, Any]:
     """Replay every demo on every embodiment; the JSON document (table + episodes)."""
     from rwsdk.errors import RwsdkError
+    from rwsdk.plugins import has_capability
     from rwsdk.plugins.registry import get_plugin
-    from rwsdk.retargeting import expand_embodiments, get_embodiment
-    from rwsdk.retiming import retime_option, supports_retime
+    from rwsdk.retargeting import expand_embodiments, get_embodiment, retarget
 
     sim = get_plugin("simulator", args.simulator)
     names = expand_embodiments(args.embodiment or ["all-arms"])
@@ -98,8 +98,10 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
             cell = cells.setdefault((task, name), empty)
             emb = get_embodiment(name)
             try:
-                refine = REFINE if args.refine_grasp and supports_retime(emb) else {}
-                traj = emb.retarget(demo, **retime_option(emb, args.retime), **refine)
+                retimes = has_capability(emb, "retime")  # the arms: they also take the grasp estimator options
+                retime_opt = {"retime": True} if args.retime and retimes else {}
+                refine = REFINE if args.refine_grasp and retimes else {}
+                traj = retarget(demo, emb, **retime_opt, estimator_options=refine)
                 rep = sim.replay(emb, traj, demo, mode=args.mode)
             except RwsdkError as exc:  # one embodiment the simulator cannot run must not hide the others
                 cell["error"] = f"{type(exc).__name__}: {exc}"

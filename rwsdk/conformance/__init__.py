@@ -12,14 +12,14 @@ kind and capabilities (see :mod:`rwsdk.conformance.declaration`; hands and human
 robot and simulation libraries load inside the checks.
 """
 
-from rwsdk.conformance.declaration import DETECTORS, Declaration, Sample, read_declaration
+from rwsdk.conformance.declaration import KNOWN_CAPABILITIES, Declaration, Sample, read_declaration
 from rwsdk.conformance.frames import FrameKinematics
 from rwsdk.conformance.registry import Check, CheckFailed, CheckSkipped, all_checks, check, checks_for
 from rwsdk.conformance.results import STATUSES, CheckResult, Report
 from rwsdk.conformance.runner import find_kind, run_checks
 
 __all__ = [
-    "DETECTORS",
+    "KNOWN_CAPABILITIES",
     "STATUSES",
     "Check",
     "CheckFailed",

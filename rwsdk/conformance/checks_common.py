@@ -25,7 +25,7 @@ def declaration(ctx: Context) -> str:
 def _same_behaviour(ctx: Context, a: Any, b: Any) -> None:
     if getattr(a, "name", None) != getattr(b, "name", None):
         raise CheckFailed(f"unpickled plugin has name {getattr(b, 'name', None)!r}, expected {a.name!r}")
-    if ctx.kind == "embodiment" and callable(getattr(a, "info", None)) and a.info() != b.info():
+    if ctx.kind == "embodiment" and a.info() != b.info():
         raise CheckFailed("unpickled embodiment's info() differs from the original's")
     if ctx.kind == "embodiment" and "kinematics" in ctx.declaration.capabilities:
         m1, m2 = ctx.model(), b.model

@@ -14,6 +14,7 @@ import numpy as np
 
 from rwsdk.conformance.context import Context
 from rwsdk.conformance.registry import CheckFailed
+from rwsdk.plugins.capabilities import has_capability
 
 JAC_TOL = 1e-5  # [m/rad] point Jacobian vs central differences, eps = 1e-6 (as for the TCP Jacobian)
 ROUNDTRIP_RATE = 0.95
@@ -48,7 +49,7 @@ def posture_problems(plugin: Any, joint_names: Any, neutral: Any, lo: np.ndarray
         out = [f"{joint_names[i]}={q[i]:.4g} not in [{lo[i]:.4g}, {hi[i]:.4g}]" for i in np.flatnonzero((q < lo) | (q > hi))]
         if out:
             problems.append(f"{label}: " + ", ".join(out))
-    if callable(getattr(plugin, "joint_limits", None)):
+    if has_capability(plugin, "joint_limits"):
         pl, pu = plugin.joint_limits()
         if not (np.array_equal(pl, lo) and np.array_equal(pu, hi)):
             problems.append(f"joint_limits() differs from {source} lower / upper")
@@ -175,8 +176,7 @@ def typed_errors(ctx: Context) -> str:
     expect_typed_error(f"frame_positions(q of {n + 1} values)", lambda: fk.frame_positions(np.zeros(n + 1)), (), problems)
     expect_typed_error("frame_jacobians((n, 1) q)", lambda: fk.frame_jacobians(np.zeros((n, 1))), (), problems)
     expect_typed_error("frame_jacobians(NaN q)", lambda: fk.frame_jacobians(np.full(n, np.nan)), (), problems)
-    if callable(getattr(p, "retarget", None)):
-        expect_typed_error("retarget(an ndarray)", lambda: p.retarget(np.zeros((3, 21, 3))), (TypeError,), problems)
+    expect_typed_error("retarget(an ndarray)", lambda: p.retarget(np.zeros((3, 21, 3))), (TypeError,), problems)
     if problems:
         raise CheckFailed("; ".join(problems), problems=problems)
     return "every bad input raised a typed error"

@@ -11,6 +11,7 @@ from rwsdk.conformance.context import Context
 from rwsdk.conformance.fixtures import arm_columns, canonical_demo, grasp_from_poses, random_configurations, world_demo
 from rwsdk.conformance.registry import CheckFailed, check
 from rwsdk.conventions import pose_errors
+from rwsdk.plugins.capabilities import has_capability
 from rwsdk.retargeting import retarget
 
 ROUNDTRIP_RATE = 0.95
@@ -68,8 +69,7 @@ def unreachable_within_limits(ctx: Context) -> str:
     traj = ctx.plugin.retarget_actions(grasp_from_poses(T, valid=valid))
     q = arm_columns(traj, m.joint_names)
     lo, hi = (
-        np.asarray(x)
-        for x in (ctx.plugin.joint_limits() if callable(getattr(ctx.plugin, "joint_limits", None)) else (m.lower, m.upper))
+        np.asarray(x) for x in (ctx.plugin.joint_limits() if has_capability(ctx.plugin, "joint_limits") else (m.lower, m.upper))
     )
     if not np.isfinite(q).all():
         raise CheckFailed("q holds NaN or inf for unreachable / invalid targets")
@@ -119,13 +119,12 @@ def trajectory_roundtrip(ctx: Context) -> str:
     m = ctx.model()
     q1 = random_configurations(m, ctx.rng(8), 1)[0]
     trajs = [ctx.plugin.retarget_actions(grasp_from_poses(m.fk_batch(np.linspace(m.neutral(), q1, 8))))]
-    if callable(getattr(ctx.plugin, "retarget", None)):
-        try:
-            demo = canonical_demo(ctx.seed)
-        except Exception:  # pragma: no cover - the synthetic demo is core
-            demo = None
-        if demo is not None:
-            trajs.append(retarget(demo, ctx.plugin))
+    try:
+        demo = canonical_demo(ctx.seed)
+    except Exception:  # pragma: no cover - the synthetic demo is core
+        demo = None
+    if demo is not None:
+        trajs.append(retarget(demo, ctx.plugin))
     for i, traj in enumerate(trajs):
         path = save(traj, ctx.tmpdir / f"trajectory_{i}.npz")
         diff = differences(traj, load_trajectory(path), "RobotTrajectory")

@@ -1,116 +1,76 @@
 """How a plugin declares what the conformance suite should check: capabilities, expected failures, samples, budgets.
 
-A plugin object may carry a ``conformance`` attribute: a mapping, or a zero-argument method returning one::
+Capabilities are the plugin's own declaration, its ``capabilities`` class attribute (names of
+:data:`rwsdk.plugins.protocols.CAPABILITIES`, verified by the registry at load; an embodiment lists them in
+``info()["capabilities"]`` too). Nothing is detected from the object's surface. One capability follows from
+declared data: an embodiment whose ``info()["model"]["format"]`` is MJCF has ``mujoco``.
+
+Everything else goes in an optional ``conformance`` attribute: a mapping, or a zero-argument method returning one::
 
     conformance = {
-        "capabilities": ["kinematics", "model_file", "ik"],        # replaces detection when given
         "expected_failures": {"embodiment.mujoco_agreement": "MJCF and URDF differ by 1 mm at the wrist"},
         "samples": ["data/sample.csv", {"path": "data/gappy.csv", "frames": 10, "valid_frames": {"hand:right": 8}}],
         "budget": {"retarget_ms_per_frame": 20.0},
         "unavailable": "",   # a reason when the plugin cannot run here (e.g. its environment is not built)
     }
 
-Embodiments may instead (or as well) put ``"capabilities"`` in ``info()``. Without a declaration the
-capabilities are detected from the object's surface (:data:`DETECTORS`), and the report says so.
 Relative sample paths resolve against the directory of the module defining the plugin's class.
 Expected failures are strict: one that passes is reported as ``xpass``, a failure of the run.
 """
 
 from __future__ import annotations
 
-import inspect
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from rwsdk.errors import ValidationError
+from rwsdk.plugins.capabilities import capabilities_of
+from rwsdk.plugins.protocols import CAPABILITIES
 
-KEYS = ("capabilities", "expected_failures", "samples", "budget", "unavailable")
+KEYS = ("expected_failures", "samples", "budget", "unavailable")
+
+DERIVED: dict[str, tuple[str, ...]] = {"embodiment": ("mujoco",)}
+"""Capabilities that follow from declared data rather than from the ``capabilities`` attribute."""
+
+KNOWN_CAPABILITIES: dict[str, frozenset[str]] = {
+    kind: frozenset(table) | frozenset(DERIVED.get(kind, ())) for kind, table in CAPABILITIES.items()
+}
+"""Kind -> every capability a check may require."""
 
 
-def _has(obj: Any, *names: str) -> bool:
-    return all(callable(getattr(obj, n, None)) for n in names)
-
-
-KINEMATICS_API = ("fk", "fk_batch", "jacobian", "neutral", "self_collision")
-MODEL_FILE_API = ("source_path", "source_format", "ee_frame", "tcp_offset", "base_pose", "locked_values")
-
-
-def _model(p: Any) -> Any:
-    """``p.model`` when the class has one whose annotation is not a RobotModel (loads it); None otherwise."""
-    attr = inspect.getattr_static(type(p), "model", None)
-    if attr is None:
-        return None
-    func = getattr(attr, "func", None) or getattr(attr, "fget", None)
-    ret = getattr(func, "__annotations__", {}).get("return")
-    if ret is not None and "RobotModel" in str(ret):
-        return "RobotModel"
+def _mjcf(plugin: Any) -> bool:
+    """``mujoco``: the embodiment's declared model format is MJCF."""
     try:
-        return p.model
-    except Exception:  # a model that does not load: the kinematics checks run and report why
-        return "RobotModel"
-
-
-def _has_model(p: Any, api: tuple[str, ...] = KINEMATICS_API) -> bool:
-    """A ``model`` with the :class:`rwsdk.kinematics.RobotModel` surface (annotation, or the loaded object's API)."""
-    m = _model(p)
-    if m is None or m == "RobotModel":
-        return m is not None
-    return all(callable(getattr(m, a, None)) for a in KINEMATICS_API) and all(
-        hasattr(m, a) for a in ("lower", "upper", "joint_names", *api)
-    )
-
-
-def _has_frame_kinematics(p: Any) -> bool:
-    from rwsdk.conformance.frames import has_frame_kinematics
-
-    return has_frame_kinematics(p)
-
-
-def _mjcf(p: Any) -> bool:
-    try:
-        fmt = str(p.info().get("model", {}).get("format", ""))
+        fmt = str(plugin.info().get("model", {}).get("format", ""))
     except Exception:  # info() problems are reported by embodiment.spec_valid
         return False
     return fmt.lower() in ("mjcf", "mujoco")
 
 
-def _demo_input(p: Any) -> bool:
+def _capabilities(plugin: Any, kind: str, problems: list[str]) -> list[str]:
+    """Declared capabilities (+ the derived ones), sorted; a malformed or unknown one is listed in ``problems``."""
     try:
-        params = list(inspect.signature(p.estimate).parameters.values())
-    except (TypeError, ValueError):
-        return False
-    if not params:
-        return False
-    ann = params[0].annotation
-    text = ann if isinstance(ann, str) else getattr(ann, "__name__", repr(ann))
-    return params[0].name == "demo" or "HOIDemo" in str(text)
-
-
-DETECTORS: dict[str, dict[str, Callable[[Any], bool]]] = {
-    "embodiment": {
-        "kinematics": _has_model,
-        "model_file": lambda p: _has_model(p, MODEL_FILE_API),
-        "mujoco": _mjcf,
-        "ik": lambda p: _has(p, "retarget_actions"),
-        "frame_kinematics": _has_frame_kinematics,
-    },
-    "reader": {},
-    "estimator": {
-        "demo_input": _demo_input,
-        "sample_input": lambda p: _has(p, "estimate") and not _demo_input(p),
-        "batch": lambda p: _has(p, "estimate_batch"),
-    },
-    "simulator": {
-        "state": lambda p: _has(p, "get_state", "set_state"),
-        "fk": lambda p: _has(p, "tcp_pose"),
-    },
-    "exporter": {},
-    "augmenter": {},
-}
-"""Capability name -> detector, per plugin kind. The capabilities a check may require."""
+        caps = set(capabilities_of(plugin))
+    except ValidationError as exc:
+        problems.append(str(exc))
+        caps = set()
+    bad = sorted(caps - KNOWN_CAPABILITIES.get(kind, frozenset()))
+    if bad:
+        known = ", ".join(sorted(CAPABILITIES.get(kind, {}))) or "none"
+        problems.append(f"unknown {kind} capabilities {bad} (known: {known})")
+    if kind == "embodiment":
+        try:
+            listed = plugin.info().get("capabilities")
+        except Exception:  # reported by embodiment.spec_valid
+            listed = None
+        if listed is not None and sorted(map(str, listed)) != sorted(caps):
+            problems.append(f"info()['capabilities'] {sorted(listed)} differs from the capabilities attribute {sorted(caps)}")
+        if _mjcf(plugin):
+            caps.add("mujoco")
+    return sorted(caps)
 
 
 @dataclass(frozen=True)
@@ -124,7 +84,7 @@ class Sample:
 
 @dataclass(frozen=True)
 class Declaration:
-    """What a plugin declared (or what was detected): see the module docstring."""
+    """What a plugin declared: see the module docstring (``declared`` is always True: nothing is detected)."""
 
     capabilities: tuple[str, ...]
     declared: bool
@@ -170,27 +130,18 @@ def read_declaration(plugin: Any, kind: str, extra_samples: tuple[Any, ...] = ()
     problems: list[str] = []
     try:
         raw = dict(_raw(plugin))
-    except Exception as exc:  # the declaration itself is broken: report, detect instead
+    except Exception as exc:  # the declaration itself is broken: report it
         problems.append(f"conformance attribute raised {type(exc).__name__}: {exc}")
         raw = {}
     unknown = sorted(set(raw) - set(KEYS))
     if unknown:
         problems.append(f"unknown conformance keys {unknown} (known: {', '.join(KEYS)})")
-    caps = raw.get("capabilities")
-    if caps is None and kind == "embodiment":
-        try:
-            caps = plugin.info().get("capabilities")
-        except Exception:
-            caps = None
-    known = DETECTORS.get(kind, {})
-    declared = caps is not None
-    if caps is not None:
-        caps = [str(c) for c in caps]
-        bad = sorted(set(caps) - set(known))
-        if bad:
-            problems.append(f"unknown {kind} capabilities {bad} (known: {', '.join(sorted(known)) or 'none'})")
-    else:
-        caps = [name for name, detect in known.items() if detect(plugin)]
+    if "capabilities" in raw:
+        problems.append(
+            "capabilities are declared in the plugin's capabilities attribute (rwsdk.plugins.protocols.CAPABILITIES), "
+            "not in its conformance declaration"
+        )
+    caps = _capabilities(plugin, kind, problems)
     xf = raw.get("expected_failures", {})
     if not isinstance(xf, Mapping):
         problems.append(f"expected_failures must be a table of check id -> reason, got {type(xf).__name__}")
@@ -210,7 +161,7 @@ def read_declaration(plugin: Any, kind: str, extra_samples: tuple[Any, ...] = ()
         problems.append(f"unavailable must be a reason (str), got {type(unavailable).__name__}")
         unavailable = ""
     return Declaration(
-        tuple(caps), declared, {str(k): str(v) for k, v in xf.items()}, tuple(samples), budget, tuple(problems), unavailable
+        tuple(caps), True, {str(k): str(v) for k, v in xf.items()}, tuple(samples), budget, tuple(problems), unavailable
     )
 
 
@@ -220,5 +171,5 @@ def check_known(declaration: Declaration, check_ids: set[str]) -> list[str]:
 
 
 def validate_kind(kind: str) -> None:
-    if kind not in DETECTORS:
-        raise ValidationError("conformance kind", "one of " + ", ".join(DETECTORS), repr(kind))
+    if kind not in KNOWN_CAPABILITIES:
+        raise ValidationError("conformance kind", "one of " + ", ".join(KNOWN_CAPABILITIES), repr(kind))

@@ -3,8 +3,8 @@
 Hands (several fingertips) and floating-base humanoids (many body points) have no single
 :class:`rwsdk.kinematics.RobotModel`. They get the same kinematic checks (``embodiment.fk_deterministic``,
 ``jacobian_fd``, ``neutral_within_limits``, ``ik_roundtrip``, ``unreachable_within_limits``, ``typed_errors``,
-``trajectory_roundtrip``) by exposing ``conformance_kinematics()``, a zero-argument method returning an
-object with the :class:`FrameKinematics` surface: thin adapters over the embodiment's own kinematics and
+``trajectory_roundtrip``) by declaring it and exposing ``conformance_kinematics()``, a zero-argument method
+returning an object with the :class:`FrameKinematics` surface: thin adapters over the embodiment's own kinematics and
 its real retargeting path.
 """
 
@@ -69,11 +69,6 @@ class FrameKinematics(Protocol):
 def frame_kinematics(plugin: Any) -> FrameKinematics:
     """The plugin's adapter (``plugin.conformance_kinematics()``)."""
     return plugin.conformance_kinematics()
-
-
-def has_frame_kinematics(plugin: Any) -> bool:
-    """Detector: the plugin has a callable ``conformance_kinematics``."""
-    return callable(getattr(plugin, "conformance_kinematics", None))
 
 
 def check_joint_vector(q: Any, n: int, who: str) -> np.ndarray:

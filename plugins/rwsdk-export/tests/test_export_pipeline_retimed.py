@@ -106,9 +106,11 @@ def test_retime_must_be_a_bool(tmp_path):
         load_config(p)
 
 
-def test_retime_option_only_for_embodiments_that_take_it():
-    from rwsdk.retiming import retime_option
+def test_only_embodiments_that_declare_retime_are_retimed():
+    """The pipeline asks for ``retime`` from the embodiments that declare the capability (arms), never probes."""
+    from rwsdk.plugins import has_capability
 
-    assert retime_option(rwsdk.get_embodiment("panda"), True) == {"retime": True}
-    assert retime_option(rwsdk.get_embodiment("panda"), False) == {}
-    assert retime_option(rwsdk.get_embodiment("g1"), True) == {}  # a humanoid: retargeted as before
+    assert has_capability(rwsdk.get_embodiment("panda"), "retime")
+    assert "retime" in rwsdk.get_embodiment("panda").info()["capabilities"]
+    assert not has_capability(rwsdk.get_embodiment("g1"), "retime")  # a humanoid: retargeted as before
+    assert not has_capability(rwsdk.get_embodiment("allegro-right"), "retime")

@@ -89,6 +89,7 @@ class GraspStateObject:
     """
 
     name = "grasp_state_object"
+    capabilities = frozenset({"demo_input"})  # estimate(demo): rwsdk.plugins.protocols.Estimator
 
     def estimate(self, demo: HOIDemo, side: str = "right", **options: Any) -> GraspState:
         check_options(self.name, options, OPTIONS)

@@ -27,6 +27,7 @@ class GraspStatePinch:
     """Entry point ``grasp_state_pinch``: ``estimate(demo, side="right", **options) -> GraspState``."""
 
     name = "grasp_state_pinch"
+    capabilities = frozenset({"demo_input"})  # estimate(demo): rwsdk.plugins.protocols.Estimator
 
     def estimate(self, demo: HOIDemo, side: str = "right", **options: Any) -> GraspState:
         check_options(self.name, options, OPTIONS)

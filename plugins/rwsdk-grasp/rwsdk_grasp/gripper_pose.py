@@ -98,6 +98,7 @@ class GripperPoseEstimator:
     """
 
     name = "gripper_pose"
+    capabilities = frozenset({"demo_input"})  # estimate(demo): rwsdk.plugins.protocols.Estimator
 
     def estimate(self, demo: HOIDemo, side: str = "right", **options: Any) -> GripperPoses:
         check_options(self.name, options, OPTIONS)

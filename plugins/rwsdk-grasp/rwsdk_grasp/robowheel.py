@@ -42,6 +42,7 @@ class RobowheelGrasp:
     """Entry point ``robowheel_grasp`` (see the module doc)."""
 
     name = "robowheel_grasp"
+    capabilities = frozenset({"demo_input"})  # estimate(demo): rwsdk.plugins.protocols.Estimator
 
     def estimate(self, demo: HOIDemo, side: str = "right", **options: Any) -> GraspAction:
         allowed = {"state", *ALIGN_OPTIONS, *gripper_pose.OPTIONS, *grasp_object.OPTIONS, *grasp_pinch.OPTIONS}

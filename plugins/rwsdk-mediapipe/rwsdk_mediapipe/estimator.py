@@ -41,6 +41,7 @@ class MediaPipeHands:
     """
 
     name = "mediapipe_hands"
+    capabilities = frozenset({"batch", "sample_input"})  # estimate(video), estimate_batch(videos)
     inputs = ("video",)
 
     @property
@@ -56,7 +57,7 @@ class MediaPipeHands:
         except EstimatorEnvironmentError as exc:  # no mediapipe wheels for this interpreter
             why = f"the isolated MediaPipe environment cannot be made here: {exc}"
         samples = [SAMPLE_CLIP] if SAMPLE_CLIP.is_file() else []
-        decl: dict[str, Any] = {"capabilities": ["sample_input", "batch"], "samples": samples}
+        decl: dict[str, Any] = {"samples": samples}
         if why:
             decl["unavailable"] = why
         return decl

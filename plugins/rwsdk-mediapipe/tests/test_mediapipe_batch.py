@@ -33,4 +33,4 @@ def test_conformance_declaration_points_at_the_real_clip(mp_env):
     decl = MediaPipeHands().conformance
     assert find_environment() is not None and "unavailable" not in decl
     assert decl["samples"] == [SAMPLE_CLIP] and SAMPLE_CLIP.samefile(CLIP)
-    assert set(decl["capabilities"]) == {"sample_input", "batch"}
+    assert "capabilities" not in decl and MediaPipeHands.capabilities == {"sample_input", "batch"}  # declared on the class

@@ -9,6 +9,7 @@ import numpy as np
 
 from rwsdk.conventions import rotation_angle
 from rwsdk.errors import FrameMismatchError, ValidationError
+from rwsdk.plugins import has_capability
 from rwsdk_mujoco.episode import Tolerances, Trace, run_kinematic, run_physics, tcp_pose
 from rwsdk_mujoco.report import MODES, ReplayReport
 
@@ -144,7 +145,7 @@ class MujocoSimulator:
     """
 
     name = "mujoco"
-    conformance: ClassVar[dict[str, list[str]]] = {"capabilities": ["state", "fk"]}
+    capabilities: ClassVar[frozenset[str]] = frozenset({"fk", "render", "state"})  # rwsdk.plugins.protocols.Simulator
 
     def __init__(self) -> None:
         self._models: dict[tuple[Any, ...], Any] = {}
@@ -173,13 +174,14 @@ class MujocoSimulator:
         from rwsdk_mujoco.objects import object_geometry, rest_height
         from rwsdk_mujoco.scene import build_scene
 
-        model = getattr(embodiment, "model", None) if model is None else model
-        if model is None or not hasattr(model, "source_path"):
-            raise ValidationError(
-                f"MujocoSimulator: embodiment {getattr(embodiment, 'name', embodiment)!r}",
-                "an embodiment with a single rwsdk.kinematics.RobotModel (.model), e.g. an rwsdk-arms arm",
-                type(embodiment).__name__,
-            )
+        if model is None:
+            if not has_capability(embodiment, "model_file"):
+                raise ValidationError(
+                    f"MujocoSimulator: embodiment {getattr(embodiment, 'name', embodiment)!r}",
+                    "an embodiment declaring 'model_file' (one RobotModel from a model file, e.g. an arm) or 'posed_model'",
+                    type(embodiment).__name__,
+                )
+            model = embodiment.model
         tgt = None if demo is None else target_object(demo, target)
         geoms = []
         if tgt is not None:
@@ -245,9 +247,9 @@ class MujocoSimulator:
         tol = Tolerances(**tolerances)
         if demo is not None and demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, "MujocoSimulator.replay (call rwsdk.canonicalize(demo) first)")
-        if not hasattr(getattr(embodiment, "model", None), "source_path") and hasattr(embodiment, "posed_model"):
-            return self._replay_posed(embodiment, trajectory, demo, mode, on_frame)
-        if getattr(embodiment, "model", None) is None:
+        if not has_capability(embodiment, "model_file"):
+            if has_capability(embodiment, "posed_model"):
+                return self._replay_posed(embodiment, trajectory, demo, mode, on_frame)
             self.scene(embodiment, ())  # raises the typed error
         names = tuple(trajectory.joint_names)
         model = placed_model(embodiment, trajectory, self._placed)

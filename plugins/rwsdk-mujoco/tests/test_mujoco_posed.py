@@ -123,6 +123,7 @@ def test_links_off_the_embodiments_kinematics_fail_the_replay() -> None:
 
     class OffByACentimetre:  # an embodiment whose FK disagrees with its model file from frame 10 on
         name = "g1"
+        capabilities = frozenset({"posed_model"})
 
         def posed_model(self, trajectory):
             pm = g1.posed_model(trajectory)

@@ -56,7 +56,8 @@ class PenetrationResolver:
     :class:`~rwsdk_physical.penetration.StageWeights` fields). Objects without a mesh are ignored."""
 
     name = "penetration_resolver"
-    conformance: ClassVar[dict[str, Any]] = {"capabilities": ["demo_input"], "budget": {"estimate_s": 30.0}}
+    capabilities: ClassVar[frozenset[str]] = frozenset({"demo_input"})  # rwsdk.plugins.protocols.Estimator
+    conformance: ClassVar[dict[str, Any]] = {"budget": {"estimate_s": 30.0}}
 
     def estimate(self, demo: HOIDemo, **options: Any) -> PenetrationReport:
         if not isinstance(demo, HOIDemo):

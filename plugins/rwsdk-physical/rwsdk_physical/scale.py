@@ -71,7 +71,7 @@ class ObjectScaleFromDepth:
     ``min_points`` (default 100) below which a :class:`ValidationError` is raised."""
 
     name = "object_scale_from_depth"
-    conformance: ClassVar[dict[str, Any]] = {"capabilities": []}  # reads DepthObservation, not an HOIDemo
+    capabilities: ClassVar[frozenset[str]] = frozenset()  # reads a DepthObservation: neither demo_input nor sample_input
 
     def estimate(self, inputs: DepthObservation, **options: Any) -> ScaleEstimate:
         if not isinstance(inputs, DepthObservation):

@@ -5,7 +5,7 @@ A unit's output is a directory ``work/<unit_id>/`` written under a temporary nam
 ``<episode_id>.frames.npz``, and ``unit.json`` listing the episodes with their replay reports and the counts.
 
 Arms are retargeted with ``retime=True`` unless the config's ``[retarget] retime = false``
-(:func:`rwsdk.retiming.retime_option`, as ``rwsdk replay``): a retimed trajectory has more frames than its demo,
+(the embodiments that declare the ``retime`` capability, as ``rwsdk replay``): a retimed trajectory has more frames than its demo,
 maps them back through ``metadata["source_time"]`` (saved with the trajectory), and is replayed and rendered
 against the demo through it; ``unit.json`` records each episode's ``retime``.
 """
@@ -68,9 +68,9 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     from rwsdk.canonical import canonicalize
     from rwsdk.io.native import save
     from rwsdk.loading import load_demo
+    from rwsdk.plugins import has_capability
     from rwsdk.plugins.registry import get_plugin
-    from rwsdk.retargeting import get_embodiment
-    from rwsdk.retiming import retime_option
+    from rwsdk.retargeting import get_embodiment, retarget
 
     stage.name = "read"
     demo = load_demo(path, reader=cfg["reader"])
@@ -80,7 +80,7 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     sim = get_plugin("simulator", cfg["simulator"])
     candidates = [("orig", demo)]
     counts = {"augmented": 0, "rejected": 0, "replay_failed": 0, "kept": 0, "retimed": 0, "reasons": {}}
-    retime = retime_option(emb, cfg.get("retime", True))
+    retime = {"retime": True} if cfg.get("retime", True) and has_capability(emb, "retime") else {}
     stage.name = "augment"
     for name, options in cfg["augment"]:
         aug = get_plugin("augmenter", name)
@@ -97,7 +97,7 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     episodes = []
     for tag, d in candidates:
         stage.name = "retarget"
-        traj = emb.retarget(d, hand=acting_hand(d), **retime)
+        traj = retarget(d, emb, hand=acting_hand(d), **retime)
         stage.name = "replay"
         visual = None
         if cfg.get("render"):
