@@ -6,7 +6,6 @@ Imported as ``import conformance_helpers`` (a uniquely named module, never a con
 from __future__ import annotations
 
 import functools
-import sys
 import textwrap
 from pathlib import Path
 
@@ -47,15 +46,6 @@ def make_dist(
         lines.append(f"[{group}]")
         lines += [f"{k} = {v}" for k, v in eps.items()]
     (info / "entry_points.txt").write_text("\n".join(lines) + "\n")
-
-
-def site_registry(site: Path):
-    """A registry over ``site`` only, with ``site`` importable."""
-    from rwsdk.plugins.registry import Registry
-
-    if str(site) not in sys.path:
-        sys.path.insert(0, str(site))
-    return Registry(paths=[str(site)])
 
 
 def bvh_frames(path: Path) -> int:

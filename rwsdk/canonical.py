@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.body_joints import find_joints
-from rwsdk.conventions import UP_AXIS, WRIST, invert_pose, make_pose, transform_points
+from rwsdk.conventions import UP_AXIS, WRIST, invert_pose, make_pose
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.frame import CanonicalFrame, transform_demo
 from rwsdk.core.validation import filled
@@ -220,8 +220,3 @@ def decanonicalize(demo: HOIDemo) -> HOIDemo:
     prov = dict(out.provenance)
     prov.pop("canonical_frame", None)
     return out.replace(provenance=prov)
-
-
-def to_canonical_points(frame: CanonicalFrame, p_world: NDArray[np.float64]) -> NDArray[np.float64]:
-    """World points (..., 3) -> A."""
-    return transform_points(frame.T_canonical_world, p_world)

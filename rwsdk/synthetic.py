@@ -36,8 +36,8 @@ from rwsdk.errors import FileFormatError, ValidationError
 
 HAND_SHAPES_RESOURCE: Final = "samples/mediapipe_right_hand/right_hand_keypoints.npy"
 REAL_FRAMES: Final = {"open": 290, "whole_hand": 255, "finger_only": 320}
-PHASES: Final = ("reach", "close", "carry", "release", "retreat")
-PHASE_SECONDS: Final = (1.2, 0.3, 1.5, 0.3, 0.8)  # nominal, at speed 1; each scaled by U(0.8, 1.25) per seed
+# reach, close, carry, release, retreat [s], nominal at speed 1; each scaled by U(0.8, 1.25) per seed
+PHASE_SECONDS: Final = (1.2, 0.3, 1.5, 0.3, 0.8)
 SAMPLES: Final = {
     "pick_and_place": {"seed": 0},
     "pick_and_place_fast": {"seed": 1, "speed": 2.5},

@@ -88,10 +88,6 @@ class CollisionChecker:
         self.gdata = pin.GeometryData(geometry)
         self.hdata = pin.GeometryData(self.hulls)
 
-    @property
-    def num_pairs(self) -> int:
-        return len(self.geometry.collisionPairs)
-
     def in_collision(self, q_pin: np.ndarray) -> bool:
         """True when any checked pair of meshes intersects at pinocchio configuration ``q_pin`` (nq,)."""
         pin = self._pin

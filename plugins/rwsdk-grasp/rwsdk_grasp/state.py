@@ -37,11 +37,6 @@ class GraspState:
         """First frame of every hold."""
         return [s.start for s in self.segments if s.label == "hold"]
 
-    @property
-    def release_frames(self) -> list[int]:
-        """First frame after every hold."""
-        return [s.end for s in self.segments if s.label == "hold"]
-
 
 def seconds_to_frames(field: str, seconds: float, fps: float) -> int:
     """Durations [s] -> whole frames (at least 0); a negative or NaN duration is an error."""

@@ -49,10 +49,6 @@ class IsolatedEnvironment:
     python: Path
     record: dict
 
-    @property
-    def build_seconds(self) -> float:
-        return float(self.record.get("build_seconds", float("nan")))
-
 
 def default_cache_dir() -> Path:
     """The per-user cache directory for rwsdk environments (platformdirs-like, no dependency)."""

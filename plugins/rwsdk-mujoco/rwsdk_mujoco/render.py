@@ -1,40 +1,19 @@
 """Offscreen rendering of a replay to MP4: human demo | third-person view | wrist view, side by side.
 
-MuJoCo picks its OpenGL backend from ``MUJOCO_GL`` when it is first imported; :func:`configure_gl`
-sets it (``egl`` or ``osmesa``) before that import and refuses a conflicting one afterwards. The human
-demo panel is a second small MuJoCo scene seen from the same third-person camera: the table, the demo's
-object at its recorded pose and the 21 hand keypoints as spheres. Frames are written with imageio's
+MuJoCo picks its OpenGL backend from ``MUJOCO_GL`` when it is first imported (``rwsdk render --gl`` sets it
+before that import). The human demo panel is a second small MuJoCo scene seen from the same third-person
+camera: the table, the demo's object at its recorded pose and the 21 hand keypoints as spheres. Frames are written with imageio's
 FFMPEG writer (``imageio-ffmpeg`` ships the ffmpeg binary), H.264 in an MP4 container.
 """
 
 from __future__ import annotations
 
-import os
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from rwsdk.errors import MissingDependencyError, ValidationError
-
-GL_BACKENDS = ("egl", "osmesa")
-
-
-def configure_gl(backend: str) -> None:
-    """Make MuJoCo render with ``backend`` (``egl`` / ``osmesa``); call before anything imports mujoco.
-
-    Raises:
-        ValidationError: unknown backend, or mujoco is already imported with another ``MUJOCO_GL``.
-    """
-    if backend not in GL_BACKENDS:
-        raise ValidationError("render gl backend", f"one of {', '.join(GL_BACKENDS)}", repr(backend))
-    current = os.environ.get("MUJOCO_GL")
-    if "mujoco" in sys.modules and current != backend:
-        raise ValidationError("MUJOCO_GL", f"{backend!r} before mujoco is imported", f"mujoco already imported with {current!r}")
-    os.environ["MUJOCO_GL"] = backend
-    if backend == "osmesa":
-        os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
 
 
 def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:

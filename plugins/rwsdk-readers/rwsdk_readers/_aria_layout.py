@@ -45,7 +45,6 @@ ARIA_INDEX_OF_MEDIAPIPE: Final[tuple[int | None, ...]] = (
     14, 15, 16, 3,   # 13-16 ring
     17, 18, 19, 4,   # 17-20 pinky
 )  # fmt: skip
-ARIA_PALM_CENTER: Final = 20
 TIMESTAMP_COLUMN: Final = "tracking_timestamp_us"
 
 
@@ -71,11 +70,6 @@ def wrist_quaternion_columns(side: str) -> list[str]:
 def wrist_position_columns(side: str) -> list[str]:
     """``wrist_and_palm_poses``: wrist position [m, device frame]."""
     return [f"t{a}_{side}_wrist_device" for a in "xyz"]
-
-
-def palm_position_columns(side: str) -> list[str]:
-    """``wrist_and_palm_poses``: palm position [m, device frame] (dropped: not a MediaPipe keypoint)."""
-    return [f"t{a}_{side}_palm_device" for a in "xyz"]
 
 
 def normal_columns(side: str) -> list[str]:

@@ -77,14 +77,6 @@ class GripperSpec:
             )
         return self.open[None, :] + g[:, None] * (self.closed - self.open)[None, :]
 
-    def all_joint_values(self, closure: ArrayLike) -> dict[str, NDArray[np.float64]]:
-        """Driven and mimic joint values by name, each (T,)."""
-        q = self.joint_values(closure)
-        out = {name: q[:, i] for i, name in enumerate(self.joints)}
-        for m in self.mimic:
-            out[m.joint] = m.multiplier * out[m.driver] + m.offset
-        return out
-
     def to_dict(self) -> dict[str, Any]:
         return {
             "name": self.name,

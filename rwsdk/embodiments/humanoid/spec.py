@@ -51,11 +51,6 @@ class FootSpec:
     frame: str
     corners: NDArray[np.float64]
 
-    @property
-    def sole_center(self) -> NDArray[np.float64]:
-        """(3,) [m] mean of the corners, in the foot frame."""
-        return self.corners.mean(axis=0)
-
 
 @dataclass(frozen=True)
 class HumanoidSpec:
@@ -137,6 +132,34 @@ def _hands(top: Table) -> dict[str, str]:
     return out
 
 
+def _srdf(kin: Table, model: ModelSource) -> str | None:
+    """The optional ``[kinematics].collision_srdf``, relative to the model's root (inside the robot directory when
+    the model ships in it)."""
+    if "collision_srdf" not in kin.data:
+        return None
+    rel = req(kin, "collision_srdf", str)
+    if model.root is not None and (
+        Path(rel).is_absolute() or not (model.root / rel).resolve().is_relative_to(model.root.resolve())
+    ):
+        raise FileFormatError(kin.path, f"[kinematics].collision_srdf {rel!r} leaves the robot directory {model.root}")
+    return rel
+
+
+PLACEHOLDER = "TODO: fill in"  # what `rwsdk new embodiment --kind humanoid` writes where its scan found no link
+
+
+def _refuse_placeholders(spec: HumanoidSpec) -> None:
+    """A frame still named by the template placeholder cannot be retargeted to: name the keys to fill in."""
+    keys = [("[kinematics].base_frame", spec.base_frame), ("[kinematics].torso_frame", spec.torso_frame)]
+    keys += [(f"[feet.{f.side}].frame", f.frame) for f in spec.feet]
+    keys += [(f"[body_map].{p.human}.link", p.link) for p in spec.body_map]
+    todo = [k for k, v in keys if PLACEHOLDER.lower() in v.lower()]
+    if todo:
+        raise FileFormatError(
+            spec.spec_path, f"still {PLACEHOLDER!r}, name the robot's link for: {', '.join(todo)} (see the robot's README.md)"
+        )
+
+
 def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
     """The humanoid tables of a spec whose shared keys are ``header`` (called by :func:`rwsdk.embodiments.spec.load_spec`).
 
@@ -144,6 +167,7 @@ def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
         FileFormatError: a required key is missing, or a value has the wrong type/shape.
     """
     path = top.path
+    model = parse_model_source(top.sub("model"))
     kin = top.sub("kinematics")
     home_t = kin.sub("home")
     home = {k: req(home_t, k, float) for k in home_t.data}
@@ -152,7 +176,7 @@ def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
     if "pelvis" not in bm.data or bm.data["pelvis"].get("parent") is not None:
         raise FileFormatError(path, "[body_map].pelvis is required and is the root (no parent)")
     feet_t = top.sub("feet")
-    return HumanoidSpec(
+    spec = HumanoidSpec(
         directory=header.directory,
         id=header.id,
         name=header.name,
@@ -160,13 +184,15 @@ def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
         dof=req(top, "dof", int),
         licence=header.licence,
         tags=header.tags,
-        model=parse_model_source(top.sub("model")),
+        model=model,
         base_frame=req(kin, "base_frame", str),
         torso_frame=req(kin, "torso_frame", str),
-        collision_srdf=req(kin, "collision_srdf", str) if "collision_srdf" in kin.data else None,
+        collision_srdf=_srdf(kin, model),
         home=home,
         feet=(_foot(feet_t, "left"), _foot(feet_t, "right")),
         body_map=body_map,
         retarget=retarget_weights(top.sub("retarget"), RETARGET_KEYS),
         hands=_hands(top),
     )
+    _refuse_placeholders(spec)
+    return spec
