@@ -41,12 +41,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / "rwsdk"
 
-# Temporary allow-lists (empty since issue 19 item 5: rwsdk run / rwsdk view are command plugins of rwsdk-export /
-# rwsdk-viewer, and the report table lives in rwsdk.report_table). Add an entry only with the issue that removes it;
-# test_allow_lists_are_still_needed fails on an entry that no longer matches.
-ISSUE_19_ITEM_5_PLUGIN_IMPORTS: frozenset[tuple[str, str]] = frozenset()
-ISSUE_19_ITEM_5_CYCLES: frozenset[frozenset[str]] = frozenset()
-
 
 @dataclass(frozen=True)
 class Import:
@@ -199,14 +193,10 @@ def plugin_packages() -> dict[str, Path]:
 # --- the checks ------------------------------------------------------------------------------
 
 
-def _allowed(cycle: list[str]) -> bool:
-    return frozenset(m for m in cycle if not m.startswith("(")) in ISSUE_19_ITEM_5_CYCLES
-
-
 def test_core_import_graph_has_no_cycles() -> None:
     modules = core_modules()
     graph = import_graph(modules)
-    found = [describe(c, graph, modules) for c in cycles(graph) if not _allowed(c)]
+    found = [describe(c, graph, modules) for c in cycles(graph)]
     assert not found, f"{len(found)} import cycle(s) in rwsdk/ (move the shared piece down a floor):\n" + "\n".join(found)
 
 
@@ -217,19 +207,9 @@ def test_core_imports_no_plugin_package() -> None:
     for name, path in modules.items():
         for imp in imports_of(name, path, modules):
             top = imp.target.split(".")[0]
-            if top in plugins and (name, top) not in ISSUE_19_ITEM_5_PLUGIN_IMPORTS:
+            if top in plugins:
                 offending.append(f"{path.relative_to(ROOT)}:{imp.line} imports {imp.target} ({plugins[top].parent.name})")
     assert not offending, "rwsdk/ must reach plugins through the registry only:\n" + "\n".join(offending)
-
-
-def test_allow_lists_are_still_needed() -> None:
-    """Each temporary allow-list entry names an import or a cycle that still exists (drop the entry with the move)."""
-    modules = core_modules()
-    present = {(n, i.target.split(".")[0]) for n, p in modules.items() for i in imports_of(n, p, modules)}
-    stale: list[object] = sorted(ISSUE_19_ITEM_5_PLUGIN_IMPORTS - present)
-    found = {frozenset(m for m in c if not m.startswith("(")) for c in cycles(import_graph(modules))}
-    stale += [sorted(c) for c in ISSUE_19_ITEM_5_CYCLES - found]
-    assert not stale, f"allow-list entries whose import or cycle is gone: {stale}"
 
 
 # --- the checker itself finds what it must (on a small package written to tmp_path) ----------
