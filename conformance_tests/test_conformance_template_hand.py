@@ -74,11 +74,12 @@ def test_walkthrough_add_a_two_finger_hand(tmp_path: Path, twofinger: Path) -> N
         ("thumb", 4, "thumb_tip"), ("index", 8, "index_tip"),
     ]  # fmt: skip
     assert spec["right"]["mimic"] == [{"joint": "index_dip", "driver": "index_pip", "multiplier": 0.8, "offset": 0.0}]
-    assert spec["right"]["model"]["wheel"] == "rwsdk-pincer" and spec["maker"] == "rwsdk tests"
+    assert "wheel" not in spec["right"]["model"] and spec["right"]["model"]["path"] == "model/twofinger_hand.urdf"
+    assert spec["maker"] == "rwsdk tests"  # the model ships in the robot directory: no wheel, paths relative to it
     assert spec["licence"] == "TODO: fill in" and spec["right"]["model"]["upstream"] == "TODO: fill in"
 
     site = tmp_path / "site"
-    _, doc = install_and_check(dist, site, "pincer")
+    _, doc = install_and_check(dist, site, "pincer-right")  # named <id>-<side> like the first-party hands
     assert "4 dof" in next(r["reason"] for r in doc["reports"][0]["results"] if r["check"] == "embodiment.spec_valid")
 
     # fill the licence (this test's model is our own: CC0-1.0); the stale expected failure fails the run (strict)
@@ -86,7 +87,7 @@ def test_walkthrough_add_a_two_finger_hand(tmp_path: Path, twofinger: Path) -> N
     lic = "The two-finger test hand model was written for rwsdk's tests and is dedicated to the public domain (CC0-1.0).\n"
     text = text.replace('licence = "TODO: fill in"', 'licence = "CC0-1.0"')
     text = text.replace('upstream = "TODO: fill in"', 'upstream = "rwsdk conformance_tests/test_conformance_template_hand.py"')
-    out = finish_walkthrough("pincer", site, (robot, installed), text, lic, dist, tmp_path)
+    out = finish_walkthrough("pincer-right", site, (robot, installed), text, lic, dist, tmp_path)
     assert "2 passed" in out
 
 

@@ -1,7 +1,9 @@
-"""Resolving a model file inside the wheel that ships it (no copies, no network).
+"""Resolving a model file inside the wheel that ships it, or inside the robot directory (no copies, no network).
 
 A spec names a distribution (``wheel``) and a path relative to that distribution's install root
-(for a normal wheel: site-packages). The file is found with ``importlib.metadata``: in the environment
+(for a normal wheel: site-packages), or, without ``wheel``, a path relative to its own robot directory (a model
+shipped in the robot plugin itself, as ``rwsdk new embodiment`` writes it; it may not leave that directory,
+symlinks resolved: the trust boundary of docs/add_your_robot.md). The file is found with ``importlib.metadata``: in the environment
 first, then, for the wheels whose declared dependencies break rwsdk's (robosuite, gymnasium-robotics), in
 the directory ``rwsdk models fetch`` unpacked them into (:mod:`rwsdk.embodiments.model_cache`). The wheel is
 never imported (robosuite, for one, would pull its own heavy dependencies at import).
@@ -30,13 +32,14 @@ class ModelSource:
     """Where the model file comes from: a wheel and a path inside its install tree.
 
     Attributes:
-        wheel: distribution name, e.g. ``"example-robot-data"``.
-        path: file path relative to the distribution's install root (site-packages).
+        wheel: distribution name, e.g. ``"example-robot-data"``; ``""`` for a model inside the robot directory.
+        path: file path relative to the distribution's install root (site-packages), or to ``root``.
         format: ``"urdf"`` or ``"mjcf"``.
         package_dirs: directories (relative to the same root) that resolve ``package://`` URIs.
         upstream: where the wheel's authors took the model from.
         licence: licence of the model files.
         rename_links: URDF links to rename (``old -> new``) where a link shares its name with a joint.
+        root: the robot directory when the model ships inside it (no ``wheel``), else None.
     """
 
     wheel: str
@@ -46,6 +49,12 @@ class ModelSource:
     upstream: str
     licence: str
     rename_links: dict[str, str] = field(default_factory=dict)
+    root: Path | None = None
+
+    @property
+    def label(self) -> str:
+        """``wheel:path``, or ``robot-dir:path`` for a model inside the robot directory (reports, reprs)."""
+        return f"{self.wheel}:{self.path}" if self.root is None else f"{self.root.name}:{self.path}"
 
 
 def read_toml(path: Path) -> dict[str, Any]:
@@ -59,19 +68,32 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise FileFormatError(path, f"invalid TOML: {exc}") from None
 
 
+def _inside(root: Path, rel: str, t: Table, key: str) -> None:
+    """Refuse a robot-directory path that is absolute or leaves ``root`` (symlinks resolved)."""
+    if Path(rel).is_absolute() or not (root / rel).resolve().is_relative_to(root.resolve()):
+        raise FileFormatError(t.path, f"{t.key(key)} {rel!r} leaves the robot directory {root} (a spec reads only inside it)")
+
+
 def parse_model_source(t: Table) -> ModelSource:
-    """The ``[model]`` table of a robot spec (wheel, path, format, package_dirs, upstream, licence, rename_links)."""
+    """A robot spec's model table (``[model]``, a hand's ``[<side>.model]``): wheel (optional: without it the path is
+    inside the robot directory), path, format, package_dirs, upstream, licence, rename_links."""
     fmt = req(t, "format", str)
     if fmt not in FORMATS:
-        raise FileFormatError(t.path, f"[model].format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+        raise FileFormatError(t.path, f"{t.key('format')} must be one of {', '.join(FORMATS)}, got {fmt!r}")
     pkg = tuple(req_strs(t, "package_dirs")) if "package_dirs" in t.data else ()
     renames = t.data.get("rename_links", {})
     if not isinstance(renames, dict) or not all(isinstance(k, str) and isinstance(v, str) and v for k, v in renames.items()):
-        raise FileFormatError(t.path, f"[model].rename_links must be a table of link name -> new name, got {renames!r}")
+        raise FileFormatError(t.path, f"{t.key('rename_links')} must be a table of link name -> new name, got {renames!r}")
     if renames and fmt != "urdf":
-        raise FileFormatError(t.path, "[model].rename_links applies to URDF models only")
-    src = (req(t, "wheel", str), req(t, "path", str), fmt, pkg, req(t, "upstream", str), req(t, "licence", str))
-    return ModelSource(*src, rename_links=dict(renames))
+        raise FileFormatError(t.path, f"{t.key('rename_links')} applies to URDF models only")
+    path = req(t, "path", str)
+    root = None
+    if "wheel" not in t.data:
+        root = t.path.parent
+        for rel, key in [(path, "path"), *((d, "package_dirs") for d in pkg)]:
+            _inside(root, rel, t, key)
+    src = ("" if root is not None else req(t, "wheel", str), path, fmt, pkg, req(t, "upstream", str), req(t, "licence", str))
+    return ModelSource(*src, rename_links=dict(renames), root=root)
 
 
 def models_extra() -> frozenset[str]:
@@ -128,6 +150,15 @@ def wheel_version(wheel: str) -> str:
     return distribution(wheel).version
 
 
+def model_root(source: ModelSource) -> Path:
+    """The directory ``source``'s paths are relative to: its robot directory, else its wheel's install root.
+
+    Raises:
+        MissingDependencyError: the wheel is neither installed nor fetched.
+    """
+    return source.root if source.root is not None else wheel_root(source.wheel)
+
+
 def resolve(source: ModelSource) -> tuple[Path, tuple[str, ...]]:
     """Absolute model path and ``package://`` search directories of ``source``.
 
@@ -135,12 +166,17 @@ def resolve(source: ModelSource) -> tuple[Path, tuple[str, ...]]:
 
     Raises:
         MissingDependencyError: the wheel is not installed.
-        FileFormatError: the wheel is installed but does not ship the file.
+        FileFormatError: the wheel is installed but does not ship the file (or the robot directory lacks it).
     """
-    root = wheel_root(source.wheel)
+    root = model_root(source)
     path = root / source.path
     if not path.is_file():
-        raise FileFormatError(path, f"not shipped by the installed {source.wheel} {wheel_version(source.wheel)}")
+        where = (
+            f"the robot directory {root}"
+            if source.root is not None
+            else f"the installed {source.wheel} {wheel_version(source.wheel)}"
+        )
+        raise FileFormatError(path, f"not shipped by {where}")
     if source.rename_links:
         from rwsdk.embodiments.urdf_patch import rename_links
 
@@ -149,6 +185,6 @@ def resolve(source: ModelSource) -> tuple[Path, tuple[str, ...]]:
     for rel in source.package_dirs:
         d = root / rel
         if not d.is_dir():
-            raise FileFormatError(d, f"package directory not shipped by the installed {source.wheel}")
+            raise FileFormatError(d, f"package directory not shipped by {source.wheel or 'the robot directory'}")
         dirs.append(str(d))
     return path, tuple(dirs)

@@ -6,6 +6,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from rwsdk.embodiments.model_source import read_toml
 from rwsdk.embodiments.toml_table import Table, req, req_strs
@@ -61,3 +62,18 @@ def retarget_weights(t: Table, allowed: Sequence[str] | None = None) -> dict[str
             raise FileFormatError(t.path, f"[retarget].{key} must be a finite number >= 0, got {value!r}")
         out[key] = float(value)
     return out
+
+
+class RobotDirectoryEmbodiment:
+    """What every generic embodiment reads from its robot directory beyond its kind's tables (``self.spec``)."""
+
+    spec: Any
+
+    @property
+    def conformance(self) -> dict[str, Any]:
+        """The spec's optional ``[conformance]`` table (expected failures, samples, budgets; see docs/conformance.md),
+        read by :mod:`rwsdk.conformance` (``{}`` without one)."""
+        raw = read_toml(self.spec.spec_path).get("conformance", {})
+        if not isinstance(raw, dict):
+            raise FileFormatError(self.spec.spec_path, f"[conformance] must be a table, got {raw!r}")
+        return dict(raw)

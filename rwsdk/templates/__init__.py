@@ -26,7 +26,8 @@ PLACEHOLDER = "TODO: fill in"
 
 
 def _render(template: str, values: dict[str, str], kind: str = "arm") -> str:
-    text = (files("rwsdk.templates") / f"embodiment_{kind}" / template).read_text()
+    own = files("rwsdk.templates") / f"embodiment_{kind}" / template
+    text = (own if own.is_file() else files("rwsdk.templates") / "common" / template).read_text()
     return string.Template(text).substitute(values)
 
 
@@ -78,6 +79,8 @@ def _values(name: str, urdf: Path, chain: Chain, mesh_count: int, meta: dict[str
     model_name = model_name if model_name.endswith(".urdf") else model_name + ".urdf"
     return {
         "name": name,
+        "embodiment_name": name,
+        "entry_point": f'{name} = "rwsdk_{name}:{name}"',
         "dist": f"rwsdk-{name.replace('_', '-')}",
         "package": f"rwsdk_{name}",
         "robot_title": meta.get("title") or chain.robot_name,

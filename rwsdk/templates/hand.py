@@ -22,10 +22,10 @@ def side_tables(scan: HandScan, side: str, values: dict[str, str]) -> str:
         "wrist_xyz = [0.0, 0.0, 0.0]     # the human wrist keypoint in palm_frame [m]: set it to the mounting face",
         "wrist_rotation = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]  # MANO wrist axes in palm_frame",
         "",
-        f"[{side}.model]",
-        f"wheel = {_q(values['dist'])}",
+        f"[{side}.model]  # no `wheel`: the model ships in this robot directory (paths relative to it)",
         f"path = {_q(values['model_path'])}",
         'format = "urdf"',
+        'package_dirs = ["model"]',
         f"upstream = {_q(values['upstream'])}",
         f"licence = {_q(values['model_licence'])}",
         "",
@@ -43,7 +43,9 @@ def side_tables(scan: HandScan, side: str, values: dict[str, str]) -> str:
 def hand_values(scan: HandScan, side: str, values: dict[str, str]) -> dict[str, str]:
     """Template values added for the hand files (``values`` holds the common ones: name, dist, package, ...)."""
     values = dict(values)
-    values["model_path"] = f"{values['package']}/robots/{values['name']}/model/{values['urdf_name']}"
+    values["model_path"] = f"model/{values['urdf_name']}"
+    values["entry_point"] = f'{values["name"]}-{side} = "{values["package"]}:{values["name"]}_{side}"'
+    values["embodiment_name"] = f"{values['name']}-{side}"
     fingers = list(scan.tips)
     mimic_joints = {m[0] for m in scan.mimic}
     independent = [j.name for j in scan.joints if j.name not in mimic_joints]

@@ -73,7 +73,7 @@ def humanoid_values(scan: HumanoidScan, values: dict[str, str]) -> dict[str, str
     values.update(
         dof=str(len(scan.joints)),
         joint_list=", ".join(f"`{j.name}`" for j in scan.joints),
-        model_dir=f"{values['package']}/robots/{values['name']}/model",
+        model_dir="model",
         body_tables=body_tables(scan),
         scan_notes="\n".join(f"  - {n}" for n in scan.notes),
         body_list=", ".join(f"{h} `{lk}`" for h, (lk, _) in scan.points.items() if lk is not None),

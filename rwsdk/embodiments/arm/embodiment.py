@@ -25,11 +25,12 @@ from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
 from rwsdk.embodiments.arm.holds import hold_indices
 from rwsdk.embodiments.arm.pan_plane import PanPlane, pan_plane_geometry, project_targets
-from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, rot_z
+from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, yaw_pose
 from rwsdk.embodiments.arm.retime import RetimeOptions
 from rwsdk.embodiments.arm.retime_solve import retime_solve
 from rwsdk.embodiments.arm.spec import ArmSpec
 from rwsdk.embodiments.model_source import resolve, wheel_version
+from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
 
@@ -41,7 +42,7 @@ HOLDING = 0.95  # closure from which the gripper holds the object (the simulator
 _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "pos_tol", "rot_tol", "max_iters", "seeds")
 
 
-class ArmEmbodiment:
+class ArmEmbodiment(RobotDirectoryEmbodiment):
     """An arm with a parallel gripper, from ``spec``; the robot model loads on first use of :attr:`model`."""
 
     # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
@@ -127,12 +128,12 @@ class ArmEmbodiment:
         keys = key_frames(valid, closure)
         raw = np.where(valid[:, None, None], grasp.ee_poses, np.nan)
         yaw, _ = choose_yaw(
-            self.model, lambda y: self._asked(rot_z(-y) @ raw, valid, self.model)[0], keys, self.spec.home, ik_backend,
+            self.model, lambda y: self._asked(yaw_pose(-y) @ raw, valid, self.model)[0], keys, self.spec.home, ik_backend,
             options, self.spec.base.keep_out, closure[keys] >= HOLDING,
         )  # fmt: skip
         if yaw == 0.0:
             return self.model, 0.0
-        return self.model.with_base(rot_z(yaw) @ self.spec.base.pose), yaw
+        return self.model.with_base(yaw_pose(yaw) @ self.spec.base.pose), yaw
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -283,7 +284,7 @@ class ArmEmbodiment:
                 "valid_frames": int(valid.sum()),
                 "anchor_frame": anchor,
                 "hand": grasp.side,
-                "model_source": f"{self.spec.model.wheel}:{self.spec.model.path}",
+                "model_source": self.spec.model.label,
                 "model_format": self.spec.model.format,
                 "gripper_in_model": self.spec.gripper.in_model,
                 "pos_tol_m": options.pos_tol,
@@ -349,4 +350,4 @@ class ArmEmbodiment:
         return posed_arm(self, trajectory.q, tuple(trajectory.joint_names), None if base is None else np.asarray(base, float))
 
     def __repr__(self) -> str:
-        return f"ArmEmbodiment({self.name!r}, {self.spec.model.wheel}:{self.spec.model.path})"
+        return f"ArmEmbodiment({self.name!r}, {self.spec.model.label})"

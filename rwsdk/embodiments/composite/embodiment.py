@@ -21,11 +21,12 @@ from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
 from rwsdk.embodiments.composite.spec import CompositeSpec
 from rwsdk.embodiments.hand.embodiment import HandEmbodiment
+from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError, ValidationError
 
 
-class ArmHandEmbodiment:
+class ArmHandEmbodiment(RobotDirectoryEmbodiment):
     """``<id>-<side>`` (``_`` in the id shown as ``-``): the spec's arm with one side of its hand on the flange."""
 
     # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them

@@ -20,6 +20,7 @@ from rwsdk.embodiments.hand.spec import HandSpec, SideSpec
 from rwsdk.embodiments.hand.trajectory import hand_trajectory
 from rwsdk.embodiments.hand.wrist import in_wrist_frame, wrist_frames
 from rwsdk.embodiments.model_source import wheel_version
+from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import BackendUnavailableError, MissingDependencyError, RwsdkError, ValidationError
 
@@ -38,7 +39,7 @@ class KeypointSolve:
     tip_targets: NDArray[np.float64]
 
 
-class HandEmbodiment:
+class HandEmbodiment(RobotDirectoryEmbodiment):
     """One side (``right`` / ``left``) of a hand directory; ``name`` = ``<id>-<side>``."""
 
     # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
@@ -313,7 +314,9 @@ class HandEmbodiment:
             BackendUnavailableError: ``ik_backend`` is not ``"builtin"``.
         """
         if not isinstance(demo, (HOIDemo, CanonicalActions)):
-            raise ValidationError(f"{self.name}.retarget(demo)", "rwsdk.CanonicalActions or an rwsdk.HOIDemo", type(demo).__name__)
+            raise ValidationError(
+                f"{self.name}.retarget(demo)", "rwsdk.CanonicalActions or an rwsdk.HOIDemo", type(demo).__name__
+            )
         demo = CanonicalActions.of(demo).demo  # the hand keypoints and objects: no estimator needed
         if hand != self.side:
             raise ValidationError("hand", f"{self.side!r} (the side of embodiment {self.name})", repr(hand))

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
-from rwsdk.embodiments.model_source import FORMATS, ModelSource
+from rwsdk.embodiments.model_source import ModelSource, parse_model_source
 from rwsdk.embodiments.robot_dir import RobotHeader
 from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
 from rwsdk.errors import FileFormatError
@@ -103,14 +103,6 @@ class HandSpec:
         return self.directory / "spec.toml"
 
 
-def _model(t: Table) -> ModelSource:
-    fmt = req(t, "format", str)
-    if fmt not in FORMATS:
-        raise FileFormatError(t.path, f"[{t.section}].format must be one of {', '.join(FORMATS)}, got {fmt!r}")
-    pkg = tuple(req_strs(t, "package_dirs")) if "package_dirs" in t.data else ()
-    return ModelSource(req(t, "wheel", str), req(t, "path", str), fmt, pkg, req(t, "upstream", str), req(t, "licence", str))
-
-
 def _rotation(t: Table, key: str) -> NDArray[np.float64]:
     rows = req(t, key, list)
     try:
@@ -177,7 +169,7 @@ def _side(top: Table, side: str, fingers: tuple[str, ...]) -> SideSpec:
     asm = t.data.get("assemble")
     if asm is not None and not (isinstance(asm, dict) and set(asm) <= {"compiler", "top", "asset"}):
         raise FileFormatError(t.path, f"[{side}.assemble] takes compiler, top and asset only, got {asm!r}")
-    model = _model(t.sub("model"))
+    model = parse_model_source(t.sub("model"))
     if asm is not None and model.format != "mjcf":
         raise FileFormatError(t.path, f"[{side}.assemble] applies to MJCF models only")
     pts = _points(t, fingers)

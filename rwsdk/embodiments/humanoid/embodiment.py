@@ -23,6 +23,7 @@ from rwsdk.conventions import rotation_angle
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.humanoid.spec import HumanoidSpec
 from rwsdk.embodiments.model_source import resolve, wheel_version
+from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
 
@@ -47,7 +48,7 @@ _WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "f
             "velocity_limits": "velocity_limits", "damping": "damping"}  # fmt: skip
 
 
-class HumanoidEmbodiment:
+class HumanoidEmbodiment(RobotDirectoryEmbodiment):
     """A floating-base humanoid from ``spec``; the Pinocchio model loads on first use of :attr:`model`."""
 
     # optional abilities, declared (rwsdk.plugins.protocols.Embodiment); info() lists them
@@ -191,7 +192,9 @@ class HumanoidEmbodiment:
         from rwsdk.embodiments.humanoid.sources import body_keypoints
 
         if not isinstance(demo, (HOIDemo, CanonicalActions)):
-            raise ValidationError(f"{self.name}.retarget(demo)", "rwsdk.CanonicalActions or an rwsdk.HOIDemo", type(demo).__name__)
+            raise ValidationError(
+                f"{self.name}.retarget(demo)", "rwsdk.CanonicalActions or an rwsdk.HOIDemo", type(demo).__name__
+            )
         demo = CanonicalActions.of(demo).demo  # the body targets, hands and objects: no estimator needed
         if demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
@@ -289,7 +292,7 @@ class HumanoidEmbodiment:
                 "backend": "builtin", "solver_ms_per_frame": 1e3 * res.seconds / len(res.qs), "iterations": res.iterations,
                 "humanoid_metrics": metrics, "scales": res.scales, "hand": hand, "base_columns": list(BASE_COLUMNS),
                 "contact": res.targets.contact.tolist(), "floor_z": res.targets.floor,
-                "model_source": f"{spec.model.wheel}:{spec.model.path}", "model_format": spec.model.format,
+                "model_source": spec.model.label, "model_format": spec.model.format,
             },
         )  # fmt: skip
 
@@ -297,10 +300,10 @@ class HumanoidEmbodiment:
     def collision_geometry(self):
         """The self-collision geometry (:mod:`rwsdk.embodiments.humanoid.collision`), or None when the model has none."""
         from rwsdk.embodiments.humanoid.collision import collision_model
-        from rwsdk.embodiments.model_source import wheel_root
+        from rwsdk.embodiments.model_source import model_root
 
         path, package_dirs = resolve(self.spec.model)
-        srdf = None if self.spec.collision_srdf is None else wheel_root(self.spec.model.wheel) / self.spec.collision_srdf
+        srdf = None if self.spec.collision_srdf is None else model_root(self.spec.model) / self.spec.collision_srdf
         return collision_model(self.model, path, package_dirs, self.spec.model.format, srdf)
 
     @functools.cached_property
@@ -320,4 +323,4 @@ class HumanoidEmbodiment:
         return None if geometry is None else self_collision_frames(self.model, geometry, qs)
 
     def __repr__(self) -> str:
-        return f"HumanoidEmbodiment({self.name!r}, {self.spec.model.wheel}:{self.spec.model.path})"
+        return f"HumanoidEmbodiment({self.name!r}, {self.spec.model.label})"
