@@ -11,7 +11,7 @@ import pytest
 from rwsdk.embodiments.model_source import resolve
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FileFormatError, MissingDependencyError, PluginNotFoundError
-from rwsdk_hands import load_embodiment, robot_ids, robots_dir
+from rwsdk_hands import load_embodiment, robots_dir
 
 from hands_testlib import HAND_IDS, HANDS, embodiment
 
