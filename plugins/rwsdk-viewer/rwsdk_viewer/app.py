@@ -26,13 +26,15 @@ def nearest_frames(clock: np.ndarray, timestamps: np.ndarray) -> np.ndarray:
 
 
 class Viewer:
-    """Serves ``demo`` (HOIDemo or None) and ``trajectories`` (RobotTrajectory, with ``models``: RobotModel each).
+    """Serves ``demo`` (HOIDemo or None) and ``trajectories`` (RobotTrajectory), each drawn from its ``posed`` model.
 
     Args:
+        posed: one :class:`rwsdk.kinematics.posed.PosedModel` per trajectory (``embodiment.posed_model(trajectory)``:
+            arms, hands, humanoids and composites alike), over the trajectory's frames.
         host, port: where the viser server listens (port 0: a free port the OS picks; see :attr:`port`).
     """
 
-    def __init__(self, demo: Any, trajectories: list[Any], models: list[Any], host: str = "127.0.0.1", port: int = 8080):
+    def __init__(self, demo: Any, trajectories: list[Any], posed: list[Any], host: str = "127.0.0.1", port: int = 8080):
         import viser
 
         from rwsdk_viewer.demo_layer import DemoLayer
@@ -40,16 +42,21 @@ class Viewer:
 
         if demo is None and not trajectories:
             raise ValidationError("view", "a demo or at least one trajectory", "nothing to show")
-        if len(models) != len(trajectories):
-            raise ValidationError("Viewer.models", f"{len(trajectories)} models (one per trajectory)", str(len(models)))
+        if len(posed) != len(trajectories):
+            raise ValidationError("Viewer.posed", f"{len(trajectories)} posed models (one per trajectory)", str(len(posed)))
+        for traj, pm in zip(trajectories, posed):
+            if pm.num_frames != traj.num_frames:
+                raise ValidationError(
+                    f"Viewer.posed({traj.embodiment})", f"{traj.num_frames} frames like its trajectory", str(pm.num_frames)
+                )
         self.clock = np.asarray(demo.timestamps if demo is not None else trajectories[0].timestamps, float)
         self.server = viser.ViserServer(host=host, port=port, verbose=False)
         self.server.scene.set_up_direction("+z")
         self.server.scene.add_grid("/ground", width=2.0, height=2.0, cell_size=0.1, section_size=0.5)
         self.demo_layer = DemoLayer(self.server, demo) if demo is not None else None
-        self._robots: list[tuple[Any, np.ndarray, list[Any], Any, tuple[int, list[int], list[int]]]] = []
-        for k, (traj, model) in enumerate(zip(trajectories, models)):
-            visual = RobotVisual(model, traj.metadata.get("base_pose"))
+        self._robots: list[tuple[Any, np.ndarray, list[Any], Any]] = []
+        for k, (traj, pm) in enumerate(zip(trajectories, posed)):
+            visual = RobotVisual(pm)
             tint = ROBOT_TINTS[k % len(ROBOT_TINTS)]
             handles = [
                 self.server.scene.add_mesh_simple(
@@ -58,7 +65,7 @@ class Viewer:
                 for j, p in enumerate(visual.parts)
             ]
             frames = nearest_frames(self.clock, np.asarray(traj.timestamps, float))
-            self._robots.append((traj, frames, handles, visual, visual.joint_index(traj.joint_names)))
+            self._robots.append((traj, frames, handles, visual))
         self._frame_camera(demo)
         self._lock = threading.Lock()
         gui = self.server.gui
@@ -69,17 +76,25 @@ class Viewer:
         self._render(0)
 
     def _frame_camera(self, demo: Any) -> None:
-        """Initial camera: looking at the demo's first valid tracks (else the robots' parts) from 1.2 m."""
-        pts = []
+        """Initial camera: looking at the demo's valid tracks (hands, objects, body; else the robots' parts at their
+        first frame), from a distance that fits them (at least 1.2 m)."""
+        pts = [np.zeros((0, 3))]
         if demo is not None:
             pts += [h.keypoints[h.valid].reshape(-1, 3) for h in demo.hands]
             pts += [o.poses[o.valid][:, :3, 3] for o in demo.objects]
-        if not pts or not np.isfinite(np.concatenate(pts)).any():
-            pts = [visual.poses(traj.q[0], index)[:, :3, 3] for traj, _f, _h, visual, index in self._robots]
+            if demo.body is not None:
+                b = demo.body
+                pts.append((b.positions if b.valid is None else b.positions[b.valid]).reshape(-1, 3))
         allp = np.concatenate(pts)
-        target = np.nanmedian(allp[np.isfinite(allp).all(axis=1)], axis=0)
-        self.server.initial_camera.look_at = tuple(target)
-        self.server.initial_camera.position = tuple(target + np.array([0.85, -0.85, 0.6]))
+        allp = allp[np.isfinite(allp).all(axis=1)]
+        if not len(allp):
+            allp = np.concatenate([visual.poses(0)[:, :3, 3] for _t, _f, _h, visual in self._robots])
+        target = np.median(allp, axis=0)
+        extent = float(np.percentile(np.linalg.norm(allp - target, axis=1), 95))
+        self.camera_target = target
+        self.camera_position = target + max(1.0, 2.0 * extent) * np.array([0.85, -0.85, 0.6])
+        self.server.initial_camera.look_at = tuple(self.camera_target)
+        self.server.initial_camera.position = tuple(self.camera_position)
 
     @property
     def port(self) -> int:
@@ -97,8 +112,8 @@ class Viewer:
         with self._lock, self.server.atomic():
             if self.demo_layer is not None:
                 self.demo_layer.show(i)
-            for traj, frames, handles, visual, index in self._robots:
-                poses = visual.poses(traj.q[frames[i]], index)
+            for _traj, frames, handles, visual in self._robots:
+                poses = visual.poses(int(frames[i]))
                 for h, T in zip(handles, poses):
                     h.position, h.wxyz = T[:3, 3], matrix_to_quat_wxyz(T[:3, :3])
             self.time_text.value = f"{self.clock[i]:.3f}"

@@ -1,14 +1,16 @@
-"""A robot's visual meshes posed by a joint vector, from its :class:`~rwsdk.kinematics.RobotModel`.
+"""A robot's visual meshes posed frame by frame, from the embodiment's :class:`~rwsdk.kinematics.posed.PosedModel`.
 
-The model's own Pinocchio model is reduced (locked joints removed) and carries collision geometry
-only, so the full model is parsed again from ``model.source_path`` with its VISUAL geometry; the
-controlled joints take ``q`` and every locked joint its ``model.locked_values`` value. Poses are in
-the caller's frame: the model's ``base_pose`` is applied, as in ``model.fk``.
+Every embodiment kind offers ``posed_model(trajectory)``: its model file, the world pose of the model's root body
+and the file's joint values per frame (an arm: its base and joints; a hand: its palm poses and fingers; a humanoid:
+its floating base and joints; an arm + hand composite: the arm's file with the hand's attached). The file is parsed
+here with its VISUAL geometry (Pinocchio, as the embodiments' own kinematics); joints the posed model does not name
+stay at the file's neutral value. A part's pose at frame k is ``root_poses[k] @ inv(T_root) @ T_part``, ``T_root``
+and ``T_part`` the root body's and the part's placements in the file's own frame, so the model sits where the
+embodiment's forward kinematics put it.
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +24,7 @@ class VisualPart:
     """One visual geometry of a robot.
 
     Attributes:
-        name: the geometry's name in the model file.
+        name: the geometry's name in the model file (prefixed by the file's stem for an attached model).
         vertices: (V, 3) [m] in the geometry's own frame (mesh scale applied).
         faces: (F, 3) vertex indices.
         color: (3,) RGB in 0..255.
@@ -59,83 +61,107 @@ def _mesh_of(geom: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)
 
 
-class RobotVisual:
-    """Visual parts of ``model`` and their (4, 4) poses for a joint vector ``q`` (n,) [rad or m]."""
+class _FileVisual:
+    """The visual geometry of one posed model file and its parts' poses at a frame."""
 
-    def __init__(self, model: Any, base_pose: Any = None) -> None:
-        """``base_pose``: (4, 4) where this trajectory put the robot's base (``metadata["base_pose"]`` of a
-        trajectory retargeted with a per-demo base placement); default the model's own ``base_pose``."""
+    def __init__(self, posed: Any, prefix: str) -> None:
         import pinocchio as pin
 
-        self.model = model
-        path = model.source_path
+        from rwsdk.kinematics.loading import search_dirs
+
+        self.posed = posed
+        path = str(posed.source_path)
+        dirs = list(search_dirs(posed.source_path, tuple(posed.package_dirs)))  # as the embodiments' own loader
         try:
-            if model.source_format == "mjcf":
+            if posed.source_format == "mjcf":
                 full = pin.buildModelFromMJCF(path)
                 visual = pin.buildGeomFromMJCF(full, path, pin.VISUAL)
             else:
-                full = pin.buildModelFromXML(model.urdf_xml)
-                visual = pin.buildGeomFromUrdfString(full, model.urdf_xml, pin.VISUAL, package_dirs=list(model.package_dirs))
+                full = pin.buildModelFromUrdf(path)
+                visual = pin.buildGeomFromUrdf(full, path, pin.VISUAL, package_dirs=dirs)
         except Exception as exc:  # pinocchio raises ValueError / RuntimeError with the parser message
             raise FileFormatError(path, f"visual geometry cannot be loaded: {exc}") from exc
         if visual.ngeoms == 0:
             raise FileFormatError(path, "the model has no visual geometry")
         self._pin, self._full, self._visual = pin, full, visual
         self._data, self._gdata = full.createData(), visual.createData()
-        self._q_index = [self._index(n) for n in model.joint_names]
-        self._q_ref = pin.neutral(full).copy()
-        for name, value in model.locked_values.items():
-            self._q_ref[self._index(name)] = value
-        self._base = np.asarray(model.base_pose if base_pose is None else base_pose, float)
-        if self._base.shape != (4, 4) or not np.isfinite(self._base).all():
-            raise ValidationError(f"{model.name} base_pose", "a finite (4, 4) pose", repr(np.shape(base_pose)))
+        self._root = next(
+            i for i, f in enumerate(full.frames) if f.type == pin.FrameType.BODY and f.parentJoint <= 1 and f.name != "universe"
+        )
+        self._q_ref = pin.neutral(full)
+        self._columns = [(self._index(name), values) for name, values in posed.joints.items()]
         self.parts: list[VisualPart] = []
         for g in visual.geometryObjects:
             v, f = _mesh_of(g)
             rgb = np.clip(np.asarray(g.meshColor, float)[:3], 0.0, 1.0)
             rgb = np.array([0.85, 0.85, 0.85]) if np.all(rgb == 0.0) else rgb  # no colour in the file: light grey
-            self.parts.append(VisualPart(g.name, v, f, tuple(round(float(c) * 255) for c in rgb)))
+            self.parts.append(VisualPart(f"{prefix}{g.name}", v, f, tuple(round(float(c) * 255) for c in rgb)))
 
-    def _index(self, joint: str) -> int:
+    def _index(self, joint: str) -> tuple[int, int]:
+        """(configuration index, nq) of a 1-DoF joint of the file (nq 2: a continuous joint, cos / sin)."""
         jid = self._full.getJointId(joint)
-        if jid >= self._full.njoints or self._full.joints[jid].nq != 1:
-            raise ValidationError(f"{self.model.name} joint {joint!r}", "a 1-DoF joint of the visual model", "not found")
-        return int(self._full.joints[jid].idx_q)
-
-    def joint_index(self, joint_names: tuple[str, ...]) -> tuple[int, list[int], list[int]]:
-        """(len(joint_names), columns of q, configuration indices) for the ``joint_names`` the visual model has.
-
-        A trajectory may carry joints the model file lacks (e.g. a gripper the embodiment adds for
-        simulation): those are not drawn, and a UserWarning names them.
-        """
-        names = set(self._full.names)
-        missing = [n for n in joint_names if n not in names]
-        if missing:
-            warnings.warn(
-                f"{self.model.name}: joints {missing} are not in {self.model.source_path}; not drawn", UserWarning, stacklevel=2
+        if jid >= self._full.njoints or self._full.joints[jid].nq not in (1, 2):
+            raise ValidationError(
+                f"{self.posed.name} joint {joint!r}", f"a 1-DoF joint of {self.posed.source_path.name}", "not found"
             )
-        cols = [k for k, n in enumerate(joint_names) if n in names]
-        return len(joint_names), cols, [self._index(joint_names[k]) for k in cols]
+        return int(self._full.joints[jid].idx_q), int(self._full.joints[jid].nq)
 
-    def poses(self, q: np.ndarray, index: tuple[int, list[int], list[int]] | None = None) -> np.ndarray:
-        """(P, 4, 4) pose of every part in the caller's frame at q (n,) [rad or m].
-
-        ``index`` (from :meth:`joint_index`) places q's entries; default: q in ``model.joint_names`` order.
-        """
-        n, cols, where = (len(self._q_index), list(range(len(self._q_index))), self._q_index) if index is None else index
-        q = np.asarray(q, float)
-        if q.shape != (n,) or not np.all(np.isfinite(q)):
-            raise ValidationError("q", f"({n},) finite joint vector", f"shape {q.shape}")
-        q_full = self._q_ref.copy()
-        q_full[where] = q[cols]
-        self._pin.forwardKinematics(self._full, self._data, q_full)
+    def _pose(self, k: int) -> None:
+        q = self._q_ref.copy()
+        for (i, nq), values in self._columns:
+            if nq == 1:
+                q[i] = values[k]
+            else:
+                q[i], q[i + 1] = np.cos(values[k]), np.sin(values[k])
+        self._pin.framesForwardKinematics(self._full, self._data, q)
         self._pin.updateGeometryPlacements(self._full, self._data, self._visual, self._gdata)
-        return np.stack([self._base @ np.asarray(M.homogeneous) for M in self._gdata.oMg])
 
-    def frame_pose(self, q: np.ndarray, frame: str) -> np.ndarray:
-        """(4, 4) pose of the model frame ``frame`` in the caller's frame at q (for checks against ``model.fk``)."""
-        self.poses(q)
+    def _world(self, k: int) -> np.ndarray:
+        """(4, 4) caller frame <- the file's frame at frame k (after :meth:`_pose`)."""
+        return np.asarray(self.posed.root_poses[k]) @ np.linalg.inv(np.asarray(self._data.oMf[self._root].homogeneous))
+
+    def poses(self, k: int) -> np.ndarray:
+        self._pose(k)
+        world = self._world(k)
+        return np.stack([world @ np.asarray(M.homogeneous) for M in self._gdata.oMg])
+
+    def frame_pose(self, k: int, frame: str) -> np.ndarray | None:
         fid = self._full.getFrameId(frame)
         if fid >= self._full.nframes:
-            raise ValidationError(f"{self.model.name} frame", "a frame of the model", repr(frame))
-        return self._base @ np.asarray(self._pin.updateFramePlacement(self._full, self._data, fid).homogeneous)
+            return None
+        self._pose(k)
+        return self._world(k) @ np.asarray(self._data.oMf[fid].homogeneous)
+
+
+class RobotVisual:
+    """Visual parts of a posed model (with its attached ones) and their (4, 4) poses at each of its frames."""
+
+    def __init__(self, posed: Any) -> None:
+        """``posed``: a :class:`rwsdk.kinematics.posed.PosedModel` (``embodiment.posed_model(trajectory)``)."""
+        self.posed = posed
+        self._files = [_FileVisual(p, "" if i == 0 else f"{p.source_path.stem}/") for i, p in enumerate(posed.parts)]
+        self.parts: list[VisualPart] = [part for f in self._files for part in f.parts]
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.posed.num_frames)
+
+    def _check(self, k: int) -> int:
+        if not 0 <= int(k) < self.num_frames:
+            raise ValidationError(f"{self.posed.name} frame", f"an index in [0, {self.num_frames})", repr(k))
+        return int(k)
+
+    def poses(self, k: int) -> np.ndarray:
+        """(P, 4, 4) pose of every part in the caller's frame at trajectory frame ``k``."""
+        k = self._check(k)
+        return np.concatenate([f.poses(k) for f in self._files])
+
+    def frame_pose(self, k: int, frame: str) -> np.ndarray:
+        """(4, 4) pose of the model frame ``frame`` (a link or body of any of the files) at frame ``k``, for checks
+        against the embodiment's kinematics."""
+        k = self._check(k)
+        for f in self._files:
+            pose = f.frame_pose(k, frame)
+            if pose is not None:
+                return pose
+        raise ValidationError(f"{self.posed.name} frame", "a frame of the model files", repr(frame))

@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from viewer_testlib import demo, free_port, trajectory, write_files
+from viewer_testlib import demo, free_port, kind_demo, trajectory, write_files, write_kind_files
 
 import rwsdk
 from rwsdk.conventions import matrix_to_quat_wxyz
@@ -36,8 +36,7 @@ def test_slider_poses_demo_and_robot() -> None:
 
     d = _demo_with_gap(gap=7, thumb_lost=12)
     traj = trajectory("so100")
-    model = rwsdk.get_embodiment("so100").model
-    viewer = Viewer(d, [traj], [model], port=free_port())
+    viewer = Viewer(d, [traj], [rwsdk.get_embodiment("so100").posed_model(traj)], port=free_port())
     try:
         (h, pts, lines) = viewer.demo_layer._hands[0]
         (o, obj) = viewer.demo_layer._objects[0]
@@ -46,8 +45,8 @@ def test_slider_poses_demo_and_robot() -> None:
         np.testing.assert_allclose(obj.position, o.poses[30][:3, 3], atol=1e-6)
         np.testing.assert_allclose(np.abs(np.dot(obj.wxyz, matrix_to_quat_wxyz(o.poses[30][:3, :3]))), 1.0, atol=1e-6)
         assert pts.visible and lines.visible
-        _, frames, handles, visual, index = viewer._robots[0]
-        expected = visual.poses(traj.q[frames[30]], index)
+        _, frames, handles, visual = viewer._robots[0]
+        expected = visual.poses(frames[30])
         np.testing.assert_allclose([hd.position for hd in handles], expected[:, :3, 3], atol=1e-6)
         assert float(viewer.time_text.value) == pytest.approx(d.timestamps[30], abs=1e-3)
         viewer.show(7)
@@ -89,3 +88,49 @@ def test_bad_inputs(tmp_path) -> None:
         Viewer(None, [], [], port=free_port())
     with pytest.raises(ValidationError, match="one per trajectory"):
         Viewer(None, [trajectory("so100")], [], port=free_port())
+
+
+def _robot_parts(viewer, k: int, frame: int):
+    """(P, 3) drawn positions of robot ``k``'s parts after ``viewer.show(frame)``, and the expected ones."""
+    viewer.show(frame)
+    _, frames, handles, visual = viewer._robots[k]
+    return np.array([h.position for h in handles]), visual.poses(int(frames[frame]))[:, :3, 3]
+
+
+def test_a_bvh_alone_opens_framed_on_the_body(tmp_path) -> None:
+    """A body demo without hands or objects opens (the camera framed on the body); the skeleton follows the slider."""
+    from rwsdk_viewer.loading import open_viewer
+
+    path = rwsdk.save(kind_demo("body"), tmp_path / "body.npz")
+    viewer = open_viewer(path, port=free_port())
+    try:
+        body = viewer.demo_layer.demo.body
+        assert viewer.demo_layer._body is not None and not viewer._robots
+        centre = np.nanmedian(body.positions.reshape(-1, 3), axis=0)
+        assert np.linalg.norm(viewer.camera_target - centre) < 0.3  # looking at the body, not at the origin
+        assert np.linalg.norm(viewer.camera_position - viewer.camera_target) >= 1.0
+        viewer.show(10)
+        np.testing.assert_allclose(viewer.demo_layer._body[0].points, body.positions[10], atol=1e-5)
+    finally:
+        viewer.stop()
+
+
+@pytest.mark.parametrize(("source", "embodiment"), [("body", "g1"), ("hand", "allegro-right"), ("hand", "ur5e-inspire-right")])
+def test_open_viewer_draws_every_kind(tmp_path, source: str, embodiment: str) -> None:
+    """A humanoid on its BVH (robot from its model file plus the skeleton), a hand and an arm + hand composite on
+    their MediaPipe recording: each robot's parts follow the slider where its posed model puts them."""
+    from rwsdk_viewer.loading import open_viewer
+
+    demo_path, traj_path = write_kind_files(tmp_path, source, embodiment)
+    viewer = open_viewer(demo_path, [traj_path], port=free_port())
+    try:
+        assert len(viewer._robots) == 1 and len(viewer._robots[0][2]) >= 5
+        assert (viewer.demo_layer._body is not None) == (source == "body")
+        last = len(viewer.clock) - 1
+        drawn0, expected0 = _robot_parts(viewer, 0, 0)
+        np.testing.assert_allclose(drawn0, expected0, atol=1e-5)
+        drawn1, expected1 = _robot_parts(viewer, 0, last)
+        np.testing.assert_allclose(drawn1, expected1, atol=1e-5)
+        assert np.abs(drawn1 - drawn0).max() > 1e-3  # re-posed between the first and the last frame
+    finally:
+        viewer.stop()

@@ -1,4 +1,5 @@
-"""RobotVisual: the viewer's robot meshes sit where the embodiment's kinematics put them."""
+"""RobotVisual: the viewer's robot meshes sit where each embodiment's own kinematics put them (arm, hand, humanoid,
+arm + hand composite), through the one ``posed_model(trajectory)`` protocol."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import numpy as np
 import pytest
 from rwsdk_viewer.app import nearest_frames
 from rwsdk_viewer.robot_visual import RobotVisual
+from viewer_testlib import kind_trajectory
 
 import rwsdk
 from rwsdk.errors import ValidationError
@@ -13,64 +15,90 @@ from rwsdk.errors import ValidationError
 pytest.importorskip("pinocchio")
 
 
+def _links_agree(visual: RobotVisual, pm, frames) -> int:
+    """Every listed link of every posed file at ``frames`` where the visual model puts it; the links checked."""
+    checked = 0
+    for part in pm.parts:
+        for link, pos in part.links.items():
+            for k in frames:
+                np.testing.assert_allclose(visual.frame_pose(k, link)[:3, 3], pos[k], atol=1e-6, err_msg=f"{part.name} {link}")
+            checked += 1
+    return checked
+
+
 @pytest.mark.parametrize("arm", ["panda", "ur5e", "so100"])  # URDF, MJCF, URDF with a mesh-only gripper
-def test_visual_model_agrees_with_embodiment_fk(arm: str) -> None:
-    model = rwsdk.get_embodiment(arm).model
-    visual = RobotVisual(model)
+def test_arm_visual_agrees_with_embodiment_fk(arm: str) -> None:
+    emb = rwsdk.get_embodiment(arm)
+    traj = kind_trajectory(arm)
+    visual = RobotVisual(emb.posed_model(traj))
     assert len(visual.parts) >= 5
     assert all(p.vertices.ndim == 2 and p.vertices.shape[1] == 3 and len(p.faces) > 0 for p in visual.parts)
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        q = rng.uniform(model.lower, model.upper)
-        tcp = visual.frame_pose(q, model.ee_frame) @ model.tcp_offset
-        np.testing.assert_allclose(tcp, model.fk(q), atol=1e-9)
+    model = emb.model
+    base = np.asarray(traj.metadata["base_pose"])
+    for k in (0, traj.num_frames // 2, traj.num_frames - 1):
+        tcp = visual.frame_pose(k, model.ee_frame) @ model.tcp_offset
+        np.testing.assert_allclose(tcp, model.with_base(base).fk(traj.q[k, : model.nq]), atol=1e-9)
+        np.testing.assert_allclose(tcp, traj.ee_poses[k], atol=1e-9)
 
 
-def test_parts_move_with_q_and_base_is_applied() -> None:
-    model = rwsdk.get_embodiment("panda").model
-    visual = RobotVisual(model)
-    q0 = model.neutral()
-    p0 = visual.poses(q0)
-    q1 = q0.copy()
-    q1[0] += 0.5  # the first joint turns everything after the base
-    p1 = visual.poses(q1)
-    moved = np.linalg.norm(p1[:, :3, 3] - p0[:, :3, 3], axis=1) > 1e-6
-    assert moved.any() and not moved.all()  # the base link stays put
-    base = np.asarray(model.base_pose)
-    still = p0[~moved]
-    # the parts that do not move are at the base placement (their link is the root link)
-    assert np.min(np.linalg.norm(still[:, :3, 3] - base[:3, 3], axis=1)) < 0.2
+@pytest.mark.parametrize("name", ["allegro-right", "g1", "ur5e-inspire-right"])
+def test_hand_humanoid_composite_visual_agrees_with_their_fk(name: str) -> None:
+    """The links each embodiment reports by its own FK (fingertips; pelvis, torso, feet; the arm's links and the
+    attached hand's fingertips) are where the visual model files put them."""
+    emb = rwsdk.get_embodiment(name)
+    traj = kind_trajectory(name)
+    pm = emb.posed_model(traj)
+    visual = RobotVisual(pm)
+    assert len(visual.parts) >= 5
+    assert _links_agree(visual, pm, (0, traj.num_frames - 1)) >= 4
+    first, last = visual.poses(0), visual.poses(traj.num_frames - 1)
+    assert first.shape == (len(visual.parts), 4, 4) and np.isfinite(first).all()
+    assert np.abs(first[:, :3, 3] - last[:, :3, 3]).max() > 1e-3  # the robot moves over the trajectory
+
+
+def test_composite_draws_arm_and_hand_on_its_flange() -> None:
+    emb = rwsdk.get_embodiment("ur5e-inspire-right")
+    traj = kind_trajectory("ur5e-inspire-right")
+    pm = emb.posed_model(traj)
+    assert [p.source_path.name for p in pm.parts] == ["robot.xml", emb.hand.side_spec.model.path.rsplit("/", 1)[-1]]
+    visual = RobotVisual(pm)
+    hand_parts = [p for p in visual.parts if "/" in p.name]
+    assert 0 < len(hand_parts) < len(visual.parts)  # both files are drawn
+    # the palm sits on the arm's flange: the TCP pose times the inverse TCP offset times the mount
+    palm = visual.frame_pose(3, emb.hand.side_spec.palm_frame)
+    expected = traj.ee_poses[3] @ np.linalg.inv(emb.arm.spec.tcp) @ emb.mount
+    np.testing.assert_allclose(palm[:3, 3], expected[:3, 3], atol=1e-6)
 
 
 def test_a_trajectory_base_pose_moves_every_part() -> None:
     """A trajectory retargeted with a per-demo base placement (metadata["base_pose"]) is drawn at that base."""
-    model = rwsdk.get_embodiment("so100").model
+    from rwsdk.embodiments.arm.posed import posed_arm
+
+    emb = rwsdk.get_embodiment("so100")
+    traj = kind_trajectory("so100")
+    model = emb.model
     T = np.eye(4)
     T[:3, :3] = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]  # 90 deg about z
     T[:3, 3] = [0.3, -0.2, 0.05]
-    q = model.neutral()
-    default, placed = RobotVisual(model).poses(q), RobotVisual(model, T).poses(q)
-    expected = T @ np.linalg.inv(np.asarray(model.base_pose)) @ default
-    np.testing.assert_allclose(placed, expected, atol=1e-9)
+    names, q = traj.joint_names, traj.q
+    default = RobotVisual(posed_arm(emb, q, names)).poses(2)
+    placed = RobotVisual(posed_arm(emb, q, names, T)).poses(2)
+    np.testing.assert_allclose(placed, T @ np.linalg.inv(np.asarray(model.base_pose)) @ default, atol=1e-9)
     with pytest.raises(ValidationError, match="base_pose"):
-        RobotVisual(model, np.eye(3))
+        posed_arm(emb, q, names, np.eye(3))
+    with pytest.raises(ValidationError, match="frame"):
+        RobotVisual(posed_arm(emb, q, names)).poses(traj.num_frames)
 
 
 def test_trajectory_joints_include_gripper_fingers() -> None:
-    from viewer_testlib import trajectory
-
-    traj = trajectory("panda")
-    model = rwsdk.get_embodiment("panda").model
-    visual = RobotVisual(model)
-    index = visual.joint_index(traj.joint_names)
-    assert index[0] == len(index[1]) == len(traj.joint_names) > model.nq  # the fingers are drawn too
-    poses = visual.poses(traj.q[0], index)
-    assert poses.shape == (len(visual.parts), 4, 4) and np.isfinite(poses).all()
-    with pytest.raises(ValidationError, match="joint vector"):
-        visual.poses(traj.q[0][:-1], index)
-    with pytest.warns(UserWarning, match="no_such_joint"):
-        n, cols, _ = visual.joint_index(("panda_joint1", "no_such_joint"))
-    assert (n, cols) == (2, [0])
+    emb = rwsdk.get_embodiment("panda")
+    traj = kind_trajectory("panda")
+    pm = emb.posed_model(traj)
+    fingers = [n for n in traj.joint_names if n not in emb.spec.joints]
+    assert fingers and all(n in pm.joints for n in fingers)  # the fingers are posed (and drawn) too
+    np.testing.assert_allclose(pm.joints[fingers[0]], traj.q[:, traj.joint_names.index(fingers[0])])
+    with pytest.raises(ValidationError, match="first"):
+        emb.posed_model(kind_trajectory("so100"))
 
 
 def test_nearest_frames() -> None:

@@ -47,3 +47,30 @@ def test_page_draws_demo_and_robots(tmp_path: Path) -> None:
     # the scene was re-posed: the robots, hand and object moved between the first and the last frame
     changed = np.abs(first[160:].astype(int) - last[160:].astype(int)).max(axis=2) > 40
     assert changed.sum() > 2000
+
+
+def _body_pixels(img: np.ndarray) -> int:
+    """Pixels of the 3-D canvas in the skeleton's colour (BODY_COLOR, an orange yellow)."""
+    r, g, b = (img[160:, :, k].astype(int) for k in range(3))
+    return int(((r > b + 90) & (g > b + 50) & (r > g + 15)).sum())
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (setup.sh installs it with apt-get)")
+def test_page_draws_a_humanoid_and_its_body(tmp_path: Path) -> None:
+    """``rwsdk view 131_01.bvh g1/trajectory.npz``: the G1 (from its model file) and the BVH skeleton are drawn."""
+    from rwsdk_viewer.loading import open_viewer
+    from viewer_testlib import write_kind_files
+
+    demo_path, traj_path = write_kind_files(tmp_path, "body", "g1")
+    viewer = open_viewer(demo_path, [traj_path], port=free_port())
+    try:
+        url = f"http://127.0.0.1:{viewer.port}/"
+        both = screenshot(url, tmp_path / "g1.png", tmp_path / "profile0", ready=lambda im: _body_pixels(im) > 200)
+        for h in viewer._robots[0][2]:
+            h.visible = False
+        alone = screenshot(url, tmp_path / "body.png", tmp_path / "profile1", ready=lambda im: _body_pixels(im) > 200)
+    finally:
+        viewer.stop()
+    assert _body_pixels(both) > 200 and _body_pixels(alone) > 200, "skeleton not drawn"
+    robot = np.abs(both[160:].astype(int) - alone[160:].astype(int)).max(axis=2) > 40
+    assert robot.sum() > 1500, f"robot not drawn: {robot.sum()} pixels differ (screenshots under {tmp_path})"

@@ -33,3 +33,38 @@ def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
+
+
+REPO = Path(__file__).resolve().parents[3]
+KIND_DEMOS = {  # a real recording per kind, cut to a few frames so every test stays fast
+    "hand": REPO / "rwsdk" / "samples" / "mediapipe_right_hand" / "right_hand_keypoints.npy",  # MediaPipe, right hand
+    "body": REPO / "tests" / "data" / "bvh_cmu" / "131_01.bvh",  # CMU mocap, BVH body
+}
+BODY_EMBODIMENTS = ("g1",)
+
+
+@functools.cache
+def kind_demo(source: str, frames: int = 24, step: int = 4) -> Any:
+    """The ``source`` recording (``"hand"`` / ``"body"``, world frame) cut to ``frames`` samples, one every ``step``."""
+    from rwsdk.core.resample import resample_demo
+
+    full = rwsdk.load_demo(KIND_DEMOS[source])
+    t = full.timestamps[: frames * step : step]
+    return resample_demo(full, t, t)
+
+
+@functools.cache
+def kind_trajectory(embodiment: str) -> Any:
+    """A trajectory of any kind: arms from the generated pick-and-place demo, humanoids from the BVH body, hands
+    and arm + hand composites from the MediaPipe hand (each canonicalized first)."""
+    info = rwsdk.get_embodiment(embodiment).info()
+    if info["kind"] == "arm":
+        return trajectory(embodiment)
+    source = "body" if embodiment in BODY_EMBODIMENTS else "hand"
+    return rwsdk.retarget(rwsdk.canonicalize(kind_demo(source))[0], embodiment)
+
+
+def write_kind_files(folder: Path, source: str, embodiment: str) -> tuple[Path, Path]:
+    """The cut ``source`` recording (native file) and its trajectory on ``embodiment`` under ``folder``."""
+    demo_path = rwsdk.save(kind_demo(source), folder / f"{source}.npz")
+    return Path(demo_path), Path(rwsdk.save(kind_trajectory(embodiment), folder / f"{embodiment}.npz"))
