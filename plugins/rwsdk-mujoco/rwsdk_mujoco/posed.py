@@ -6,7 +6,9 @@ file (loaded like an arm's, :func:`rwsdk_mujoco.robot_mjcf.load_robot_spec`) wit
 a floor (visual only) under the lowest listed link, a light and two cameras that follow the robot's centre of
 mass (moved each frame): ``third_person`` (front-right, above) and ``side``, at a distance set by the robot's
 size. Each frame sets ``qpos`` and runs MuJoCo's kinematics; the report's ``ee_error`` is the largest distance
-between MuJoCo's and the embodiment's positions of those links.
+between MuJoCo's and the embodiment's positions of those links. A posed model's ``attached`` ones (an arm + hand
+composite: the hand on the arm's flange) are attached to the scene the same way, each with its own free root joint
+and its names prefixed ``attached<i>_``.
 """
 
 from __future__ import annotations
@@ -36,19 +38,11 @@ def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
     import mujoco
 
     from rwsdk_mujoco.objects import object_geometry
-    from rwsdk_mujoco.robot_mjcf import load_robot_spec
 
-    source = SimpleNamespace(
-        name=pm.name, source_path=pm.source_path, source_format=pm.source_format, package_dirs=pm.package_dirs,
-        base_pose=np.eye(4),
-    )  # fmt: skip
-    spec = load_robot_spec(source)
-    tops = list(spec.worldbody.bodies)
-    if len(tops) != 1:
-        raise ValidationError(f"mujoco posed scene({pm.name})", "a model with one top-level body", f"{len(tops)} bodies")
-    root = tops[0]
-    if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in root.joints):
-        root.add_freejoint(name="root_free")
+    parts = pm.parts
+    spec = _part_spec(pm)
+    for i, part in enumerate(parts[1:], 1):
+        spec.attach(_part_spec(part), prefix=_prefix(i), frame=spec.worldbody.add_frame())
     for geom in spec.geoms:  # kinematic replay: nothing collides
         geom.contype, geom.conaffinity = 0, 0
     shown = []
@@ -77,23 +71,62 @@ def build_posed_scene(pm: Any, demo: Any = None) -> Scene:
             f"mujoco posed scene({pm.name})", "a scene MuJoCo can compile", str(exc).replace("\n", " ")
         ) from None
     d = mujoco.MjData(m)
-    free = next(j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and m.jnt_bodyid[j] == 1)
-    columns = {}
-    for name in pm.joints:
-        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
-        if jid < 0:
-            raise ValidationError(f"mujoco posed scene({pm.name}).joints", f"joints of {pm.source_path.name}", repr(name))
-        columns[name] = int(m.jnt_qposadr[jid])
-    bodies = {}
-    for name in pm.links:
-        bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
-        if bid < 0:
-            raise ValidationError(f"mujoco posed scene({pm.name}).links", f"bodies of {pm.source_path.name}", repr(name))
-        bodies[name] = bid
+    layout = []  # per posed part: (free joint qpos address, joint -> qpos address, link -> body id)
+    for i, part in enumerate(parts):
+        pre = _prefix(i)
+        free = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{pre}{ROOT_FREE}")])
+        columns = {}
+        for name in part.joints:
+            jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, pre + name)
+            if jid < 0:
+                raise ValidationError(f"mujoco posed scene({part.name}).joints", f"joints of {part.source_path.name}", repr(name))
+            columns[name] = int(m.jnt_qposadr[jid])
+        bodies = {}
+        for name in part.links:
+            bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, pre + name)
+            if bid < 0:
+                raise ValidationError(f"mujoco posed scene({part.name}).links", f"bodies of {part.source_path.name}", repr(name))
+            bodies[name] = bid
+        layout.append((free, columns, bodies))
     mocap = {n: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"obj_{n}")]) for n in shown}
-    posed = (int(m.jnt_qposadr[free]), columns, bodies, mocap)
+    posed = (tuple(layout), mocap)
     cameras = tuple(name for name, _ in CAMERAS)
     return Scene(m, d, {}, {}, -1, 1, {}, frozenset(range(1, m.nbody)), 0.0, cameras=cameras, posed=posed)
+
+
+ROOT_FREE = "root_free"  # the free joint every posed part's top body gets (an unnamed one of the file is named so)
+
+
+def _prefix(i: int) -> str:
+    """Name prefix of posed part ``i`` in the scene (none for the main model)."""
+    return "" if i == 0 else f"attached{i}_"
+
+
+def _part_spec(part: Any) -> Any:
+    """The MjSpec of one posed part's model file, its one top-level body on a free joint named :data:`ROOT_FREE`."""
+    import mujoco
+
+    from rwsdk_mujoco.robot_mjcf import load_robot_spec
+
+    source = SimpleNamespace(
+        name=part.name, source_path=part.source_path, source_format=part.source_format, package_dirs=part.package_dirs,
+        base_pose=np.eye(4),
+    )  # fmt: skip
+    spec = load_robot_spec(source)
+    tops = list(spec.worldbody.bodies)
+    if len(tops) != 1:
+        raise ValidationError(f"mujoco posed scene({part.name})", "a model with one top-level body", f"{len(tops)} bodies")
+    free = [j for j in tops[0].joints if j.type == mujoco.mjtJoint.mjJNT_FREE]
+    if free:
+        free[0].name = ROOT_FREE
+    else:
+        tops[0].add_freejoint(name=ROOT_FREE)
+    return spec
+
+
+def _links(pm: Any) -> list[np.ndarray]:
+    """(T, 3) [m] positions of every listed link of every posed part."""
+    return [v for part in pm.parts for v in part.links.values()]
 
 
 def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
@@ -105,10 +138,10 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
     from rwsdk_mujoco.objects import object_geometry
 
     m, d = scene.model, scene.data
-    free, columns, _, mocap = scene.posed
+    layout, mocap = scene.posed
     start = np.asarray(pm.root_poses[0], float)
     centre = start[:3, 3]
-    floor = min((float(v[:, 2].min()) for v in pm.links.values()), default=float(centre[2]))
+    floor = min((float(v[:, 2].min()) for v in _links(pm)), default=float(centre[2]))
     for name in mocap:
         obj = demo.object(name)
         pose = obj.poses[int(np.flatnonzero(obj.valid)[0])]
@@ -116,11 +149,11 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
             floor = min(floor, float((verts @ pose[:3, :3].T + pose[:3, 3])[:, 2].min()))
     m.geom_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")] = [centre[0], centre[1], floor]
     scene.table_z = floor
-    _set_frame(m, d, pm, 0, free, columns)
+    _set_frame(d, pm, 0, layout)
     mujoco.mj_kinematics(m, d)
     mujoco.mj_comPos(m, d)
     com = d.subtree_com[0].copy()
-    size = max((float(np.linalg.norm(v[0] - centre)) for v in pm.links.values()), default=0.5)
+    size = max((float(np.linalg.norm(v[0] - centre)) for v in _links(pm)), default=0.5)
     distance = 3.5 * max(size, 0.15)
     offsets = {}
     for name, direction in CAMERAS:
@@ -132,12 +165,13 @@ def _place(scene: Scene, pm: Any, demo: Any) -> dict[int, np.ndarray]:
     return offsets
 
 
-def _set_frame(m: Any, d: Any, pm: Any, k: int, free: int, columns: dict[str, int]) -> None:
-    root = pm.root_poses[k]
-    d.qpos[free : free + 3] = root[:3, 3]
-    d.qpos[free + 3 : free + 7] = matrix_to_quat_wxyz(root[:3, :3])
-    for name, adr in columns.items():
-        d.qpos[adr] = pm.joints[name][k]
+def _set_frame(d: Any, pm: Any, k: int, layout: tuple) -> None:
+    for part, (free, columns, _) in zip(pm.parts, layout, strict=True):
+        root = part.root_poses[k]
+        d.qpos[free : free + 3] = root[:3, 3]
+        d.qpos[free + 3 : free + 7] = matrix_to_quat_wxyz(root[:3, :3])
+        for name, adr in columns.items():
+            d.qpos[adr] = part.joints[name][k]
 
 
 def run_posed(
@@ -148,12 +182,13 @@ def run_posed(
     import mujoco
 
     m, d = scene.model, scene.data
-    free, columns, bodies, mocap = scene.posed
+    layout, mocap = scene.posed
     offsets = _place(scene, pm, demo)
+    tracked = [(part.links[n], b) for part, (_, _, bodies) in zip(pm.parts, layout, strict=True) for n, b in bodies.items()]
     shown = [(mid, demo.object(name)) for name, mid in mocap.items()]
     err = np.zeros(pm.num_frames)
     for k in range(pm.num_frames):
-        _set_frame(m, d, pm, k, free, columns)
+        _set_frame(d, pm, k, layout)
         for mid, obj in shown:
             f = int(played[k])
             if obj.valid[f]:  # an invalid frame keeps the last valid pose
@@ -163,8 +198,8 @@ def run_posed(
         for cam, offset in offsets.items():
             m.cam_pos[cam] = d.subtree_com[0] + offset
         mujoco.mj_camlight(m, d)
-        if bodies:
-            err[k] = max(float(np.linalg.norm(d.xpos[b] - pm.links[n][k])) for n, b in bodies.items())
+        if tracked:
+            err[k] = max(float(np.linalg.norm(d.xpos[b] - pos[k])) for pos, b in tracked)
         if on_frame is not None:
             on_frame(k)
     return err
