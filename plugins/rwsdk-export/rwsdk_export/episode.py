@@ -8,7 +8,6 @@ has the trajectory's length.
 
 from __future__ import annotations
 
-import functools
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -163,7 +162,7 @@ def _pos_quat(poses: NDArray[np.float64] | None, n: int) -> tuple[NDArray[np.flo
 UNITS = {
     "timestamps": "s",
     "source_time": "s, the demo's clock: the demo time each frame plays (differs from timestamps when retimed)",
-    "q": "rad (revolute) / m (prismatic), per joint_names",
+    "q": "rad (revolute) / m (prismatic), per joint_names; a floating base: m (x, y, z) and 1 (unit quaternion w, x, y, z)",
     "action": "next-frame joint targets as q, last column gripper command [0 open, 1 closed]",
     "gripper": "[0 open, 1 closed]",
     "ee_pos": "m, canonical frame",
@@ -176,25 +175,35 @@ UNITS = {
 def joint_units(ep: Episode) -> list[str]:
     """Unit of each column of ``q``: ``rad`` (revolute / hinge) or ``m`` (prismatic / slide), from the model files.
 
-    ``ep.metadata["joint_units"]`` wins when set. Otherwise the embodiment's model file (URDF or MJCF joint
-    ``type``) is parsed, plus the gripper MJCF its spec names (the ``[gripper] source`` contract of rwsdk-mujoco)
-    when the gripper is not in the model file. A joint no file declares is ``"unknown"`` with a warning.
+    ``ep.metadata["joint_units"]`` wins when set. Otherwise the model files of the embodiment's posed model
+    (``posed_model(trajectory)``, which every kind offers: an arm's file, a hand's, a humanoid's, a composite's
+    arm and attached hand) are parsed (URDF or MJCF joint ``type``), plus the gripper MJCF an arm's spec names
+    (the ``[gripper] source`` contract of rwsdk-mujoco) when the gripper is not in the model file. The 7 floating-base
+    columns a trajectory lists in ``metadata["base_columns"]`` (a humanoid's) are ``m`` (x, y, z) and ``1`` (the unit
+    quaternion w, x, y, z). A column none of these declares is ``"unknown"`` with a warning.
     """
     given = ep.metadata.get("joint_units")
-    names = ep.trajectory.joint_names
+    names = tuple(ep.trajectory.joint_names)
     if isinstance(given, (list, tuple)) and len(given) == len(names):
         return [str(u) for u in given]
-    return list(_units_of(ep.trajectory.embodiment, tuple(names)))
+    key = (ep.trajectory.embodiment, names)
+    if key not in _UNITS:  # one parse per embodiment and column set: the files do not depend on the frames
+        _UNITS[key] = _units_of(ep.trajectory)
+    return list(_UNITS[key])
 
 
-@functools.lru_cache(maxsize=64)
-def _units_of(embodiment: str, names: tuple[str, ...]) -> tuple[str, ...]:
+_UNITS: dict[tuple[str, tuple[str, ...]], tuple[str, ...]] = {}
+BASE_UNITS = ("m", "m", "m", "1", "1", "1", "1")  # floating base: position, then unit quaternion (w, x, y, z)
+
+
+def _units_of(trajectory: RobotTrajectory) -> tuple[str, ...]:
     import xml.etree.ElementTree as ET
 
     from rwsdk.retargeting import get_embodiment
 
+    embodiment, names = trajectory.embodiment, tuple(trajectory.joint_names)
     emb = get_embodiment(embodiment)
-    files = [Path(emb.model.source_path)]
+    files = [Path(part.source_path) for part in emb.posed_model(trajectory).parts]
     gripper = getattr(getattr(emb, "spec", None), "gripper", None)
     if gripper is not None:
         from rwsdk_mujoco import gripper_file
@@ -205,14 +214,18 @@ def _units_of(embodiment: str, names: tuple[str, ...]) -> tuple[str, ...]:
     types: dict[str | None, str] = {}
     for f in files:
         types.update({j.get("name"): j.get("type", "hinge") for j in ET.parse(f).getroot().iter("joint")})
+    base = tuple(trajectory.metadata.get("base_columns") or ())
+    base_units = dict(zip(base, BASE_UNITS)) if len(base) == len(BASE_UNITS) else {}
     out = []
     for n in names:
         t = types.get(n)
-        if t is None:
+        if n in base_units:
+            out.append(base_units[n])
+        elif t is None:
             warnings.warn(
                 f"joint {n!r} of {embodiment} is not declared in {[str(f) for f in files]}: unit unknown",
                 UserWarning,
-                stacklevel=3,
+                stacklevel=4,
             )
             out.append("unknown")
         else:
