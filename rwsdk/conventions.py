@@ -86,6 +86,14 @@ def matrix_to_quat_wxyz(R: ArrayLike) -> NDArray[np.float64]:
     return q.reshape(R.shape[:-2] + (4,))
 
 
+def rot_z(yaw: ArrayLike) -> NDArray[np.float64]:
+    """Rotations (..., 3, 3) by ``yaw`` (...,) [rad] about the z axis (the up axis of ``world`` and ``canonical``)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.zeros(np.shape(yaw) + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
+    return R
+
+
 def make_pose(R: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
     """Stack rotations (..., 3, 3) and translations (..., 3) into poses (..., 4, 4)."""
     R = np.asarray(R, dtype=float)

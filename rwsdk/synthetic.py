@@ -30,7 +30,7 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
-from rwsdk.conventions import INDEX_MCP, INDEX_TIP, RING_MCP, THUMB_TIP, WRIST, make_pose
+from rwsdk.conventions import INDEX_MCP, INDEX_TIP, RING_MCP, THUMB_TIP, WRIST, make_pose, rot_z
 from rwsdk.core import HandTrack, HOIDemo, ObjectTrack, Segment
 from rwsdk.errors import FileFormatError, ValidationError
 
@@ -62,13 +62,6 @@ def minimum_jerk(tau: NDArray[np.float64]) -> NDArray[np.float64]:
     """Minimum-jerk profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on [0, 1] (clipped outside)."""
     t = np.clip(tau, 0.0, 1.0)
     return t**3 * (10.0 - 15.0 * t + 6.0 * t**2)
-
-
-def _rot_z(psi: NDArray[np.float64]) -> NDArray[np.float64]:
-    c, s = np.cos(psi), np.sin(psi)
-    R = np.zeros(np.shape(psi) + (3, 3))
-    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
-    return R
 
 
 def _hand_orientation(heading: float, pitch: float) -> NDArray[np.float64]:
@@ -171,7 +164,7 @@ def generate_pick_and_place(
     c_pick = np.array([*obj_xy, size[2] / 2])
     c_place = c_pick + np.array([*place, 0.0])
     R0 = _hand_orientation(heading, pitch)
-    T_w_o0 = make_pose(_rot_z(np.array(obj_yaw)), c_pick)
+    T_w_o0 = make_pose(rot_z(np.array(obj_yaw)), c_pick)
 
     phase = [(t - bounds[i]) / (bounds[i + 1] - bounds[i]) for i in range(5)]
     minjerk_xy = minimum_jerk(phase[0])
@@ -189,7 +182,7 @@ def generate_pick_and_place(
     c = np.where(carrying[:, None], c_carry, c)
     c = c + np.outer(s_back, np.array([-0.08 * np.cos(heading + carry_yaw), -0.08 * np.sin(heading + carry_yaw), 0.12]))
     psi = carry_yaw * s_carry
-    R = _rot_z(psi) @ R0
+    R = rot_z(psi) @ R0
     p = c - np.einsum("tij,j->ti", R, g_h)
     T_w_h = make_pose(R, p)
 

@@ -11,11 +11,6 @@ R_Y_PI = np.diag([-1.0, 1.0, -1.0])
 """Rotation by pi about y: restores a right-handed hand frame after the reflection."""
 
 
-def rot_z(yaw: float) -> NDArray[np.float64]:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def mirror_poses(T: NDArray[np.float64], hand: bool) -> NDArray[np.float64]:
     """(T, 4, 4) -> mirrored poses: p' = S p, R' = S R S (R_y(pi) on the right for a hand frame); det stays +1."""
     out = T.copy()

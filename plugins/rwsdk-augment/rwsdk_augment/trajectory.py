@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.conventions import rot_z
 from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import ValidationError
-from rwsdk_augment.geometry import rot_z
 
 
 def object_transform(origin: NDArray[np.float64], dxy: NDArray[np.float64], yaw: float) -> NDArray[np.float64]:

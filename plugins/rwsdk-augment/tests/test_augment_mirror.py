@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from rwsdk_augment import AugmentationRejected, keep_replayable
-from rwsdk_augment.geometry import S, rot_z
+from rwsdk_augment.geometry import S
 from rwsdk_augment.mirror import HandMirror, screw_about_z
 
 import rwsdk
+from rwsdk.conventions import rot_z
 from rwsdk.errors import ValidationError
 
 

@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.conventions import make_pose, rot_z
+
 if TYPE_CHECKING:
     from rwsdk.ik import IKOptions
     from rwsdk.kinematics import RobotModel
@@ -31,12 +33,9 @@ KEY_FRAMES = 24  # at most this many key frames are solved per candidate
 APPROACH_FRAMES = 10  # valid frames before the first closed frame that count as the final approach
 
 
-def rot_z(yaw: float) -> NDArray[np.float64]:
-    """(4, 4) rotation by ``yaw`` [rad] about the canonical z axis through the origin."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    T = np.eye(4)
-    T[:2, :2] = [[c, -s], [s, c]]
-    return T
+def yaw_pose(yaw: float) -> NDArray[np.float64]:
+    """(4, 4) pose: rotation by ``yaw`` [rad] about the canonical z axis through the origin."""
+    return make_pose(rot_z(yaw), np.zeros(3))
 
 
 def key_frames(valid: NDArray[np.bool_], closure: NDArray[np.float64]) -> NDArray[np.int64]:
