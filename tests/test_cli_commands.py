@@ -121,3 +121,11 @@ def test_a_missing_first_party_command_names_its_distribution(tmp_path: Path, ca
         "rwsdk run: error: rwsdk_export is required for this feature: pip install 'rwsdk-export[pipeline]'",
         "rwsdk view: error: rwsdk_viewer is required for this feature: pip install 'rwsdk-viewer[viser]'",
     ]
+
+
+def test_a_command_claimed_by_two_distributions_says_so(tmp_path: Path, capfd: pytest.CaptureFixture) -> None:
+    make_dist(tmp_path, "rwtest-one", {"rwtest_commands": COMMANDS}, {"hello": "rwtest_commands:Hello"})
+    make_dist(tmp_path, "rwtest-two", {}, {"hello": "rwtest_commands:Hello"})
+    assert main(["hello"], registry=Registry(paths=[str(tmp_path)])) == 1
+    err = capfd.readouterr().err
+    assert "command plugin name 'hello' is claimed by several distributions" in err and "rwtest-two" in err

@@ -36,11 +36,13 @@ def _unavailable(sub: Any, name: str, help: str, error: Exception) -> None:
 def register(sub: Any, registry: Any, taken: frozenset[str] = frozenset()) -> list[str]:
     """Add one sub-command per command plugin of ``registry`` to argparse sub-parsers ``sub``; their names.
 
-    ``taken``: names of the core's own sub-commands; a plugin claiming one is reported broken, the core's wins.
+    ``taken``: names of the core's own sub-commands; a plugin claiming one is ignored with a ``RuntimeWarning``.
+    A name claimed by two distributions is listed and, when run, says so (``DuplicatePluginError``).
     """
-    names = sorted(set(registry.names("command")) | set(FIRST_PARTY))
+    installed = {r.name for r in registry.records("command", load=False)}  # duplicates included
+    names = sorted(installed | set(FIRST_PARTY))
     for name in names:
-        if name not in registry.names("command"):
+        if name not in installed:
             module, extra, dist = FIRST_PARTY[name]
             _unavailable(sub, name, f"(not installed: pip install {dist})", MissingDependencyError(module, extra, dist))
             continue
