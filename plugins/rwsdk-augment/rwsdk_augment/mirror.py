@@ -55,6 +55,9 @@ class HandMirror:
     """
 
     name = "hand_mirror"
+    # the demo it makes is for arms only: a one-sided hand (or arm + hand) cannot take the swapped side, and the
+    # body track it drops is what a humanoid follows (rwsdk run skips it for the other kinds, saying so)
+    embodiment_kinds = frozenset({"arm"})
 
     def augment(self, demo: HOIDemo, screw_threshold: float = 0.5, **options: Any) -> list[HOIDemo]:
         if demo.frame != "canonical":

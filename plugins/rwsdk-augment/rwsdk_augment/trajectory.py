@@ -54,6 +54,7 @@ class TrajectoryAugmenter:
     """
 
     name = "trajectory"
+    embodiment_kinds = frozenset({"arm", "hand", "arm+hand"})  # it moves the hands and the object, not a body track
 
     def augment(
         self, demo: HOIDemo, count: int = 4, seed: int = 0, xy_range: float = 0.05, yaw_range: float = 0.3, **options: Any

@@ -6,6 +6,8 @@ import functools
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import rwsdk
 
 REPO = Path(__file__).resolve().parents[3]
@@ -16,13 +18,16 @@ SOURCES = {
 KINDS = {"allegro-right": "hand", "g1": "body", "ur5e-inspire-right": "hand"}  # embodiment -> the recording it takes
 
 
+RATE = 30.0  # [Hz] both recordings are played at it (the sample's rate; the BVH's 120 Hz, one frame in 4): one LeRobot rate
+
+
 @functools.cache
-def kind_demo(source: str, frames: int = 16, step: int = 4) -> Any:
-    """The ``source`` recording (``"hand"`` / ``"body"``, world frame) cut to ``frames`` samples, one every ``step``."""
+def kind_demo(source: str, frames: int = 16) -> Any:
+    """The ``source`` recording (``"hand"`` / ``"body"``, world frame): its first ``frames`` samples at :data:`RATE`."""
     from rwsdk.core.resample import resample_demo
 
     full = rwsdk.load_demo(SOURCES[source])
-    t = full.timestamps[: frames * step : step]
+    t = full.timestamps[0] + np.arange(frames) / RATE
     return resample_demo(full, t, t)
 
 

@@ -170,7 +170,7 @@ def summarize(
     failed = [r for r in hist.values() if r["status"] == "failed" and r["unit"] not in names]
     c: Counter[str] = Counter()
     for r in done:
-        for k in ("augmented", "rejected", "replay_failed", "kept", "retimed"):
+        for k in ("augmented", "rejected", "skipped", "replay_failed", "kept", "retimed"):
             c[k] += r["counts"].get(k, 0)
     summary = {
         "units": len(units),
@@ -180,6 +180,7 @@ def summarize(
         "failed": len(failed),
         "augmented": c["augmented"],
         "augment_rejected": c["rejected"],
+        "augment_skipped": c["skipped"],
         "replay_failed": c["replay_failed"],
         "episodes_kept": c["kept"],
         "episodes_retimed": c["retimed"],

@@ -8,6 +8,12 @@ Arms are retargeted with ``retime=True`` unless the config's ``[retarget] retime
 (the embodiments that declare the ``retime`` capability, as ``rwsdk replay``): a retimed trajectory has more frames than its demo,
 maps them back through ``metadata["source_time"]`` (saved with the trajectory), and is replayed and rendered
 against the demo through it; ``unit.json`` records each episode's ``retime``.
+
+Every kind runs the same stages (hands, humanoids and arm + hand composites replay kinematically in MuJoCo). An
+augmenter that declares ``embodiment_kinds`` (a frozenset of ``info()["kind"]`` values its demos are meant for, e.g.
+``hand_mirror``: arms, since it swaps the hand's side and drops the body) is skipped for the other kinds; the unit
+counts it under ``skipped`` and its reason under ``reasons``. A demo without hands (a BVH body) is retargeted with
+the embodiment's default hand.
 """
 
 from __future__ import annotations
@@ -79,11 +85,17 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     emb = get_embodiment(embodiment)
     sim = get_plugin("simulator", cfg["simulator"])
     candidates = [("orig", demo)]
-    counts = {"augmented": 0, "rejected": 0, "replay_failed": 0, "kept": 0, "retimed": 0, "reasons": {}}
+    counts = {"augmented": 0, "rejected": 0, "skipped": 0, "replay_failed": 0, "kept": 0, "retimed": 0, "reasons": {}}
+    kind = emb.info().get("kind")
     retime = {"retime": True} if cfg.get("retime", True) and has_capability(emb, "retime") else {}
     stage.name = "augment"
     for name, options in cfg["augment"]:
         aug = get_plugin("augmenter", name)
+        kinds = getattr(type(aug), "embodiment_kinds", None)  # declared: the kinds its demos are meant for
+        if kinds is not None and kind not in kinds:
+            counts["skipped"] += 1
+            counts["reasons"][f"{name}: skipped"] = f"applies to {', '.join(sorted(kinds))} embodiments, not {kind!r}"
+            continue
         try:
             out = aug.augment(demo, **options)
         except AugmentationRejected as exc:
@@ -97,7 +109,8 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     episodes = []
     for tag, d in candidates:
         stage.name = "retarget"
-        traj = retarget(d, emb, hand=acting_hand(d), **retime)
+        hand = {"hand": acting_hand(d)} if d.hands else {}  # a body-only demo (BVH) has no acting hand
+        traj = retarget(d, emb, **hand, **retime)
         stage.name = "replay"
         visual = None
         if cfg.get("render"):
