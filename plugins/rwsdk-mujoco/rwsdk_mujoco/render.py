@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from rwsdk.errors import MissingDependencyError, ValidationError
+from rwsdk_mujoco.clock import source_frames
 
 
 def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
@@ -116,8 +117,6 @@ def render_replay(
         randomize = VisualRandomization.of(randomize)
     played = None
     if demo is not None:  # a retimed trajectory plays each demo frame over several of its own
-        from rwsdk_mujoco.simulator import source_frames
-
         played = source_frames(trajectory, demo)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
