@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import rwsdk
+from rwsdk.conventions import pose_errors
 from rwsdk.embodiments.arm import ArmEmbodiment
 from rwsdk.errors import FrameMismatchError
 from rwsdk.ik import solve_sequence
-from rwsdk.conventions import pose_errors
 
 from arms_helpers import ROBOTS, down_pose, embodiment, grasp_from_poses, smooth_joint_path
 

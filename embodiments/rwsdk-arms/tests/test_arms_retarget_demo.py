@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 import rwsdk
-from rwsdk.conventions import invert_pose, make_pose, transform_points
+from rwsdk.conventions import invert_pose, make_pose, pose_errors, transform_points
 from rwsdk.errors import FrameMismatchError, PluginNotFoundError, ValidationError
-from rwsdk.conventions import pose_errors
 
 from arms_helpers import embodiment
 

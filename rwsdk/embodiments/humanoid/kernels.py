@@ -16,8 +16,9 @@ self_collision.
 
 Self-collision: the frames after the torso are sphere centres (S of them) bounding the model's
 collision geometry, then one bounding sphere per geometry (the broad phase: a geometry pair's sphere
-pairs are looked at only when their bounding spheres overlap); ``pairs`` (P, 2) index those frames and ``pair_d`` (P,) [m] is the distance they must keep
-(:meth:`rwsdk.embodiments.humanoid.spheres.SelfSpheres.distances`). A pair closer than that gives the one-sided residual ``self_collision * (|c_a - c_b| - d)``.
+pairs are looked at only when their bounding spheres overlap); ``pairs`` (P, 2) index those frames and
+``pair_d`` (P,) [m] is the distance they must keep (:meth:`rwsdk.embodiments.humanoid.spheres.SelfSpheres.distances`).
+A pair closer than that gives the one-sided residual ``self_collision * (|c_a - c_b| - d)``.
 """
 
 from __future__ import annotations
@@ -155,7 +156,7 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     parents, placements, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
     J = q.shape[0]
     nv = 6 + J
-    Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
+    _Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
     close = np.zeros(pairs.shape[0], np.bool_)
     n_close = 0
     if W[_SELF] > 0.0:
@@ -397,7 +398,9 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
         q_n = np.empty(J)
         for i in range(J):
             q_n[i] = min(hi[i], max(lo[i], q[i] + dq[6 + i]))
-        e_n, Jm_n, cz_n, cJ_n = stack(p_n, R_n, q_n, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W)  # fmt: skip
+        e_n, Jm_n, cz_n, cJ_n = stack(
+            p_n, R_n, q_n, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W
+        )
         rs_n, Jsr_n, rp_n = _regularizers(p_n, R_n, q_n, p_ref, R_ref, q_ref, q_home, W)
         f_n = _objective(e_n, rs_n, rp_n, cz_n, W[_GROUND])
         if f_n <= f0:
