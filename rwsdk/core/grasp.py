@@ -29,7 +29,7 @@ class GraspAction:
         gesture: (T,) int codes into :data:`GESTURES`.
         valid: (T,) bool.
         segments: ``hold`` / ``open`` segments derived from ``closure``.
-        frame: frame of ``ee_poses`` (same vocabulary as :class:`HOIDemo`).
+        frame: frame of ``ee_poses`` (same vocabulary as :class:`rwsdk.core.demo.HOIDemo`).
         metadata: what the estimator did that a user may want to know (JSON-ready), e.g.
             ``closing_alignment`` (:mod:`rwsdk_grasp.align`); the arm embodiments copy it into the
             trajectory's metadata.

@@ -3,10 +3,11 @@
 A spec names a distribution (``wheel``) and a path relative to that distribution's install root
 (for a normal wheel: site-packages), or, without ``wheel``, a path relative to its own robot directory (a model
 shipped in the robot plugin itself, as ``rwsdk new embodiment`` writes it; it may not leave that directory,
-symlinks resolved: the trust boundary of docs/add_your_robot.md). The file is found with ``importlib.metadata``: in the environment
-first, then, for the wheels whose declared dependencies break rwsdk's (robosuite, gymnasium-robotics), in
-the directory ``rwsdk models fetch`` unpacked them into (:mod:`rwsdk.embodiments.model_cache`). The wheel is
-never imported (robosuite, for one, would pull its own heavy dependencies at import).
+symlinks resolved: the trust boundary of docs/add_your_robot.md). A wheel is found with ``importlib.metadata``:
+in the environment first, then, for the wheels whose declared dependencies break rwsdk's (robosuite,
+gymnasium-robotics), in the directory ``rwsdk models fetch`` unpacked them into
+(:mod:`rwsdk.embodiments.model_cache`). The wheel is never imported (robosuite, for one, would pull its own
+heavy dependencies at import).
 """
 
 from __future__ import annotations

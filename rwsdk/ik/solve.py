@@ -48,7 +48,7 @@ def solve_sequence(
     Args:
         model: the robot.
         targets: (T, 4, 4) TCP target poses in the frame of ``model.base_pose`` (the caller frame).
-        backend: ``"builtin"``, ``"pink"``, ``"mink"`` or ``"placo"`` (see :func:`available_backends`).
+        backend: ``"builtin"``, ``"pink"``, ``"mink"`` or ``"placo"`` (see :func:`rwsdk.ik.backends.available_backends`).
         q_init: (n,) start configuration for the first frame (default ``model.neutral()``); clipped into limits.
         options: weights, tolerances, limits (default :class:`IKOptions()`).
 
