@@ -35,14 +35,14 @@ def keep_replayable(
     raises an rwsdk error is dropped like a failed replay.
     """
     from rwsdk.plugins.registry import get_plugin
-    from rwsdk.retargeting import get_embodiment
+    from rwsdk.retargeting import get_embodiment, retarget
 
     emb = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
     sim = get_plugin("simulator", simulator)
     kept = []
     for demo in demos:
         try:
-            traj = emb.retarget(demo, hand=acting_hand(demo))
+            traj = retarget(demo, emb, hand=acting_hand(demo))  # canonical actions, then the embodiment
             rep = sim.replay(emb, traj, demo, mode=mode)
         except RwsdkError:
             continue

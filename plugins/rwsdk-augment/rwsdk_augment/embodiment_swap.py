@@ -23,7 +23,7 @@ class EmbodimentSwap:
     def augment(
         self, demo: HOIDemo, embodiments: tuple[str, ...] | list[str] = ("all-arms",), skip_failures: bool = True, **options: Any
     ) -> list[RobotTrajectory]:
-        from rwsdk.retargeting import expand_embodiments, get_embodiment
+        from rwsdk.retargeting import expand_embodiments, retarget
 
         if options:
             raise ValidationError("embodiment_swap.options", "embodiments, skip_failures", str(sorted(options)))
@@ -33,7 +33,7 @@ class EmbodimentSwap:
         out, failures = [], {}
         for name in expand_embodiments(list(embodiments)):
             try:
-                out.append(get_embodiment(name).retarget(demo, hand=hand))
+                out.append(retarget(demo, name, hand=hand))
             except RwsdkError as exc:
                 if not skip_failures:
                     raise
