@@ -3,8 +3,9 @@ arm (a floating-base humanoid) kinematically.
 
 An embodiment offers ``posed_model(trajectory) -> PosedModel``; the simulator loads ``source_path`` itself, puts
 the model's root body at ``root_poses[k]``, sets ``joints`` and checks its own kinematics against ``links`` (the
-embodiment's forward kinematics of a few links), so a replay shows what the embodiment computed. Every kind offers it (a fixed-base arm too: its root is the base
-pose); a composite's hand, a second model file, is ``attached`` to its arm's posed model.
+embodiment's forward kinematics of a few links), so a replay shows what the embodiment computed. Every kind offers
+it (a fixed-base arm too: its root is the base pose; the viewer and the exporters read it as well); a composite's
+hand, a second model file, is ``attached`` to its arm's posed model.
 """
 
 from __future__ import annotations
