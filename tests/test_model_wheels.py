@@ -130,3 +130,17 @@ def test_a_failed_fetch_names_the_command_and_leaves_nothing(home: Path, monkeyp
     with pytest.raises(ModelFetchError, match="No such file"):
         fetch(w.name, python=sys.executable + "-not-an-interpreter")
     assert [p.name for p in model_cache.cache_dir().iterdir()] == []
+
+
+def test_rwsdk_models_lists_every_wheel_and_how_it_comes(capfd: pytest.CaptureFixture[str]) -> None:
+    from rwsdk.cli.main import main
+
+    assert main(["models", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capfd.readouterr().out)["wheels"]}
+    assert set(rows) == pyproject_extra("models") | set(FETCHED)
+    for name, r in rows.items():
+        assert r["provided_by"] == ("rwsdk models fetch" if name in FETCHED else "rwsdk[models]")
+        if r["state"] == "missing":
+            assert r["hint"] == install_hint(name) and r["root"] is None
+        else:
+            assert r["state"] in ("installed", "fetched") and Path(r["root"]).is_dir() and r["version"]

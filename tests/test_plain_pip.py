@@ -137,6 +137,16 @@ def test_the_environment_is_not_the_developer_one(plain_env: dict) -> None:
     assert json.loads(found.stdout) == [False, True]
 
 
+def test_every_plugin_loads_with_its_declared_dependencies(plain_env: dict) -> None:
+    """``rwsdk plugins`` imports every plugin: one that imports an undeclared package is listed broken."""
+    listed = run([plain_env["rwsdk"], "plugins", "--json"], timeout=600)
+    assert listed.returncode == 0, tail(listed)
+    records = json.loads(listed.stdout)["plugins"]
+    assert len(records) >= 40, len(records)
+    broken = {f"{r['kind']} {r['name']}": r.get("error") for r in records if r.get("status") != "loaded"}
+    assert not broken, broken
+
+
 def test_rwsdk_demo_runs_after_models_fetch(plain_env: dict, tmp_path: Path) -> None:
     env = {**os.environ, "PATH": f"{plain_env['env'] / 'bin'}{os.pathsep}{os.environ.get('PATH', '')}"}
     env.pop("PYTHONPATH", None)
