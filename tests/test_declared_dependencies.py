@@ -255,3 +255,56 @@ def test_type_checking_imports_are_not_runtime_dependencies(tmp_path: Path) -> N
     pkg.mkdir()
     (pkg / "__init__.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import scipy\n")
     assert undeclared_imports(Dist("demo-pkg", tmp_path, ("demo_pkg",), ())) == []
+
+
+def missing_dependency_hints(dist: Dist) -> list[tuple[str, int, str, str]]:
+    """``(file, line, distribution, extra)`` of every ``MissingDependencyError(...)`` with literal arguments."""
+    found = []
+    for f in dist.files():
+        for node in ast.walk(ast.parse(f.read_text())):
+            if not (isinstance(node, ast.Call) and getattr(node.func, "id", None) == "MissingDependencyError"):
+                continue
+            args = dict(zip(("module", "extra", "distribution"), node.args, strict=False))
+            args.update({k.arg: k.value for k in node.keywords if k.arg})
+            extra, owner = args.get("extra"), args.get("distribution", ast.Constant("rwsdk"))
+            if isinstance(extra, ast.Constant) and isinstance(owner, ast.Constant):
+                found.append((_shown(f), node.lineno, canonicalize_name(owner.value), extra.value))
+    return found
+
+
+def wrong_extras(dist: Dist) -> list[str]:
+    """Every ``MissingDependencyError`` of ``dist`` whose ``pip install 'owner[extra]'`` names no existing extra."""
+    problems = []
+    for where, line, owner, extra in missing_dependency_hints(dist):
+        if owner not in DISTS:
+            problems.append(f"{where}:{line}: names {owner}, not a first-party distribution")
+            continue
+        extras = tomllib.loads((DISTS[owner].folder / "pyproject.toml").read_text())["project"].get("optional-dependencies", {})
+        if extra not in extras:
+            have = ", ".join(extras)
+            problems.append(f"{where}:{line}: pip install '{owner}[{extra}]': {owner} has no extra {extra!r} ({have})")
+    return problems
+
+
+@pytest.mark.parametrize("name", sorted(DISTS))
+def test_missing_dependency_errors_name_an_extra_that_exists(name: str) -> None:
+    """``pip install 'dist[extra]'`` in an error message must be a command that installs something."""
+    problems = wrong_extras(DISTS[name])
+    assert not problems, "\n".join(problems)
+
+
+def test_a_made_up_extra_is_caught(tmp_path: Path) -> None:
+    pkg = tmp_path / "demo_pkg"
+    pkg.mkdir()
+    code = (
+        "from rwsdk.errors import MissingDependencyError\n"
+        "def f():\n"
+        "    raise MissingDependencyError('h5py', 'hdf5', 'rwsdk-export')\n"
+        "def g():\n"
+        "    raise MissingDependencyError(module='mujoco', extra='sim', distribution='rwsdk-hands')\n"
+        "def h():\n"
+        "    raise MissingDependencyError('numba', 'robotics')\n"
+    )
+    (pkg / "__init__.py").write_text(code)
+    problems = wrong_extras(Dist("demo-pkg", tmp_path, ("demo_pkg",), ()))
+    assert len(problems) == 1 and "rwsdk-hands[sim]" in problems[0], problems

@@ -36,7 +36,7 @@ def assemble(body_file: Path, spec: dict[str, Any]) -> Path:
     try:
         import mujoco
     except ImportError as exc:
-        raise MissingDependencyError(module="mujoco", extra="sim", distribution="rwsdk-hands") from exc
+        raise MissingDependencyError(module="mujoco", extra="robotics") from exc
     root = body_file.parent
     comp = dict(spec.get("compiler", {}))
     for key in ("meshdir", "texturedir"):
