@@ -72,4 +72,4 @@ def test_every_kind_retargets_the_same_actions() -> None:
 def test_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
     runpy.run_path(str(ROOT / "examples" / "canonical_actions.py"), run_name="__main__")
     out = capsys.readouterr().out
-    assert "by robowheel_grasp (rwsdk-grasp" in out and "allegro-right: 68 frames" in out
+    assert "by robowheel_grasp (rwsdk-grasp" in out and "allegro-right: 34 frames" in out

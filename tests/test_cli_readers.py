@@ -29,7 +29,7 @@ def test_the_four_readers_are_listed_as_loaded():
     ("path", "frames", "hands", "objects", "body"),
     [
         (MEDIAPIPE, 621, {"right": 621}, 0, None),
-        (DATA / "hot3d" / "P0003_c701bd11", 68, {"left": 68, "right": 68}, 6, None),
+        (DATA / "hot3d" / "P0003_c701bd11", 34, {"left": 34, "right": 34}, 6, None),  # one frame per capture instant
         (DATA / "bvh_cmu" / "131_01.bvh", 994, {}, 0, 31),
         (DATA / "aria_mps" / "hand_tracking_results_v1.csv", 8, {"left": 3, "right": 3}, 0, None),
         (DATA / "aria_mps" / "wrist_and_palm_poses_v2.csv", 122, {"left": 0, "right": 6}, 0, None),
@@ -55,7 +55,7 @@ def test_hot3d_objects_have_names_and_meshes():
 def test_canonicalize_hot3d_from_the_cli(tmp_path):
     out = tmp_path / "hot3d_canon.npz"
     doc = json.loads(run("canonicalize", str(DATA / "hot3d" / "P0003_c701bd11"), "--out", str(out), "--json", check=True).stdout)
-    assert doc["frames"] == 68 and doc["canonical_frame"]["object"] is not None
+    assert doc["frames"] == 34 and doc["canonical_frame"]["object"] is not None
     assert inspect_json(out)["frame"] == "canonical"
 
 

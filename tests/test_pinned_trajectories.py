@@ -4,6 +4,9 @@ Pinned before the architecture change that put the three embodiment kinds side b
 moving code must not change a single bit of them, and a solver change that does must say so here with the
 reason. On the machine that wrote them they are reproduced bit for bit; the comparison allows 1e-9 (rad, m)
 because a different CPU may round a BLAS sum differently. Boolean flags must match exactly.
+
+Re-pinned: panda (issue 16 item 2), because the HOT3D reader now yields one frame per capture time (34 frames,
+not the files' 68 camera timestamps in pairs 90 us apart).
 """
 
 from __future__ import annotations

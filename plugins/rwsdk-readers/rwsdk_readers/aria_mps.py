@@ -27,7 +27,7 @@ from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import FileFormatError
 from rwsdk_readers import _aria_layout as L
 from rwsdk_readers._aria_hands import results_hand, timestamps, wrist_palm_hand
-from rwsdk_readers._common import check_options, license_beside
+from rwsdk_readers._common import check_clock, check_options, license_beside
 from rwsdk_readers._csv import header_of, read_numeric_csv
 
 OPTIONS = ("license",)
@@ -96,6 +96,7 @@ class AriaMpsReader:
                 csv_path, f"line 1: expected {L.TIMESTAMP_COLUMN!r} as the first column, got {table.header[0]!r}"
             )
         t = timestamps(table)
+        clock = check_clock(csv_path, t, label=lambda i: f"line {int(table.lines[i])}")
         sides = [s for s in HAND_SIDES if table.has(L.confidence_column(s))]
         if not sides:
             raise FileFormatError(csv_path, "line 1: no left_tracking_confidence or right_tracking_confidence column")
@@ -112,6 +113,7 @@ class AriaMpsReader:
         has_normals = any(table.has(c) for s in sides for c in L.normal_columns(s))
         conversions = [
             "tracking_timestamp_us [us] -> timestamps [s] (x 1e-6)",
+            clock,
             "confidence <= 0 rows -> valid False, keypoints NaN (the file's zeros are not used)",
         ]
         if full:

@@ -27,7 +27,7 @@ from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import ValidationError
 from rwsdk_readers._bvh_fk import R_ZUP_FROM_YUP, choose_units, end_site_positions, forward_kinematics, rest_positions
 from rwsdk_readers._bvh_parse import BvhFile, parse_bvh
-from rwsdk_readers._common import check_options, license_beside
+from rwsdk_readers._common import check_clock, check_options, license_beside
 
 OPTIONS = ("units", "up_axis", "end_sites", "license", "reference_frame")
 # a first frame whose joints move, in the median over joints, this many times farther to frame 1 than in any
@@ -122,6 +122,7 @@ class BvhReader:
         positions = (positions @ C.T) * scale
         root_pose = make_pose(C @ R_w[:, 0], (p_w[:, 0] @ C.T) * scale)
         t = np.arange(len(bvh.motion)) * bvh.frame_time
+        clock = check_clock(path, t, hint=f"Frame Time {bvh.frame_time:g} s is the seconds per frame")
         mode = options.get("reference_frame", "auto")
         if mode not in ("auto", "keep"):
             raise ValidationError("bvh reader option reference_frame", "'auto' or 'keep'", repr(mode))
@@ -142,6 +143,7 @@ class BvhReader:
             if up_axis == "y"
             else "none for axes (file declared z-up)",
             f"Frame Time {bvh.frame_time:g} s -> timestamps i * dt",
+            clock,
         ]
         if with_ends and bvh.end_sites:
             conversions.append(f"{len(bvh.end_sites)} End Sites added as joints named <parent>_End")

@@ -20,7 +20,17 @@ from numpy.typing import NDArray
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.hand import HandTrack
 from rwsdk.errors import FileFormatError, ValidationError
+from rwsdk_readers._common import check_clock
 from rwsdk_readers.hot3d_files import QuatStats, read_json, read_mask_csv, read_pose_csv
+from rwsdk_readers.hot3d_framesets import (
+    Dropped,
+    Framesets,
+    describe,
+    group,
+    hands_on_framesets,
+    mask_on_framesets,
+    objects_on_framesets,
+)
 from rwsdk_readers.hot3d_hands import HAND_SIDE, HANDS_FILE, hand_tracks, read_hands
 from rwsdk_readers.hot3d_objects import find_library, object_tracks
 
@@ -57,21 +67,24 @@ def _world_up(path: Path, option: str | None) -> tuple[str, str | None]:
 
 
 def _timeline(hand_ns: NDArray[np.int64] | None, object_ns: list[NDArray[np.int64]], align: str) -> NDArray[np.int64]:
-    """Demo timestamps [ns]: the hand stream's, or the union of every stream's."""
+    """Raw timestamps [ns] the frames are made of: the hand stream's, or the union of every stream's (before
+    they are grouped into capture instants, :mod:`rwsdk_readers.hot3d_framesets`)."""
     if align == "hands" and hand_ns is not None:
         return hand_ns
     parts = ([hand_ns] if hand_ns is not None else []) + object_ns
     return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
 
-def _apply_mask(path: Path, timeline: NDArray[np.int64], valid: list[NDArray[np.bool_]], expected: int, what: str) -> list[str]:
+def _apply_mask(path: Path, fs: Framesets, valid: list[NDArray[np.bool_]], expected: int, what: str) -> list[str]:
     """Apply a HOT3D availability mask (True where ALL ``expected`` tracks of its kind have a pose) in place.
 
-    Where it is False and every track has a sample, the file says one of them is wrong without saying
-    which: all are marked invalid. Where it is True and a track lacks a sample, the data disagree: a
-    warning, the track stays invalid. Timestamps the mask does not list are left as they are.
+    The mask lists every camera's timestamp; a frame takes the AND over its frameset's. Where it is False and
+    every track has a sample, the file says one of them is wrong without saying which: all are marked invalid.
+    Where it is True and a track lacks a sample, the data disagree: a warning, the track stays invalid.
+    Frames the mask does not list are left as they are.
     """
-    mask = read_mask_csv(path)
+    timeline = fs.times_ns
+    mask = mask_on_framesets(read_mask_csv(path), fs)
     listed = np.array([int(t) in mask for t in timeline], bool)
     value = np.array([mask.get(int(t), False) for t in timeline], bool)
     all_present = np.logical_and.reduce(valid) if len(valid) == expected and valid else np.zeros(len(timeline), bool)
@@ -159,28 +172,41 @@ class Hot3dReader:
             skeleton, stream, hand_ns = read_hands(path)
         stats = stream.quats if stream is not None else QuatStats()
         objects_raw = read_pose_csv(objects_path, stats) if objects_path.is_file() else {}
-        timeline = _timeline(hand_ns, [np.asarray(tr.timestamps_ns, dtype=np.int64) for tr in objects_raw.values()], align)
-        if len(timeline) == 0:
+        raw = _timeline(hand_ns, [np.asarray(tr.timestamps_ns, dtype=np.int64) for tr in objects_raw.values()], align)
+        if len(raw) == 0:
             raise FileFormatError(path, f"no hand or object samples on the timeline (align={align!r})")
         on_hands = align == "hands" and hand_ns is not None
+        fs = group(raw)
+        timeline = fs.times_ns
+        dropped = Dropped()
+        if stream is not None:
+            stream, hand_ns = hands_on_framesets(stream, fs, dropped)
+        objects_raw = objects_on_framesets(objects_path, objects_raw, fs, dropped)
+        conversions.append(describe(fs, "the hand stream" if on_hands else "the hand and object files", dropped))
         conversions.append(
             f"timeline: {'the hand stream' if on_hands else 'union of the hand and object timestamps'}; "
             "a track is invalid where it has no sample (no interpolation)"
         )
+        conversions.append(
+            check_clock(
+                path, timeline * 1e-9, label=lambda i: f"frame {i} ({timeline[i]} ns)",
+                hint="" if on_hands else "if the objects are on another clock than the hands, pass align='hands'",
+            )
+        )  # fmt: skip
         hands: dict[str, dict] = {}
         if stream is not None:
             hands, notes = hand_tracks(skeleton, stream, hand_ns, timeline, R)
             conversions += notes
             mask_path = path / "masks" / "mask_hand_pose_available.csv"
             if use_masks and hands and mask_path.is_file():
-                conversions += _apply_mask(mask_path, timeline, [h["valid"] for h in hands.values()], len(HAND_SIDE), "hand")
+                conversions += _apply_mask(mask_path, fs, [h["valid"] for h in hands.values()], len(HAND_SIDE), "hand")
         library = find_library(path, options.get("object_library"))
         objects, notes = object_tracks(objects_path, objects_raw, timeline, R, library)
         conversions += notes
         mask_path = path / "masks" / "mask_object_pose_available.csv"
         if use_masks and objects and mask_path.is_file():
             valid = [o.valid.copy() for o in objects]
-            conversions += _apply_mask(mask_path, timeline, valid, len(objects), "object")
+            conversions += _apply_mask(mask_path, fs, valid, len(objects), "object")
             objects = [dataclasses.replace(o, valid=v) for o, v in zip(objects, valid)]
         conversions.append(
             "quaternions: read (w, x, y, z), kept scalar-first, each divided by its norm; "

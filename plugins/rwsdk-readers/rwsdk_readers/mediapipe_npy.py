@@ -29,7 +29,7 @@ from rwsdk.conventions import MIDDLE_MCP, WRIST
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.hand import HandTrack
 from rwsdk.errors import FileFormatError, ValidationError
-from rwsdk_readers._common import check_options, license_beside
+from rwsdk_readers._common import MAX_RATE_HZ, check_clock, check_options, license_beside
 from rwsdk_readers._npy_keypoints import (
     NATIVE_HEADER_ENTRY,
     load_keypoint_file,
@@ -96,11 +96,11 @@ class MediaPipeKeypointsReader:
                     "mediapipe reader option fps", "no fps when the file has timestamps", f"fps={options['fps']!r}"
                 )
             t = kf.timestamps
-            timing = "timestamps from the file"
+            timing = "timestamps from the file; " + check_clock(path, t, hint="resample onto one regular clock first")
         else:
             fps = options.get("fps", DEFAULT_FPS)
-            if isinstance(fps, bool) or not (isinstance(fps, numbers.Real) and np.isfinite(fps) and fps > 0):
-                raise ValidationError("mediapipe reader option fps", "a finite frame rate > 0 [Hz]", repr(fps))
+            if isinstance(fps, bool) or not (isinstance(fps, numbers.Real) and np.isfinite(fps) and 0 < fps <= MAX_RATE_HZ):
+                raise ValidationError("mediapipe reader option fps", f"a frame rate in (0, {MAX_RATE_HZ:g}] [Hz]", repr(fps))
             t = np.arange(T) / float(fps)
             timing = f"timestamps i / fps with fps={float(fps):g} ({'option' if 'fps' in options else 'default'})"
             assumptions.append(

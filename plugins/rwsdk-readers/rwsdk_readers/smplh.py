@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from rwsdk.core.body import BodyTrack
 from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import FileFormatError
+from rwsdk_readers._common import check_clock
 
 SMPLH_BODY = (
     "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle", "right_ankle",
@@ -97,11 +98,16 @@ class SmplhJointsReader:
         if j.ndim != 3 or j.shape[1:] != (52, 3) or not np.isfinite(j).all():
             raise FileFormatError(path, f"'joints' must be finite (T, 52, 3) [m], got shape {j.shape}")
         body = smplh_body_track(j, float(rate), up_axis=up)
+        clock = check_clock(path, body.timestamps, hint=f"the frame rate {float(rate):g} Hz is in frames per second")
         objects = ()
         if "object_poses" in z:
             poses = z["object_poses"] if up == "z" else _lift(z["object_poses"])
             objects = (ObjectTrack(name=str(z.get("object_name", "object")), poses=poses, timestamps=body.timestamps),)
-        prov = {"dataset": f"SMPL-H joints ({path.name})", "conversions": ["y-up -> z-up (+90 deg about x)"] if up == "y" else [],
+        conversions = (["y-up -> z-up (+90 deg about x)"] if up == "y" else []) + [
+            f"frame rate {float(rate):g} Hz -> timestamps i / fps",
+            clock,
+        ]
+        prov = {"dataset": f"SMPL-H joints ({path.name})", "conversions": conversions,
                 "frame_read": f"world, {up}-up, metres", "skeleton": "smplh (22 body + 15 per hand)"}  # fmt: skip
         return HOIDemo(timestamps=body.timestamps, body=body, objects=objects, frame="world", provenance=prov)
 

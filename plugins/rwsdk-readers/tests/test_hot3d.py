@@ -22,6 +22,7 @@ REC = DATA / "P0003_c701bd11"
 PHALANGES = [(1, 2), (2, 3), (3, 4), (5, 6), (6, 7), (7, 8), (9, 10), (10, 11), (11, 12), (13, 14), (14, 15), (15, 16)]
 PHALANGES += [(17, 18), (18, 19), (19, 20)]
 TIPS, MCPS = [4, 8, 12, 16, 20], [5, 9, 13, 17]
+FIRST = slice(None, None, 2)  # the files' rows at each capture instant's first timestamp (the RGB camera's)
 
 
 @pytest.fixture(scope="module")
@@ -71,33 +72,46 @@ def test_registered_and_sniffs(tmp_path: Path) -> None:
 
 
 def test_counts_names_meshes_and_provenance(demo: rwsdk.HOIDemo) -> None:
-    assert demo.num_frames == 68 and demo.frame == "world"
-    assert [(h.side, h.num_valid) for h in demo.hands] == [("left", 68), ("right", 68)]
+    assert demo.num_frames == 34 and demo.frame == "world"
+    assert [(h.side, h.num_valid) for h in demo.hands] == [("left", 34), ("right", 34)]
     assert sorted(o.name for o in demo.objects) == ["cellphone", "coffee_pot", "keyboard", "mouse", "mug_white", "puzzle_toy"]
     meshes = {o.name: o.mesh for o in demo.objects}
     # this copy omits puzzle_toy's 3.8 MB mesh (PROVENANCE.md); the source has none for mug and pot
     assert sorted(n for n, m in meshes.items() if m) == ["cellphone", "keyboard", "mouse"]
     assert Path(meshes["mouse"]) == (DATA / "object_library" / "265826671143948.glb").resolve()
     assert demo.object("mouse").uid == "265826671143948" and demo.object("mouse").tags == ("object", "dynamic", "rigid")
-    assert all(int(o.valid.sum()) == 68 for o in demo.objects)
+    assert all(int(o.valid.sum()) == 34 for o in demo.objects)
     p = demo.provenance
     assert (p["dataset"], p["license"], p["quaternion_order_read"], p["headset"]) == ("HOT3D", "Apache-2.0", "wxyz", "Aria")
     assert "z up" in p["frame_read"] and p["object_library_source"] == "sibling of the recording"
     assert any(c.startswith("world: identity") for c in p["conversions"])
     ns = raw_hands()["0"]["ns"]
-    assert demo.timestamps.dtype == np.float64 and np.array_equal(demo.timestamps, ns * 1e-9)
-    assert demo.duration == pytest.approx((ns[-1] - ns[0]) * 1e-9)
+    assert demo.timestamps.dtype == np.float64 and np.array_equal(demo.timestamps, ns[FIRST] * 1e-9)
+    assert demo.duration == pytest.approx((ns[-2] - ns[0]) * 1e-9)
     summary = json.loads(json.dumps(summarize(demo)))  # what `rwsdk inspect --json` prints, no str() fallback
-    assert summary["frames"] == 68 and [h["valid_frames"] for h in summary["hands"]] == [68, 68]
+    assert summary["frames"] == 34 and [h["valid_frames"] for h in summary["hands"]] == [34, 34]
+
+
+def test_one_frame_per_capture_instant(demo: rwsdk.HOIDemo) -> None:
+    """The files give every pose at the RGB camera's and, ~90 us later, the SLAM cameras' timestamp: one frame."""
+    ns = raw_hands()["0"]["ns"]
+    gaps = np.diff(ns)
+    assert (gaps[0::2] < 100_000).all() and (gaps[1::2] > 33_000_000).all()  # the files' pairs
+    steps = np.diff(demo.timestamps)
+    assert steps.min() > 0.0333 and steps.max() < 0.0334  # 30 Hz, one frame per instant
+    note = next(c for c in demo.provenance["conversions"] if "capture instants" in c)
+    assert "68 distinct timestamps" in note and "into 34 capture instants" in note and "272 later samples" in note
+    assert any(c.startswith("clock: 34 frames") for c in demo.provenance["conversions"])
 
 
 def test_wrist_is_wrist_xform_exactly(demo: rwsdk.HOIDemo) -> None:
     raw = raw_hands()
     for hid, side in (("0", "left"), ("1", "right")):
         h = demo.hand(side)
-        assert np.array_equal(h.keypoints[:, 0], raw[hid]["t"])
-        np.testing.assert_allclose(h.wrist_pose, pose_from_quat_wxyz(raw[hid]["t"], raw[hid]["q"]), atol=1e-15)
-        assert np.linalg.det(h.wrist_pose[:, :3, :3]) == pytest.approx(np.ones(68))
+        t, q = raw[hid]["t"][FIRST], raw[hid]["q"][FIRST]
+        assert np.array_equal(h.keypoints[:, 0], t)
+        np.testing.assert_allclose(h.wrist_pose, pose_from_quat_wxyz(t, q), atol=1e-15)
+        assert np.linalg.det(h.wrist_pose[:, :3, :3]) == pytest.approx(np.ones(34))
 
 
 def test_bone_lengths_look_like_a_hand_and_stay_constant(demo: rwsdk.HOIDemo, skeleton) -> None:
@@ -182,7 +196,7 @@ def headset_positions() -> np.ndarray:
 
 
 def test_z_is_up_and_hand_0_is_on_the_headset_left(demo: rwsdk.HOIDemo) -> None:
-    head = headset_positions()
+    head = headset_positions()[FIRST]
     for o in demo.objects:
         assert (o.positions[:, 2] < head[:, 2] - 0.25).all(), o.name  # objects on a table below the head
     # meshes are y up; objects resting on the table keep their y axis along world +-z
@@ -197,7 +211,7 @@ def test_z_is_up_and_hand_0_is_on_the_headset_left(demo: rwsdk.HOIDemo) -> None:
 
 def test_object_poses_are_the_csv_values(demo: rwsdk.HOIDemo) -> None:
     rows = [r for r in csv.reader((REC / "dynamic_objects.csv").read_text().splitlines()) if r[0] == "5462893327580"]
-    vals = np.array([[float(x) for x in r[2:]] for r in rows])
+    vals = np.array([[float(x) for x in r[2:]] for r in rows])[FIRST]
     phone = demo.object("cellphone")
     np.testing.assert_array_equal(phone.positions, vals[:, :3])
     np.testing.assert_allclose(phone.poses[:, :3, :3], Rotation.from_quat(vals[:, 3:], scalar_first=True).as_matrix(), atol=1e-15)

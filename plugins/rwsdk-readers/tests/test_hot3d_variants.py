@@ -55,35 +55,39 @@ def load(rec: Path, **options) -> rwsdk.HOIDemo:
 
 def test_dropped_hand_lines_leave_invalid_frames(tmp_path: Path) -> None:
     rec = copy_recording(tmp_path)
+    # line i is capture instant i // 2 (even: the RGB camera's timestamp, odd: the SLAM cameras' 90 us later)
     edit_hand_records(rec / HANDS, lambda i, r: None if 10 <= i < 20 else r)
-    with pytest.warns(UserWarning, match="mask True on 10 frames where some hand has no pose"):
+    with pytest.warns(UserWarning, match="mask True on 5 frames where some hand has no pose"):
         union = load(rec)
-    assert union.num_frames == 68  # the objects still have those timestamps
+    assert union.num_frames == 34  # the objects still have those timestamps
     for h in union.hands:
-        assert h.num_valid == 58 and not h.valid[10:20].any()
-        assert np.isnan(h.keypoints[10:20]).all() and np.isnan(h.wrist_pose[10:20]).all()
-        assert np.isfinite(h.keypoints[20:]).all()
+        assert h.num_valid == 29 and not h.valid[5:10].any()
+        assert np.isnan(h.keypoints[5:10]).all() and np.isnan(h.wrist_pose[5:10]).all()
+        assert np.isfinite(h.keypoints[10:]).all()
     on_hands = load(rec, align="hands", use_masks=False)
-    assert on_hands.num_frames == 58 and all(o.valid.all() for o in on_hands.objects)
-    assert any("10 of 68 samples at timestamps off the timeline dropped" in c for c in on_hands.provenance["conversions"])
+    assert on_hands.num_frames == 29 and all(o.valid.all() for o in on_hands.objects)
+    # 68 samples: 29 later views of a kept instant, 10 of the other 39 off the timeline
+    assert any("10 of 39 samples at timestamps off the timeline dropped" in c for c in on_hands.provenance["conversions"])
 
 
 def test_hand_missing_on_some_frames_and_mask_disagreement_warns(tmp_path: Path) -> None:
     rec = copy_recording(tmp_path)
 
     def drop_right(i: int, r: dict) -> dict:
-        if 5 <= i < 9:
+        if 6 <= i < 10 or i == 12:  # instants 3 and 4 wholly, instant 6 at the RGB camera's time only
             del r["hand_poses"]["1"]
         return r
 
+    slam_view = json.loads((rec / HANDS).read_text().splitlines()[13])["hand_poses"]["1"]["wrist_xform"]["t_xyz"]
     edit_hand_records(rec / HANDS, drop_right)
-    with pytest.warns(UserWarning, match="mask True on 4 frames"):
+    with pytest.warns(UserWarning, match="mask True on 2 frames"):
         demo = load(rec)
-    assert demo.hand("left").num_valid == 68 and demo.hand("right").num_valid == 64
-    assert not demo.hand("right").valid[5:9].any()
+    assert demo.hand("left").num_valid == 34 and demo.hand("right").num_valid == 32
+    assert not demo.hand("right").valid[3:5].any()
+    assert demo.hand("right").valid[6] and np.array_equal(demo.hand("right").keypoints[6, 0], slam_view)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert load(rec, use_masks=False).hand("right").num_valid == 64
+        assert load(rec, use_masks=False).hand("right").num_valid == 32
 
 
 def test_only_one_hand(tmp_path: Path) -> None:
@@ -91,19 +95,19 @@ def test_only_one_hand(tmp_path: Path) -> None:
     edit_hand_records(rec / HANDS, lambda i, r: {**r, "hand_poses": {"1": r["hand_poses"]["1"]}})
     (rec / "masks" / "mask_hand_pose_available.csv").unlink()
     demo = load(rec)
-    assert [(h.side, h.num_valid) for h in demo.hands] == [("right", 68)]
+    assert [(h.side, h.num_valid) for h in demo.hands] == [("right", 34)]
     assert "hand 0 (left): no samples, no track" in demo.provenance["conversions"]
 
 
 def test_mask_false_with_both_hands_present_marks_both_invalid(tmp_path: Path) -> None:
     rec = copy_recording(tmp_path)
-    first = json.loads((rec / HANDS).read_text().splitlines()[3])["timestamp_ns"]
+    slam = json.loads((rec / HANDS).read_text().splitlines()[3])["timestamp_ns"]  # instant 1, SLAM cameras
     edit_lines(
         rec / "masks" / "mask_hand_pose_available.csv",
-        lambda ls: [x.replace("True", "False") if x.startswith(f"{first},") else x for x in ls],
+        lambda ls: [x.replace("True", "False") if x.startswith(f"{slam},") else x for x in ls],
     )
-    demo = load(rec)
-    assert [h.num_valid for h in demo.hands] == [67, 67] and not demo.hand("left").valid[3]
+    demo = load(rec)  # a frame's mask is the AND over its instant's camera timestamps
+    assert [h.num_valid for h in demo.hands] == [33, 33] and not demo.hand("left").valid[1]
 
 
 def test_confidence_zero_is_invalid_and_out_of_range_is_refused(tmp_path: Path) -> None:
@@ -116,32 +120,45 @@ def test_confidence_zero_is_invalid_and_out_of_range_is_refused(tmp_path: Path) 
 
     edit_hand_records(rec / HANDS, conf)
     demo = load(rec, use_masks=False)
-    assert demo.hand("left").num_valid == 67 and demo.hand("left").confidence[2] == 0.0
+    assert demo.hand("left").num_valid == 33 and demo.hand("left").confidence[1] == 0.0  # line 2: instant 1
     edit_hand_records(rec / HANDS, lambda i, r: (r["hand_poses"]["1"].update(hand_confidence=1.5), r)[1] if i == 7 else r)
     with pytest.raises(FileFormatError, match=r"umetrack_hand_pose_trajectory.jsonl: line 8: hand 1 hand_confidence"):
         load(rec)
 
 
-def test_object_timestamps_differing_from_the_hands(tmp_path: Path) -> None:
-    rec = copy_recording(tmp_path)
-    shifted = "265826671143948"  # mouse: every sample 500 ns later than the hands
+def shift_object(rec: Path, uid: str, ns: int) -> None:
+    """Every sample of object ``uid`` ``ns`` later in dynamic_objects.csv."""
     header, *rows = (rec / OBJECTS).read_text().splitlines(keepends=True)
     new = []
     for r in rows:
         f = r.split(",")
-        if f[0] == shifted:
-            f[1] = str(int(f[1]) + 500)
+        if f[0] == uid:
+            f[1] = str(int(f[1]) + ns)
         new.append(",".join(f))
     (rec / OBJECTS).write_text(header + "".join(new))
+
+
+def test_object_timestamps_differing_from_the_hands(tmp_path: Path) -> None:
+    rec = copy_recording(tmp_path)
+    shifted = "265826671143948"  # mouse
+    original = load(rec, use_masks=False).object("mouse")
+    shift_object(rec, shifted, 500)  # 500 ns later: the same capture instant (within 1 ms)
+    near = load(rec, use_masks=False)
+    assert near.num_frames == 34 and np.array_equal(near.object("mouse").poses, original.poses)
+    shift_object(rec, shifted, 10_000_000 - 500)  # 10 ms later: other instants
     demo = load(rec, use_masks=False)
-    assert demo.num_frames == 136
+    assert demo.num_frames == 68
     mouse = demo.object("mouse")
-    assert mouse.valid.sum() == 68 and np.isnan(mouse.poses[~mouse.valid]).all()
-    assert all(h.num_valid == 68 for h in demo.hands) and all(o.valid.sum() == 68 for o in demo.objects)
+    assert mouse.valid.sum() == 34 and np.isnan(mouse.poses[~mouse.valid]).all()
+    assert all(h.num_valid == 34 for h in demo.hands) and all(o.valid.sum() == 34 for o in demo.objects)
     assert not (mouse.valid & demo.hand("left").valid).any()  # never interpolated onto the hand frames
     on_hands = load(rec, align="hands", use_masks=False)
-    assert on_hands.num_frames == 68 and not on_hands.object("mouse").valid.any()
+    assert on_hands.num_frames == 34 and not on_hands.object("mouse").valid.any()
     assert any(c.startswith(f"object {shifted}: 68 of 68 samples") for c in on_hands.provenance["conversions"])
+    shift_object(rec, shifted, -8_000_000)  # 2 ms after the hands: a union of two clocks, steps 2 ms and 31 ms
+    with pytest.raises(FileFormatError, match=r"irregular clock, frame 0 .* and frame 1 .* 2 ms apart.*align='hands'"):
+        load(rec, use_masks=False)
+    assert load(rec, align="hands", use_masks=False).num_frames == 34
 
 
 def test_fewer_objects_and_unknown_uid(tmp_path: Path) -> None:
@@ -179,7 +196,7 @@ def test_quest3_world_is_rotated_y_up_to_z_up(tmp_path: Path) -> None:
     (rec / "metadata.json").unlink()
     with pytest.raises(FileFormatError, match="world_up"):
         load(rec)
-    assert load(rec, world_up="z").num_frames == 68
+    assert load(rec, world_up="z").num_frames == 34
 
 
 def test_quaternions_renormalised_within_tolerance_refused_beyond(tmp_path: Path) -> None:

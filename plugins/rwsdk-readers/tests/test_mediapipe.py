@@ -131,7 +131,7 @@ def test_garbage_and_foreign_files(tmp_path):
 
 def test_npz_with_timestamps_side_valid(sample_array, tmp_path):
     kp = sample_array[:6]
-    ts = np.array([0.0, 0.1, 0.25, 0.3, 0.5, 0.9])
+    ts = np.array([0.0, 0.1, 0.25, 0.32, 0.5, 0.9])  # irregular, but no step below 25 % of the nominal 0.18 s
     valid = np.array([True, True, False, True, True, True])
     p = tmp_path / "hand.npz"
     np.savez(p, keypoints=kp, timestamps=ts, side=np.array("left"), valid=valid)
@@ -141,7 +141,7 @@ def test_npz_with_timestamps_side_valid(sample_array, tmp_path):
     hand = demo.hands[0]
     assert hand.side == "left" and hand.valid.tolist() == valid.tolist()
     np.testing.assert_array_equal(demo.timestamps, ts)
-    assert demo.provenance["conversions"][1] == "timestamps from the file"
+    assert demo.provenance["conversions"][1].startswith("timestamps from the file; clock: 6 frames, nominal step 180 ms")
     with pytest.raises(ValidationError, match="fps"):
         r.read(p, fps=30)
     with pytest.raises(FileFormatError, match="side 'left'"):
