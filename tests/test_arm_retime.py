@@ -4,6 +4,8 @@ limits although every target is in reach; slowed down there, it tracks every fra
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -12,6 +14,7 @@ from rwsdk.canonical import canonicalize
 from rwsdk.core.grasp import GraspAction
 from rwsdk.embodiments.arm.retime import (
     RetimeOptions,
+    output_period,
     resample_grasp,
     scale_factors,
     speed_ratios,
@@ -178,3 +181,36 @@ def test_a_given_anchor_is_solved_at_its_source_time_after_retiming(kinova, fast
     nearest = np.min(np.abs(src - fast_grasp.timestamps[anchor]))
     assert abs(src[new_anchor] - fast_grasp.timestamps[anchor]) == pytest.approx(nearest)
     assert nearest <= np.median(np.diff(fast_grasp.timestamps))
+
+
+def test_output_period_is_never_shorter_than_the_source_mean_period_nor_one_over_max_fps() -> None:
+    regular = np.arange(31) / 30.0
+    assert output_period(regular, 1 / 30.0, 240.0) == pytest.approx(1 / 30.0)
+    paired = np.sort(np.r_[regular[::2], regular[::2] + 90e-6])  # two streams merged: median step 90 us
+    assert output_period(paired, float(np.median(np.diff(paired))), 240.0) == pytest.approx(paired[-1] / (len(paired) - 1))
+    assert output_period(np.arange(11) * 1e-3, 1e-3, 240.0) == pytest.approx(1 / 240.0)  # a 1 kHz source: 240 fps
+    t = np.arange(11) * 0.1
+    scale = np.full(10, 1.55)  # 1.55 s stretched: 155 periods of 0.01 s, or at most 150 fps
+    new_t, _, period = stretched_timeline(t, scale, 1 / 150.3, 1 / 150.0)
+    assert period >= 1 / 150.0 and 1 / np.diff(new_t).max() <= 150.0 * (1 + 1e-12)
+    new_t, _, period = stretched_timeline(t, scale, 1 / 150.3)  # without the floor: one frame more, > 150 fps
+    assert 1 / period > 150.0
+    with pytest.raises(ValidationError, match="max_fps"):
+        RetimeOptions(max_fps=0.0)
+
+
+def test_retiming_a_paired_clock_samples_at_the_source_rate_not_at_the_short_step(kinova, fast_grasp) -> None:
+    """Two merged streams (steps 90 us, then the rest of two periods) once made 10 000 fps trajectories."""
+    t0 = fast_grasp.timestamps
+    t = t0.copy()
+    t[1::2] = t0[0:-1:2] + 90e-6
+    paired = dataclasses.replace(fast_grasp, timestamps=t, segments=())
+    traj = kinova.retarget_actions(paired, retime=True)
+    info = traj.metadata["retime"]
+    assert info["retimed"] and info["source_fps"] == pytest.approx((len(t) - 1) / (t[-1] - t[0]))
+    fps = (traj.num_frames - 1) / (traj.timestamps[-1] - traj.timestamps[0])
+    assert fps == pytest.approx(info["fps"]) and fps <= info["source_fps"] * (1 + 1e-9) + 1.0 / (t[-1] - t[0])
+    assert traj.num_frames <= info["stretch"] * (len(t) - 1) + 2  # the stretch, not the short step, sets the count
+    capped = kinova.retarget_actions(fast_grasp, retime=RetimeOptions(max_fps=10.0))
+    assert capped.metadata["retime"]["retimed"] and capped.metadata["retime"]["fps"] <= 10.0
+    assert 1.0 / np.diff(capped.timestamps).min() <= 10.0 * (1 + 1e-9)

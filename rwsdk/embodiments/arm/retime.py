@@ -9,7 +9,9 @@ every target is in reach. Retiming slows the demo down there, never elsewhere an
 2. a per-interval time-scale factor >= 1 (:func:`scale_factors`: the ratio over a headroom, smoothed by a
    moving maximum then a moving average, so it ramps in and out and stays >= the raw demand);
 3. the source timeline is stretched by it and sampled uniformly again at (about) the original period
-   (:func:`stretched_timeline`), so the velocity bound |dq| <= limit * dt of the IK is the joint limit;
+   (:func:`stretched_timeline`), so the velocity bound |dq| <= limit * dt of the IK is the joint limit; the
+   period is never shorter than the source's mean period nor than 1 / ``max_fps`` (:func:`output_period`):
+   slowing down never samples faster than the demo was recorded, and never above 240 fps by default;
 4. the grasp action is resampled at the matching source times (:func:`resample_grasp`: positions linear,
    rotations slerp, closure linear, validity and segments carried over).
 
@@ -46,6 +48,8 @@ class RetimeOptions:
         rounds: re-solves allowed after the first retimed one, each growing the factors around frames that
             still lag (>= 0).
         growth: factor (> 1) those rounds multiply the local time scale by.
+        max_fps: highest frame rate [Hz] of a retimed trajectory (> 0); 240 by default, what video encoders and
+            robot controllers commonly take. A retimed clock is sampled at :func:`output_period`.
     """
 
     headroom: float = 0.85
@@ -53,6 +57,7 @@ class RetimeOptions:
     smooth_frames: int = 7
     rounds: int = 2
     growth: float = 1.5
+    max_fps: float = 240.0
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.headroom) and 0.0 < self.headroom <= 1.0):
@@ -63,6 +68,8 @@ class RetimeOptions:
             raise ValidationError("RetimeOptions", "smooth_frames >= 1 and rounds >= 0", repr(self))
         if not (np.isfinite(self.growth) and self.growth > 1.0):
             raise ValidationError("RetimeOptions.growth", "a finite number > 1", repr(self.growth))
+        if isinstance(self.max_fps, bool) or not (np.isfinite(self.max_fps) and self.max_fps > 0.0):
+            raise ValidationError("RetimeOptions.max_fps", "a finite frame rate > 0 [Hz]", repr(self.max_fps))
 
 
 def speed_ratios(
@@ -117,8 +124,26 @@ def moving(x: NDArray[np.float64], width: int, reduce: Callable[..., NDArray[np.
     return reduce(np.lib.stride_tricks.sliding_window_view(pad, width), axis=1)
 
 
+def output_period(t: NDArray[np.float64], dt: float, max_fps: float) -> float:
+    """Frame period [s] a retimed clock aims at: the IK's ``dt``, but never shorter than the source's mean period
+    ``(t[-1] - t[0]) / (T - 1)`` nor than ``1 / max_fps``.
+
+    The velocity limits ask for more time (a stretch), never for denser samples: a retimed trajectory has at
+    most about ``stretch`` times the source's frames, and at most ``max_fps`` frames per second (a source whose
+    median step is far below its mean, such as two merged camera streams, would otherwise be resampled at the
+    short step: thousands of frames per second).
+
+    Args:
+        t: (T,) source timestamps [s], strictly increasing, T >= 2.
+        dt: the IK's frame period [s] (> 0).
+        max_fps: the highest output rate [Hz] (> 0).
+    """
+    mean = float(t[-1] - t[0]) / (len(t) - 1)
+    return max(float(dt), mean, 1.0 / float(max_fps))
+
+
 def stretched_timeline(
-    t: NDArray[np.float64], scale: NDArray[np.float64], period: float
+    t: NDArray[np.float64], scale: NDArray[np.float64], period: float, min_period: float = 0.0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:  # fmt: skip
     """Stretch interval k of ``t`` by ``scale[k]`` and sample the new clock uniformly.
 
@@ -129,10 +154,13 @@ def stretched_timeline(
         t: (T,) source timestamps [s], strictly increasing.
         scale: (T-1,) factors >= 1.
         period: target frame period [s] of the new clock (the IK's ``dt``).
+        min_period: the new period is never below this [s] (``1 / max_fps``): where the whole frames that fit
+            at ``period`` would give a shorter one, fewer frames are taken.
 
     Returns:
-        (new_t (M,), source_t (M,), new period [s] <= ``period``): the new clock starts at t[0], ends at the
-        stretched end, and source_t[j] is the source time sample j plays (non-decreasing, t[0]..t[-1]).
+        (new_t (M,), source_t (M,), new period [s]: <= ``period`` unless ``min_period`` binds, >= ``min_period``):
+        the new clock starts at t[0], ends at the stretched end, and source_t[j] is the source time sample j
+        plays (non-decreasing, t[0]..t[-1]).
 
     Raises:
         ValidationError: bad timestamps, a factor < 1 or not finite, a shape mismatch, a non-positive period.
@@ -153,7 +181,10 @@ def stretched_timeline(
         total = extra[a:b].sum()
         extra[a:b] *= np.ceil(total / period - 1e-9) * period / total
     tau = t[0] + np.r_[0.0, np.cumsum(np.diff(t) + extra)]
-    frames = int(np.ceil((tau[-1] - t[0]) / period - 1e-9)) + 1
+    steps = int(np.ceil((tau[-1] - t[0]) / period - 1e-9))
+    if min_period > 0.0:  # whole periods of at least min_period only
+        steps = min(steps, max(1, int(np.floor((tau[-1] - t[0]) / min_period))))
+    frames = steps + 1
     new_t = np.linspace(t[0], tau[-1], frames)
     new_period = float((tau[-1] - t[0]) / (frames - 1))
     return new_t, np.clip(np.interp(new_t, tau, t), t[0], t[-1]), new_period

@@ -15,6 +15,7 @@ from rwsdk.embodiments.arm.retime import (
     RetimeOptions,
     interval_scale,
     moving,
+    output_period,
     resample_grasp,
     scale_factors,
     speed_ratios,
@@ -45,9 +46,11 @@ def retime_solve(
     Returns:
         A trajectory whose ``metadata["retime"]`` says what was done (``retimed``, ``reason``, ``stretch``:
         duration ratio, ``max_scale``, ``source_frames``, ``rounds``, ``reached_before`` / ``reached_after``:
-        fractions of the in-reach frames converged); when retimed, ``metadata["source_time"]`` (M,) [s] and
-        ``metadata["time_scale"]`` (M,) map every frame back to the demo's clock. Otherwise ``first``'s arrays
-        unchanged (same timestamps).
+        fractions of the in-reach frames converged, ``fps`` / ``source_fps``: frame rate [Hz] of the trajectory and
+        mean rate of the source, None for one frame; a retimed ``fps`` is about ``min(1 / dt, source_fps,
+        options.max_fps)``, never above ``options.max_fps``: :func:`rwsdk.embodiments.arm.retime.output_period`).
+        When retimed, ``metadata["source_time"]`` (M,) [s] and ``metadata["time_scale"]`` (M,) map every frame back
+        to the demo's clock. Otherwise ``first``'s arrays unchanged (same timestamps).
     """
     t, valid = grasp.timestamps, np.asarray(grasp.valid, bool)
     converged = np.asarray(first.converged, bool)
@@ -63,15 +66,16 @@ def retime_solve(
     nq = len(velocity_limit)
     scale = scale_factors(speed_ratios(free.q[:, :nq], t, velocity_limit, reach), options)
     best, best_score = None, before
+    target_period = output_period(t, ik_options.dt, options.max_fps)
     for r in range(options.rounds + 1):
-        new_t, src, period = stretched_timeline(t, scale, ik_options.dt)
+        new_t, src, period = stretched_timeline(t, scale, target_period, 1.0 / options.max_fps)
         traj = solve(resample_grasp(grasp, new_t, src), dataclasses.replace(ik_options, dt=period), src)
         frame = np.clip(np.searchsorted(t, src + 1e-9, side="right") - 1, 0, len(t) - 1)  # source frame at or before
         target, ok = reach[frame], np.asarray(traj.converged, bool)
         score = float(ok[target].mean()) if target.any() else 1.0
         if score > best_score:
             meta = {"source_time": src.tolist(), "time_scale": interval_scale(t, scale, src).tolist()}
-            best, best_score = (traj, meta, r, float(new_t[-1] - t[0]) / float(t[-1] - t[0])), score
+            best, best_score = (traj, meta, r, float(new_t[-1] - t[0]) / float(t[-1] - t[0]), 1.0 / period), score
         lag = target & ~ok
         if not lag.any():
             break
@@ -81,16 +85,19 @@ def retime_solve(
         scale = np.where(grow, np.minimum(scale * options.growth, options.max_scale), scale)
     if best is None:
         return _noted(first, "retiming did not converge more frames", before)
-    traj, meta, rounds, stretch = best
+    traj, meta, rounds, stretch, fps = best
     info = {
         "retimed": True, "reason": "velocity limits bind", "stretch": stretch, "max_scale": float(max(meta["time_scale"])),
         "source_frames": len(t), "rounds": rounds, "reached_before": before, "reached_after": best_score,
+        "fps": fps, "source_fps": (len(t) - 1) / float(t[-1] - t[0]),
     }  # fmt: skip
     return dataclasses.replace(traj, metadata={**traj.metadata, **meta, "retime": info})
 
 
 def _noted(traj: RobotTrajectory, reason: str, reached: float | None = None) -> RobotTrajectory:
     """``traj`` unchanged but for ``metadata["retime"]`` saying it was not retimed and why."""
+    t = traj.timestamps
+    fps = (len(t) - 1) / float(t[-1] - t[0]) if len(t) > 1 else None
     info = {"retimed": False, "reason": reason, "stretch": 1.0, "max_scale": 1.0, "source_frames": traj.num_frames,
-            "rounds": 0, "reached_before": reached, "reached_after": reached}  # fmt: skip
+            "rounds": 0, "reached_before": reached, "reached_after": reached, "fps": fps, "source_fps": fps}  # fmt: skip
     return dataclasses.replace(traj, metadata={**traj.metadata, "retime": info})
