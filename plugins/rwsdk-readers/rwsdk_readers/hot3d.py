@@ -4,6 +4,8 @@ Reads ``umetrack_hand_pose_trajectory.jsonl`` with ``umetrack_hand_user_profile.
 forward kinematics on the UmeTrack skeleton: no MANO), ``dynamic_objects.csv`` (objects),
 ``metadata.json`` (headset, which fixes the world's up axis), ``masks/mask_hand_pose_available.csv``
 and ``masks/mask_object_pose_available.csv`` when present, and the object library (names, meshes).
+The files list every camera stream's timestamp (RGB, then the SLAM pair ~90 us later); the demo has one
+frame per capture instant (:mod:`rwsdk_readers.hot3d_framesets`).
 See docs/readers/hot3d.md.
 """
 
@@ -138,6 +140,7 @@ class Hot3dReader:
             "quaternion_order_read": "wxyz (q_wxyz in the hand JSON lines, q_wo_w..q_wo_z in the CSVs)",
             "frame_read": "HOT3D world: z up for Aria (MPS world), y up for Quest3 (from metadata.json headset)",
             "converts": "world to z up by an exact rotation (identity for Aria, R_x(+90 deg) for Quest3); ns -> s; "
+            "the camera streams' timestamps of one capture instant (within 1 ms) -> one frame; "
             "UmeTrack wrist + 22 joint angles -> 21 MediaPipe keypoints by forward kinematics (mm profile -> m); "
             "hand id 0 -> left, 1 -> right; quaternions within 1e-3 of unit norm renormalised",
             "options": "object_library=PATH, align='union'|'hands', world_up='z'|'y', use_masks=True",
