@@ -56,6 +56,12 @@ def test_retarget_two_arms_writes_truthful_reports(sample, tmp_path):
         assert report["gripper_switches"] == 2  # one grasp, one release
 
 
+def test_repeated_embodiment_flags_add_up(sample, tmp_path):
+    """``-e panda -e ur5e`` retargets both, as ``-e panda ur5e`` does (a repeated flag kept only the last)."""
+    doc = json.loads(run("retarget", str(sample), "-e", "panda", "-e", "ur5e", "--json", check=True).stdout)
+    assert [r["embodiment"] for r in doc["reports"]] == ["panda", "ur5e"]
+
+
 def test_single_embodiment_report_is_flat(sample, tmp_path):
     doc = json.loads(run("retarget", str(sample), "-e", "xarm7", "--out", str(tmp_path), "--json", check=True).stdout)
     assert doc["embodiment"] == "xarm7" and REPORT_KEYS <= set(doc)

@@ -196,9 +196,10 @@ def register(sub: argparse._SubParsersAction, registry: Any = None) -> None:
         "--embodiment",
         "-e",
         nargs="+",
+        action="extend",  # `-e panda -e ur5e` and `-e panda ur5e` alike (a repeated flag used to keep only the last)
         required=True,
         metavar="NAME",
-        help="embodiment names, or all-arms / all-hands / all-humanoids",
+        help="embodiment names, or all-arms / all-hands / all-humanoids (repeatable)",
     )
     p.add_argument("--ik-backend", default="builtin", help="builtin (default), pink, mink or placo")
     p.add_argument("--hand", choices=("right", "left"), default="right")
