@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from rwsdk.conventions import HAND_SIDES
 from rwsdk.core.validation import check_poses
 from rwsdk.errors import FileFormatError, ValidationError
+from rwsdk_readers._common import MAX_RATE_HZ
 from rwsdk_readers._mano_keypoints import NUM_MANO_JOINTS, NUM_MANO_VERTS
 from rwsdk_readers._npy_keypoints import NATIVE_HEADER_ENTRY, npy_shape
 
@@ -95,8 +96,8 @@ def archive_headers(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
 
 
 def frame_rate(path: Path, fps: np.ndarray) -> float:
-    if fps.shape != () or fps.dtype.kind not in "fiu" or not np.isfinite(fps) or float(fps) <= 0:
-        raise FileFormatError(path, f"fps: expected a finite number > 0 [Hz] (shape ()), got {fps!r}")
+    if fps.shape != () or fps.dtype.kind not in "fiu" or not np.isfinite(fps) or not 0 < float(fps) <= MAX_RATE_HZ:
+        raise FileFormatError(path, f"fps: expected a number in (0, {MAX_RATE_HZ:g}] [Hz] (shape ()), got {fps!r}")
     return float(fps)
 
 

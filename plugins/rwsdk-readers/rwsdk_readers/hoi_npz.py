@@ -33,7 +33,7 @@ from rwsdk.core.hand import HandTrack
 from rwsdk.core.object import ObjectTrack
 from rwsdk.embodiments.hand.wrist import wrist_frames
 from rwsdk.errors import FileFormatError
-from rwsdk_readers._common import check_options, license_beside
+from rwsdk_readers._common import check_clock, check_options, license_beside
 from rwsdk_readers._hoi_npz_layout import (
     HandArrays,
     archive_headers,
@@ -97,6 +97,7 @@ class HoiNpzReader:
         T = len(sides[0].points)
         objects = object_arrays(path, data, T)
         t = np.arange(T) / fps
+        clock = check_clock(path, t)
         hands = tuple(self._hand(a, t, R) for a in sides)
         tracks = ()
         if objects is not None:
@@ -108,7 +109,7 @@ class HoiNpzReader:
             )
         conversions = [
             f"world turned to z-up (up_axis {up!r}: " + ("identity)" if up == "z" else f"rotation {R.tolist()} applied)"),
-            f"timestamps i / fps with fps={fps:g} from the file",
+            f"timestamps i / fps with fps={fps:g} from the file ({clock})",
         ] + [
             f"{a.side}: "
             + (

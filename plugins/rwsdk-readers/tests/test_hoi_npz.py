@@ -143,6 +143,7 @@ def _tilted(poses: np.ndarray) -> np.ndarray:
 MALFORMED = {
     "fps zero": (lambda a: a.update(fps=np.array(0.0)), "fps"),
     "fps negative": (lambda a: a.update(fps=np.array(-30.0)), "fps"),
+    "fps above 1 kHz": (lambda a: a.update(fps=np.array(5000.0)), "fps"),
     "fps nan": (lambda a: a.update(fps=np.array(np.nan)), "fps"),
     "fps a vector": (lambda a: a.update(fps=np.array([30.0, 30.0])), "fps"),
     "fps a string": (lambda a: a.update(fps=np.array("30")), "fps"),
