@@ -128,3 +128,67 @@ def test_fuzz_mediapipe_truncated_npy(tmp_path_factory, cut, garbage):
     p = tmp_path_factory.mktemp("mpt") / "right_hand_keypoints.npy"
     p.write_bytes(raw[: min(cut, len(raw) - 1)] + garbage)
     _outcome(reader, p)
+
+
+HOI_TACO = Path(__file__).resolve().parents[1] / "plugins" / "rwsdk-readers" / "tests" / "data" / "hoi_taco"
+
+
+def _hoi_small(tmp: Path, frames: int = 4) -> dict[str, np.ndarray]:
+    """The first frames of the bundled TACO take (hoi_npz layout), with its mesh beside ``tmp``'s files."""
+    with np.load(HOI_TACO / "taco_20231104_010.npz") as z:
+        a = {k: z[k] for k in ("fps", "up_axis", "object_names", "object_meshes")}
+        a["right_mano_verts"] = z["right_mano_verts"][:frames]
+        a["object_poses"] = z["object_poses"][:, :frames]
+    (tmp / "roller.obj").write_bytes((HOI_TACO / "roller.obj").read_bytes())
+    return a
+
+
+@SETTINGS
+@given(cut=st.integers(0, 200_000), garbage=st.binary(min_size=0, max_size=256))
+def test_fuzz_hoi_npz_truncated(tmp_path_factory, cut, garbage):
+    reader = _reader("hoi_npz")
+    tmp = tmp_path_factory.mktemp("hoi")
+    np.savez(tmp / "src.npz", **_hoi_small(tmp))
+    raw = (tmp / "src.npz").read_bytes()
+    p = tmp / "take.npz"
+    p.write_bytes(raw[: min(cut, len(raw) - 1)] + garbage)
+    _outcome(reader, p)
+
+
+HOI_VALUES = st.sampled_from(["nan", "inf", "huge", "str", "int", "empty", "drop", "scalar", "1d", "object"])
+
+
+@SETTINGS
+@given(
+    key=st.sampled_from(["fps", "up_axis", "right_mano_verts", "object_names", "object_poses", "object_meshes"]),
+    how=HOI_VALUES,
+    seed=st.integers(0, 2**16),
+)
+def test_fuzz_hoi_npz_keys(tmp_path_factory, key, how, seed):
+    reader = _reader("hoi_npz")
+    tmp = tmp_path_factory.mktemp("hoik")
+    a = _hoi_small(tmp)
+    rng = np.random.default_rng(seed)
+    v = np.asarray(a[key])
+    if how == "drop":
+        del a[key]
+    elif how == "object":
+        a[key] = np.array([None], dtype=object)
+    elif how == "str":
+        a[key] = v.astype(str)
+    elif how == "empty":
+        a[key] = v.reshape(-1)[:0]
+    elif how == "scalar":
+        a[key] = np.array(1.0)
+    elif how == "1d":
+        a[key] = rng.normal(size=7)
+    elif v.dtype.kind == "f":
+        w = v.astype(np.float64).copy()
+        flat = w.reshape(-1)
+        i = rng.integers(0, flat.size) if flat.size else None
+        if i is not None:
+            flat[i] = {"nan": np.nan, "inf": np.inf, "huge": 1e300, "int": 3.0}[how]
+        a[key] = w.astype(int) if how == "int" else w
+    p = tmp / "take.npz"
+    np.savez(p, **a)  # object arrays are written as pickles, which the reader must refuse
+    _outcome(reader, p)
