@@ -91,7 +91,8 @@ def build_env(env: Path, src: Path) -> subprocess.CompletedProcess[str]:
     up = run([py, "-m", "pip", "install", "-q", "--upgrade", "pip>=24", "setuptools>=68"], timeout=600)
     if up.returncode != 0:
         return up
-    return run([py, "-m", "pip", "install", "--disable-pip-version-check", *install_args(src)], timeout=1200)
+    # --no-compile: byte-compiling every installed package was a third of the build; what runs compiles on import
+    return run([py, "-m", "pip", "install", "--disable-pip-version-check", "--no-compile", *install_args(src)], timeout=1200)
 
 
 @pytest.fixture(scope="module")
@@ -117,7 +118,8 @@ def plain_env(tmp_path_factory: pytest.TempPathFactory) -> dict:
                 shutil.rmtree(old, ignore_errors=True)
     else:
         t0 = time.perf_counter()
-        reinstall = ["install", "-q", "--no-deps", "--force-reinstall", "--no-build-isolation", *install_args(src)]
+        reinstall = ["install", "-q", "--no-deps", "--force-reinstall", "--no-build-isolation", "--no-compile"]
+        reinstall += install_args(src)
         again = run([py, "-m", "pip", *reinstall], timeout=1200)
         timing["reinstall"] = time.perf_counter() - t0
         assert again.returncode == 0, f"reinstalling this tree's distributions failed:\n{tail(again)}"
