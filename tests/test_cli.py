@@ -78,3 +78,18 @@ def test_debug_flag_shows_the_traceback(tmp_path):
 def test_no_command_prints_help():
     proc = run()
     assert proc.returncode == 2 and "usage: rwsdk" in proc.stderr
+
+
+def test_a_closed_pipe_stops_quietly():
+    """``rwsdk plugins --json | head -c 0``: exit 141 (SIGPIPE), no error line (the reader had left before any write)."""
+    import os
+
+    r, w = os.pipe()
+    os.close(r)  # a pipe nobody reads: the first write fails with EPIPE
+    try:
+        proc = subprocess.run([sys.executable, "-m", "rwsdk", "plugins", "--json"], stdout=w, stderr=subprocess.PIPE, timeout=120)
+    finally:
+        os.close(w)
+    err = proc.stderr.decode()
+    assert proc.returncode == 141, (proc.returncode, err)
+    assert "rwsdk" not in err and "Traceback" not in err and "Broken pipe" not in err, err

@@ -64,6 +64,10 @@ def main(argv: Sequence[str] | None = None, registry: Any = None) -> int:
     except KeyboardInterrupt:
         print("rwsdk: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader left (`rwsdk plugins --json | head`): stop quietly, as shell tools do
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python would report the pipe again when it flushes stdout at exit
+        return 141  # 128 + SIGPIPE
     except (RwsdkError, OSError) as exc:
         if args.debug:
             raise
