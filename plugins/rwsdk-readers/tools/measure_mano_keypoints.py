@@ -31,7 +31,13 @@ from scipy.spatial.transform import Rotation
 
 from rwsdk.conventions import HAND_KEYPOINT_NAMES
 
-CHAINS = {"thumb": (1, 2, 3, 4), "index": (5, 6, 7, 8), "middle": (9, 10, 11, 12), "ring": (13, 14, 15, 16), "pinky": (17, 18, 19, 20)}
+CHAINS = {
+    "thumb": (1, 2, 3, 4),
+    "index": (5, 6, 7, 8),
+    "middle": (9, 10, 11, 12),
+    "ring": (13, 14, 15, 16),
+    "pinky": (17, 18, 19, 20),
+}
 MIN_MOTION_RAD = 0.3
 
 
@@ -72,7 +78,7 @@ def main(path: Path = DEFAULT_TAKE) -> None:
     kp = keypoints_from_mano_verts(verts)
     names = HAND_KEYPOINT_NAMES
     print(f"{path.name}: {len(verts)} frames")
-    for finger, chain in CHAINS.items():
+    for chain in CHAINS.values():
         for a, b in zip((0, *chain), chain):
             length = np.linalg.norm(kp[:, a] - kp[:, b], axis=-1) * 1000
             print(f"  bone {names[a]:>10} - {names[b]:<10} {length.mean():6.1f} mm  std {length.std():4.2f} mm")
