@@ -4,16 +4,19 @@ MANO joint order (21): 0 wrist, 1-3 index, 4-6 middle, 7-9 pinky, 10-12 ring, 13
 distal), 16-20 tips thumb, index, middle, ring, pinky. :data:`MEDIAPIPE_FROM_MANO` maps it to the SDK's
 MediaPipe order (``kp_mediapipe = kp_mano[:, MEDIAPIPE_FROM_MANO]``).
 
-Vertices -> keypoints (:func:`keypoints_from_mano_verts`), a fixed linear map of the vertices:
+Vertices -> keypoints (:func:`keypoints_from_mano_verts`), a fixed linear map of the vertices (a (21, 778)
+non-negative regressor whose rows sum to 1, so keypoints move rigidly with the mesh):
 
 - wrist: centroid of the 16 vertices of the mesh's one boundary loop (the open wrist);
 - fingertips: the tip vertices thumb 744, index 320, middle 443, ring 554, pinky 671 (on the skin, at the
   finger's end, as MediaPipe places its tips);
-- the 15 joints: centroids of :data:`JOINT_RINGS`, the vertices within 4 mm (geodesic, from the fingertip) of the
-  joint's level on the finger, the level found once from the motion of a real take (``tools/derive_mano_rings.py``:
-  rigid segmentation along the finger, refined to the best pivot). Only the MANO topology (vertex ids, faces) is
-  used, never the MANO model or its joint regressor; the bound measured against the take is in
-  ``docs/readers/hoi_npz.md``.
+- the 15 joints: :data:`JOINT_WEIGHTS`, each a few vertices around the joint whose weighted mean follows the
+  joint's functional rotation centre over a real take (``tools/derive_mano_regressor.py``: bones fitted as rigid
+  bands of vertices, the centre being the point fixed in the bands on both sides of the joint), or, for joints that
+  move too little in the take (index PIP, thumb MCP) or whose centre estimate failed (middle and ring MCP, pinky
+  PIP), the centroid of the vertex ring around the joint. Only the MANO
+  topology (vertex ids, faces) and a take's posed vertices are used, never the MANO model or its joint regressor;
+  the bound measured on the take is in ``docs/readers/hoi_npz.md``.
 """
 
 from __future__ import annotations
@@ -35,25 +38,88 @@ MEDIAPIPE_FROM_MANO: Final = (0, 13, 14, 15, 16, 1, 2, 3, 17, 4, 5, 6, 18, 10, 1
 """For each MediaPipe keypoint (wrist, thumb cmc..tip, index mcp..tip, middle, ring, pinky) its MANO joint index."""
 TIP_VERTICES: Final = {"thumb": 744, "index": 320, "middle": 443, "ring": 554, "pinky": 671}
 
-JOINT_RINGS: Final[dict[str, tuple[int, ...]]] = {
-    "wrist": (38, 78, 79, 92, 108, 117, 118, 119, 120, 121, 122, 214, 215, 234, 239, 279),
-    "thumb1": (4, 13, 14, 26, 27, 63, 64, 65, 94, 113, 128, 236),
-    "thumb2": (28, 31, 104, 124, 125, 126, 249, 250, 251, 266, 267, 287),
-    "thumb3": (697, 699, 700, 702, 704, 705, 706, 710, 711, 712, 713, 714, 753, 754),
-    "index1": (62, 132, 137, 138, 139, 150, 168, 169, 170, 173, 177, 228, 262, 263),
-    "index2": (46, 47, 48, 155, 221, 223, 224, 272, 273, 280, 282, 283),
-    "index3": (303, 305, 306, 310, 315, 316, 322, 325, 328, 334, 336, 346, 347),
-    "middle1": (75, 76, 185, 228, 246, 247, 262, 288, 368, 370, 371, 379, 384),
-    "middle2": (356, 357, 372, 390, 400, 404, 405),
-    "middle3": (414, 415, 420, 422, 427, 430, 431, 438, 441, 458, 459),
-    "ring1": (76, 141, 197, 198, 480, 488, 489, 490, 492, 494, 498, 510, 579),
-    "ring2": (468, 469, 513),
-    "ring3": (506, 507, 514, 517, 518, 519, 520, 521, 522, 523, 524, 551, 552, 563, 564, 565, 567),
-    "pinky1": (71, 74, 77, 100, 101, 147, 148, 160, 202, 289, 291, 484, 485, 488, 493, 772, 774),
-    "pinky2": (584, 586, 587, 588, 589, 590, 591, 596, 607, 609, 610, 617),
-    "pinky3": (618, 621, 624, 625, 626, 629, 631, 632, 634, 635, 636, 637, 638, 639, 640, 641, 668, 680, 681, 682, 684, 685),
+JOINT_WEIGHTS: Final[dict[str, dict[int, float]]] = {
+    "wrist": {
+        38: 0.0625,
+        78: 0.0625,
+        79: 0.0625,
+        92: 0.0625,
+        108: 0.0625,
+        117: 0.0625,
+        118: 0.0625,
+        119: 0.0625,
+        120: 0.0625,
+        121: 0.0625,
+        122: 0.0625,
+        214: 0.0625,
+        215: 0.0625,
+        234: 0.0625,
+        239: 0.0625,
+        279: 0.0625,
+    },
+    "thumb3": {
+        702: 0.1432,
+        704: 0.0581,
+        706: 0.0466,
+        707: 0.0196,
+        709: 0.1923,
+        711: 0.241,
+        715: 0.0316,
+        742: 0.2008,
+        755: 0.0667,
+    },
+    "thumb2": {125: 0.25, 267: 0.25, 701: 0.25, 703: 0.25},
+    "thumb1": {40: 0.2222, 230: 0.3133, 265: 0.4646},
+    "index3": {272: 0.1023, 294: 0.5409, 297: 0.1868, 341: 0.0859, 342: 0.0841},
+    "index2": {
+        48: 0.0909,
+        49: 0.0909,
+        57: 0.0909,
+        155: 0.0909,
+        156: 0.0909,
+        165: 0.0909,
+        166: 0.0909,
+        167: 0.0909,
+        194: 0.0909,
+        222: 0.0909,
+        223: 0.0909,
+    },
+    "index1": {62: 0.081, 132: 0.0463, 144: 0.1181, 150: 0.2022, 260: 0.1981, 274: 0.3543},
+    "middle3": {342: 0.0166, 400: 0.0657, 401: 0.1458, 406: 0.5909, 409: 0.086, 454: 0.0849, 519: 0.0102},
+    "middle2": {238: 0.0083, 281: 0.0051, 362: 0.3406, 364: 0.2029, 386: 0.1042, 390: 0.329, 454: 0.0099},
+    "middle1": {
+        262: 0.1111,
+        368: 0.1111,
+        370: 0.1111,
+        371: 0.1111,
+        378: 0.1111,
+        379: 0.1111,
+        380: 0.1111,
+        382: 0.1111,
+        388: 0.1111,
+    },
+    "ring3": {415: 0.0219, 506: 0.0477, 517: 0.1383, 518: 0.326, 523: 0.2809, 541: 0.0125, 563: 0.1728},
+    "ring2": {456: 0.0397, 473: 0.3271, 482: 0.1279, 497: 0.0707, 501: 0.1548, 515: 0.2798},
+    "ring1": {
+        76: 0.0769,
+        141: 0.0769,
+        197: 0.0769,
+        198: 0.0769,
+        480: 0.0769,
+        488: 0.0769,
+        489: 0.0769,
+        490: 0.0769,
+        492: 0.0769,
+        494: 0.0769,
+        498: 0.0769,
+        510: 0.0769,
+        579: 0.0769,
+    },
+    "pinky3": {503: 0.0498, 585: 0.3322, 601: 0.1655, 615: 0.051, 623: 0.1214, 629: 0.2527, 684: 0.0275},
+    "pinky2": {501: 0.0385, 585: 0.1355, 587: 0.2994, 589: 0.1732, 596: 0.0053, 597: 0.1341, 616: 0.214},
+    "pinky1": {83: 0.359, 101: 0.0153, 103: 0.0441, 141: 0.0018, 161: 0.2319, 163: 0.1398, 493: 0.0164, 606: 0.1917},
 }
-"""MANO joint name (``wrist``, ``<finger><1|2|3>`` as in :data:`MANO_JOINT_NAMES`) -> the vertex ids averaged."""
+"""MANO joint name (``wrist``, ``<finger><1|2|3>`` as in :data:`MANO_JOINT_NAMES`) -> {vertex id: weight}."""
 
 
 def _regressor() -> NDArray[np.float64]:
@@ -63,8 +129,9 @@ def _regressor() -> NDArray[np.float64]:
         if name.endswith("_tip"):
             W[k, TIP_VERTICES[name[:-4]]] = 1.0
         else:
-            ids = list(JOINT_RINGS[name])
-            W[k, ids] = 1.0 / len(ids)
+            row = JOINT_WEIGHTS[name]
+            W[k, list(row)] = list(row.values())
+            W[k] /= W[k].sum()
     return W
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import trimesh
 from rwsdk_readers._mano_keypoints import (
-    JOINT_RINGS,
+    JOINT_WEIGHTS,
     MANO_JOINT_NAMES,
     MEDIAPIPE_FROM_MANO,
     TIP_VERTICES,
@@ -35,8 +35,12 @@ def take():
 
 
 def test_shipped_rings_are_the_derivation(take):
-    derive = runpy.run_path(str(TOOLS / "derive_mano_rings.py"))["derive_rings"]
-    assert derive(*take) == JOINT_RINGS
+    derive = runpy.run_path(str(TOOLS / "derive_mano_regressor.py"))["derive_weights"]
+    derived = derive(*take)
+    assert derived.keys() == JOINT_WEIGHTS.keys()
+    for name, row in JOINT_WEIGHTS.items():
+        assert derived[name].keys() == row.keys(), name
+        np.testing.assert_allclose(list(derived[name].values()), list(row.values()), atol=2e-4, err_msg=name)
 
 
 def test_regressor_shape_and_tips():
@@ -56,17 +60,16 @@ def test_keypoints_move_rigidly_with_the_hand(take):
     np.testing.assert_array_equal(keypoints_from_mano_verts(verts)[:, FINGERTIPS], verts[:, [744, 320, 443, 554, 671]])
 
 
-def test_bone_lengths_constant_and_joints_inside_the_hand(take, monkeypatch):
+def test_bone_lengths_constant_and_joints_inside_the_hand(take):
     verts, faces = take
     kp = keypoints_from_mano_verts(verts)
     std = np.array([np.linalg.norm(kp[:, a] - kp[:, b], axis=-1).std() for a, b in BONES])
-    assert std.max() < 4.5e-3 and np.median(std) < 2.0e-3  # measured 4.1 mm, 1.6 mm
-    monkeypatch.syspath_prepend(str(TOOLS))  # the tool imports its sibling, as when run as a script
-    measure = runpy.run_path(str(TOOLS / "measure_mano_keypoints.py"))
-    _, boundary = measure["edges"](faces)
+    assert std.max() < 6.0e-3 and np.median(std) < 1.0e-3  # measured 5.6 mm (middle MCP), median 0.4 mm
+    derive = runpy.run_path(str(TOOLS / "derive_mano_regressor.py"))
+    _, boundary = derive["edges"](faces)
     joints = [k for k in range(1, 21) if k not in FINGERTIPS]
     for t in range(0, len(verts), 9):
-        mesh = measure["closed_mesh"](verts[t], faces, boundary)
+        mesh = derive["closed_mesh"](verts[t], faces, boundary)
         assert mesh.is_watertight and mesh.volume > 0
         assert mesh.contains(kp[t, joints]).all(), t
         assert trimesh.proximity.closest_point(mesh, kp[t, joints])[1].min() > 2e-4

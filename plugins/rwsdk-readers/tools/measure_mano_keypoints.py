@@ -1,18 +1,14 @@
 """Measure the vertex -> keypoint map of :mod:`rwsdk_readers._mano_keypoints` on a take (the numbers quoted in
 ``docs/readers/hoi_npz.md``). Run: ``python plugins/rwsdk-readers/tools/measure_mano_keypoints.py [take.npz]``.
 
-Printed, per bone / joint:
+Printed:
 
-- bone length mean and std over the frames [mm] (a rigid bone's length is constant; the std bounds how much a
-  keypoint slides relative to its bone);
-- depth below the skin [mm]: distance to the surface of the mesh closed at the wrist, and whether every joint
-  lies inside it on every frame;
-- pivot offset [mm]: the distance of each joint keypoint (frame 0) from the functional rotation centre of its two
-  neighbouring segments (least squares over the frames on the segments' rigid motions, Kabsch-fitted to the vertices
-  between the joints; along a near-hinge's axis, where motion says nothing, the centre is tied to the keypoint by
-  a small ridge term, so the offset is the distance from the rotation axis there). The MANO joint is that rotation
-  centre up to blend-skinning and pose-corrective deformation; joints that barely move in the take give no
-  estimate (``-``).
+- per bone, its length's mean and std over the frames [mm]: a bone is rigid, so the std bounds how much the two
+  keypoints slide relative to each other as the joints turn;
+- per joint, its depth below the skin [mm] (distance to the surface of the mesh closed at the wrist) and whether
+  every joint lies inside that mesh on every frame;
+- per joint, how it was derived from the take (``derive_mano_regressor.py``'s report): the relative rotation of the
+  bones on either side and the distance between the regressed joint and the functional rotation centre.
 """
 
 from __future__ import annotations
@@ -21,55 +17,21 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 import trimesh
-from derive_mano_rings import DEFAULT_TAKE, TIPS, edges
+from derive_mano_regressor import DEFAULT_TAKE, closed_mesh, derive_weights, edges
 from numpy.typing import NDArray
-from rwsdk_readers._mano_keypoints import JOINT_RINGS, MEDIAPIPE_FROM_MANO, keypoints_from_mano_verts
-from scipy.sparse.csgraph import dijkstra
-from scipy.spatial.transform import Rotation
+from rwsdk_readers._mano_keypoints import keypoints_from_mano_verts
 
-from rwsdk.conventions import HAND_KEYPOINT_NAMES
+from rwsdk.conventions import FINGERTIPS, HAND_KEYPOINT_NAMES
 
-CHAINS = {
-    "thumb": (1, 2, 3, 4),
-    "index": (5, 6, 7, 8),
-    "middle": (9, 10, 11, 12),
-    "ring": (13, 14, 15, 16),
-    "pinky": (17, 18, 19, 20),
-}
-MIN_MOTION_RAD = 0.3
+CHAINS = ((1, 2, 3, 4), (5, 6, 7, 8), (9, 10, 11, 12), (13, 14, 15, 16), (17, 18, 19, 20))
+BONES = tuple((a, b) for chain in CHAINS for a, b in zip((0, *chain), chain))
+JOINTS = tuple(k for k in range(1, 21) if k not in FINGERTIPS)
 
 
-def kabsch(verts: NDArray[np.float64], idx: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Rigid motions (T, 3, 3), (T, 3) taking frame 0's ``idx`` vertices to each frame's (least squares)."""
-    p0, p = verts[0, idx], verts[:, idx]
-    c0, c = p0.mean(axis=0), p.mean(axis=1)
-    rot, _ = zip(*(Rotation.align_vectors(q - cq, p0 - c0) for q, cq in zip(p, c)))
-    R = np.stack([r.as_matrix() for r in rot])
-    return R, c - np.einsum("tij,j->ti", R, c0)
-
-
-def pivot_offset(verts, child, parent, x0) -> float | None:
-    Rc, tc = kabsch(verts, child)
-    Rp, tp = kabsch(verts, parent)
-    A = (Rc - Rp).reshape(-1, 3)
-    b = -(tc - tp).reshape(-1)
-    motion = Rotation.from_matrix(np.einsum("tji,tjk->tik", Rp, Rc)).magnitude()
-    if np.ptp(motion) < MIN_MOTION_RAD:
-        return None
-    lam = 1e-3 * len(verts)
-    x = np.linalg.solve(A.T @ A + lam * np.eye(3), A.T @ b + lam * x0)
-    return float(np.linalg.norm(x - x0))
-
-
-def closed_mesh(v: NDArray[np.float64], faces: NDArray[np.int64], boundary: NDArray[np.int64]) -> trimesh.Trimesh:
-    loop = set(map(tuple, np.sort(boundary, axis=1)))
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    rim = [e for e in directed if tuple(sorted(e)) in loop]
-    fan = np.array([[b, a, len(v)] for a, b in rim])
-    centre = v[np.unique(boundary)].mean(axis=0)
-    return trimesh.Trimesh(np.vstack([v, centre]), np.vstack([faces, fan]), process=False)
+def bone_lengths(kp: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(T, 20) lengths [m] of :data:`BONES` from keypoints (T, 21, 3) in MediaPipe order."""
+    return np.stack([np.linalg.norm(kp[:, a] - kp[:, b], axis=-1) for a, b in BONES], axis=1)
 
 
 def main(path: Path = DEFAULT_TAKE) -> None:
@@ -77,38 +39,25 @@ def main(path: Path = DEFAULT_TAKE) -> None:
         verts, faces = z["right_mano_verts"].astype(np.float64), z["right_mano_faces"].astype(np.int64)
     kp = keypoints_from_mano_verts(verts)
     names = HAND_KEYPOINT_NAMES
+    lengths = bone_lengths(kp) * 1000
     print(f"{path.name}: {len(verts)} frames")
-    for chain in CHAINS.values():
-        for a, b in zip((0, *chain), chain):
-            length = np.linalg.norm(kp[:, a] - kp[:, b], axis=-1) * 1000
-            print(f"  bone {names[a]:>10} - {names[b]:<10} {length.mean():6.1f} mm  std {length.std():4.2f} mm")
-    u, boundary = edges(faces)
+    for (a, b), length in zip(BONES, lengths.T):
+        print(f"  bone {names[a]:>10} - {names[b]:<10} {length.mean():6.1f} mm  std {length.std():4.2f} mm")
+    std = lengths.std(axis=0)
+    print(f"  bone length std: max {std.max():.2f} mm, median {np.median(std):.2f} mm")
+    _, boundary = edges(faces)
     depth, inside = [], True
-    joints = [k for k in range(1, 21) if k not in (4, 8, 12, 16, 20)]
     for v, p in zip(verts, kp):
         mesh = closed_mesh(v, faces, boundary)
-        inside &= bool(mesh.contains(p[joints]).all())
-        depth.append(trimesh.proximity.closest_point(mesh, p[joints])[1])
+        inside &= bool(mesh.contains(p[list(JOINTS)]).all())
+        depth.append(trimesh.proximity.closest_point(mesh, p[list(JOINTS)])[1])
     depth = np.array(depth) * 1000
     print(f"  every joint inside the closed mesh on every frame: {inside}")
-    length = np.linalg.norm(verts[:, u[:, 0]] - verts[:, u[:, 1]], axis=-1).mean(axis=0)
-    graph = sp.coo_matrix((length, (u[:, 0], u[:, 1])), shape=(verts.shape[1],) * 2).tocsr()
-    geo = dict(zip(TIPS, dijkstra(graph, directed=False, indices=list(TIPS.values()))))
-    mano_name = dict(enumerate(MEDIAPIPE_FROM_MANO))
-    for finger, chain in CHAINS.items():
-        g = geo[finger]
-        levels = [float(np.mean(g[list(JOINT_RINGS[f"{finger}{j}"])])) for j in (3, 2, 1)]  # distal -> proximal
-        bounds = [0.0, *levels, levels[-1] + 0.02]
-        for j, k in enumerate(reversed(chain[:3])):  # DIP (joint 3), PIP, MCP
-            child = np.flatnonzero((g > bounds[j] + 0.004) & (g < bounds[j + 1] - 0.004))
-            parent = np.flatnonzero((g > bounds[j + 1] + 0.004) & (g < bounds[j + 2] - 0.004))
-            off = pivot_offset(verts, child, parent, kp[0, k]) if len(child) >= 4 and len(parent) >= 4 else None
-            d = depth[:, joints.index(k)]
-            print(
-                f"  joint {names[k]:>10}: depth min {d.min():4.1f} median {np.median(d):4.1f} mm, pivot offset "
-                + ("-" if off is None else f"{off * 1000:4.1f} mm")
-                + f" (MANO joint {mano_name[k]})"
-            )
+    for k, d in zip(JOINTS, depth.T):
+        print(f"  joint {names[k]:>10}: depth below the skin min {d.min():4.1f} median {np.median(d):4.1f} mm")
+    report: list[str] = []
+    derive_weights(verts, faces, report)
+    print("\n".join("  " + line for line in report))
 
 
 if __name__ == "__main__":
