@@ -13,6 +13,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"
+TACO = REPO / "plugins" / "rwsdk-readers" / "tests" / "data" / "hoi_taco" / "taco_20231104_010.npz"
 
 
 def _first_party_dists() -> tuple[str, ...]:
@@ -102,6 +103,7 @@ def reader_samples(tmp: str) -> dict[str, list[dict]]:
         "bvh": [{"path": bvh, "frames": bvh_frames(bvh)}],
         "hot3d": [{"path": DATA / "hot3d" / "P0003_c701bd11"}],
         "aria_mps": [{"path": aria / "wrist_and_palm_poses.csv"}, {"path": aria / "hand_tracking_results_v1.csv"}],
+        "hoi_npz": [{"path": TACO, "frames": 135, "valid_frames": {"hand:right": 135, "object:roller": 135}}],
     }
 
 
