@@ -28,6 +28,11 @@ class RobotHeader:
     licence: str
     tags: tuple[str, ...]
 
+    def fields(self) -> dict[str, Any]:
+        """The shared keys every kind's spec dataclass carries (``directory``, ``id``, ``name``, ``maker``,
+        ``licence``, ``tags``): ``KindSpec(**header.fields(), ...kind tables...)``."""
+        return {k: getattr(self, k) for k in ("directory", "id", "name", "maker", "licence", "tags")}
+
 
 def open_robot_directory(directory: Path, required_files: Sequence[str] = REQUIRED_FILES) -> tuple[Table, RobotHeader]:
     """The top table of ``directory/spec.toml`` and its shared keys, after the checks every robot directory shares.

@@ -128,14 +128,9 @@ def from_tables(top: Table, header: RobotHeader) -> ArmSpec:
     if overlap:
         raise FileFormatError(path, f"[gripper].joints {sorted(overlap)} are also arm joints")
     return ArmSpec(
-        directory=header.directory,
-        id=header.id,
+        **header.fields(),
         kind=header.kind,
-        name=header.name,
-        maker=header.maker,
         dof=dof,
-        licence=header.licence,
-        tags=header.tags,
         model=parse_model_source(top.sub("model")),
         ee_frame=req(kin, "ee_frame", str),
         joints=joints,

@@ -58,12 +58,7 @@ def from_tables(top: Table, header: RobotHeader) -> CompositeSpec:
     if mount not in MOUNTS:
         raise FileFormatError(top.path, f"mount must be one of {MOUNTS}, got {mount!r}")
     return CompositeSpec(
-        directory=header.directory,
-        id=header.id,
-        name=header.name,
-        maker=header.maker,
-        licence=header.licence,
-        tags=header.tags,
+        **header.fields(),
         arm_directory=resolve_reference(req(top, "arm", str), top.path, "arm"),
         hand_directory=resolve_reference(req(top, "hand", str), top.path, "hand"),
         sides=sides,

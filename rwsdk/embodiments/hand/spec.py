@@ -202,12 +202,7 @@ def from_tables(top: Table, header: RobotHeader) -> HandSpec:
             raise FileFormatError(path, f"[retarget].{key} must be a finite number >= 0, got {w!r}")
         weights[key] = w
     return HandSpec(
-        directory=header.directory,
-        id=header.id,
-        name=header.name,
-        maker=header.maker,
-        licence=header.licence,
-        tags=header.tags,
+        **header.fields(),
         fingers=fingers,
         scaling=scaling,
         retarget=weights,

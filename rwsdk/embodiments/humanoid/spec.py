@@ -177,13 +177,8 @@ def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
         raise FileFormatError(path, "[body_map].pelvis is required and is the root (no parent)")
     feet_t = top.sub("feet")
     spec = HumanoidSpec(
-        directory=header.directory,
-        id=header.id,
-        name=header.name,
-        maker=header.maker,
+        **header.fields(),
         dof=req(top, "dof", int),
-        licence=header.licence,
-        tags=header.tags,
         model=model,
         base_frame=req(kin, "base_frame", str),
         torso_frame=req(kin, "torso_frame", str),
