@@ -151,6 +151,17 @@ def wheel_version(wheel: str) -> str:
     return distribution(wheel).version
 
 
+def installed_version(source: ModelSource) -> str | None:
+    """The version of the wheel shipping ``source``'s model; None when it ships in the robot directory or the wheel is
+    neither installed nor fetched (an embodiment's ``info()`` lists the robot either way)."""
+    if source.root is not None:
+        return None
+    try:
+        return wheel_version(source.wheel)
+    except MissingModelWheelError:
+        return None
+
+
 def model_root(source: ModelSource) -> Path:
     """The directory ``source``'s paths are relative to: its robot directory, else its wheel's install root.
 

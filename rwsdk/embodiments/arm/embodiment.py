@@ -29,7 +29,7 @@ from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, yaw_pose
 from rwsdk.embodiments.arm.retime import RetimeOptions
 from rwsdk.embodiments.arm.retime_solve import retime_solve
 from rwsdk.embodiments.arm.spec import ArmSpec
-from rwsdk.embodiments.model_source import resolve, wheel_version
+from rwsdk.embodiments.model_source import installed_version, resolve
 from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
@@ -152,10 +152,7 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         """Plain metadata (no model loading): id, kind, maker, dof, licence, tags, model source, gripper, base, sim
         and grasp settings."""
         s = self.spec
-        try:
-            version: str | None = wheel_version(s.model.wheel)
-        except Exception:  # not installed: say so instead of failing the listing
-            version = None
+        version = installed_version(s.model)  # None when not installed: listed all the same
         return {
             "id": s.id,
             "name": s.name,

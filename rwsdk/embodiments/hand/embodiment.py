@@ -19,7 +19,7 @@ from rwsdk.embodiments.hand.objectives import OBJECTIVES, Terms, build_terms, hu
 from rwsdk.embodiments.hand.spec import HandSpec, SideSpec
 from rwsdk.embodiments.hand.trajectory import hand_trajectory
 from rwsdk.embodiments.hand.wrist import in_wrist_frame, wrist_frames
-from rwsdk.embodiments.model_source import wheel_version
+from rwsdk.embodiments.model_source import installed_version
 from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import BackendUnavailableError, MissingDependencyError, RwsdkError, ValidationError
@@ -87,10 +87,7 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
     def info(self) -> dict[str, Any]:
         """Plain metadata (no model loading): id, kind, maker, dof, licence, tags, side, model, fingers, scaling."""
         s, sd = self.spec, self.side_spec
-        try:
-            version: str | None = wheel_version(sd.model.wheel)
-        except Exception:  # not installed: say so instead of failing the listing
-            version = None
+        version = installed_version(sd.model)  # None when not installed: listed all the same
         try:
             dof: int | None = len(self.kinematics.names)
         except MissingDependencyError:  # model wheel not installed: still list the hand

@@ -22,7 +22,7 @@ import numpy as np
 from rwsdk.conventions import rotation_angle
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.humanoid.spec import HumanoidSpec
-from rwsdk.embodiments.model_source import resolve, wheel_version
+from rwsdk.embodiments.model_source import installed_version, resolve
 from rwsdk.embodiments.robot_dir import RobotDirectoryEmbodiment
 from rwsdk.embodiments.spec import load_spec
 from rwsdk.errors import FrameMismatchError, ValidationError
@@ -92,10 +92,7 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
 
     def info(self) -> dict[str, Any]:
         s = self.spec
-        try:
-            version: str | None = wheel_version(s.model.wheel)
-        except Exception:  # not installed: say so instead of failing the listing
-            version = None
+        version = installed_version(s.model)  # None when not installed: listed all the same
         return {
             "id": s.id, "name": s.name, "kind": "humanoid", "maker": s.maker, "dof": s.dof, "licence": s.licence,
             "tags": list(s.tags), "model": {**dataclasses.asdict(s.model), "wheel_version": version},
