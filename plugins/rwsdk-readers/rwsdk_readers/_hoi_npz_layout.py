@@ -26,6 +26,11 @@ MAX_FILE_BYTES: Final = 2 * 1024**3
 MAX_FRAMES: Final = 1_000_000
 MAX_OBJECTS: Final = 256
 UP_AXES: Final = ("x", "y", "z")
+HAND_SIZE_RANGE_M: Final = (0.03, 0.3)
+"""Plausible median wrist -> middle-MCP distance [m]: outside it the lengths are not metres (mm, cm)."""
+MAX_KNUCKLE_GAP_M: Final = 0.045
+"""Largest plausible median distance between neighbouring MCPs [m] (about 2 cm on an adult hand, the palm being
+rigid): above it the joints are not in MANO order (often: they were written in MediaPipe / OpenPose order)."""
 HAND_FORMS: Final = ("joints", "mano_verts")
 HAND_EXTRAS: Final = ("valid", "mano_pose", "mano_betas", "mano_trans", "mano_faces")
 KNOWN_KEYS: Final = (
@@ -154,6 +159,24 @@ def hand_arrays(path: Path, side: str, data: dict[str, np.ndarray], before: Hand
         if a is not None and not np.isfinite(a if a.ndim == 1 else a[valid]).all():
             raise FileFormatError(path, f"{extra}: NaN or inf on a valid frame")
     return HandArrays(side, form, pts, valid, pose, betas)
+
+
+def check_hand_shape(path: Path, key: str, kp: NDArray[np.float64], valid: NDArray[np.bool_]) -> None:
+    """Refuse keypoints (T, 21, 3), MediaPipe order, that are not a hand in metres: wrong unit or wrong joint order."""
+    if not valid.any():
+        return
+    k = kp[valid]
+    size = float(np.median(np.linalg.norm(k[:, 9] - k[:, 0], axis=-1)))
+    lo, hi = HAND_SIZE_RANGE_M
+    if not lo <= size <= hi:
+        raise FileFormatError(path, f"{key}: median wrist - middle MCP distance {size:.4g}, not a hand's in metres ({lo}-{hi} m)")
+    gaps = [float(np.median(np.linalg.norm(k[:, a] - k[:, b], axis=-1))) for a, b in ((5, 9), (9, 13), (13, 17))]
+    if max(gaps) > MAX_KNUCKLE_GAP_M:
+        raise FileFormatError(
+            path,
+            f"{key}: neighbouring knuckles (MCPs) {max(gaps) * 1000:.0f} mm apart (median), at most "
+            f"{MAX_KNUCKLE_GAP_M * 1000:.0f} mm on a hand: not MANO joint order (MediaPipe order written?)",
+        )
 
 
 def _strings(path: Path, key: str, a: np.ndarray, k: int | None) -> tuple[str, ...]:

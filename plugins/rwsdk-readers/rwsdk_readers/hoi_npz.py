@@ -37,6 +37,7 @@ from rwsdk_readers._common import check_clock, check_options, license_beside
 from rwsdk_readers._hoi_npz_layout import (
     HandArrays,
     archive_headers,
+    check_hand_shape,
     frame_rate,
     hand_arrays,
     object_arrays,
@@ -98,7 +99,7 @@ class HoiNpzReader:
         objects = object_arrays(path, data, T)
         t = np.arange(T) / fps
         clock = check_clock(path, t)
-        hands = tuple(self._hand(a, t, R) for a in sides)
+        hands = tuple(self._hand(path, a, t, R) for a in sides)
         tracks = ()
         if objects is not None:
             lift = np.eye(4)
@@ -133,9 +134,10 @@ class HoiNpzReader:
         return HOIDemo(timestamps=t, hands=hands, objects=tracks, frame="world", provenance=provenance)
 
     @staticmethod
-    def _hand(a: HandArrays, t: NDArray[np.float64], R: NDArray[np.float64]) -> HandTrack:
+    def _hand(path: Path, a: HandArrays, t: NDArray[np.float64], R: NDArray[np.float64]) -> HandTrack:
         pts = np.where(a.valid[:, None, None], a.points, np.nan)
         kp = mediapipe_from_mano_joints(pts) if a.form == "joints" else keypoints_from_mano_verts(pts)
+        check_hand_shape(path, f"{a.side}_{a.form}", kp, a.valid)
         kp = kp @ R.T
         wrist = wrist_frames(kp, a.side)
         return HandTrack(

@@ -134,6 +134,11 @@ def test_valid_mask_allows_nan_on_invalid_frames(take, tmp_path):
     assert hand.num_valid == 5 and np.isnan(hand.keypoints[2]).all() and np.isfinite(hand.keypoints[[0, 1, 3]]).all()
 
 
+def _mediapipe_ordered(verts: np.ndarray) -> np.ndarray:
+    """The take's keypoints left in MediaPipe order, as if a converter forgot to reorder them to MANO order."""
+    return keypoints_from_mano_verts(verts)
+
+
 def _tilted(poses: np.ndarray) -> np.ndarray:
     p = poses.copy()
     p[0, 3, :3, :3] *= 1.01  # scaled, not a rotation
@@ -156,6 +161,11 @@ MALFORMED = {
     "verts nan on a valid frame": (lambda a: a["right_mano_verts"].__setitem__((3, 5, 0), np.nan), "right_mano_verts"),
     "verts inf": (lambda a: a["right_mano_verts"].__setitem__((1, 0, 2), np.inf), "right_mano_verts"),
     "verts strings": (lambda a: a.update(right_mano_verts=a["right_mano_verts"].astype(str)), "right_mano_verts"),
+    "verts in millimetres": (lambda a: a.update(right_mano_verts=a["right_mano_verts"] * 1000), "not a hand's in metres"),
+    "joints in MediaPipe order": (
+        lambda a: a.update(right_joints=_mediapipe_ordered(a.pop("right_mano_verts"))),
+        "MANO joint order",
+    ),
     "joints wrong count": (lambda a: a.update(left_joints=np.zeros((6, 20, 3))), "left_joints"),
     "left frames differ": (lambda a: a.update(left_joints=np.zeros((5, 21, 3))), "6 frames, expected 5, as left_joints"),
     "both forms": (lambda a: a.update(right_joints=np.zeros((6, 21, 3))), "right_joints and right_mano_verts"),
