@@ -125,6 +125,17 @@ def test_up_axis_turned_to_z(demo, take, tmp_path, up):
     assert any(f"up_axis '{up}'" in c for c in back.provenance["conversions"])
 
 
+def test_left_hand_is_the_mirror_image(demo, take, tmp_path):
+    """A left MANO mesh is the right one mirrored, vertex for vertex: its keypoints are the mirrored keypoints."""
+    M = np.diag([-1.0, 1.0, 1.0])
+    arrays = {k: v for k, v in small(take).items() if not k.startswith("object")}
+    arrays["left_mano_verts"] = arrays.pop("right_mano_verts") @ M
+    hand = READER.read(write(tmp_path, arrays)).hand("left")
+    np.testing.assert_allclose(hand.keypoints, demo.hand("right").keypoints[:6] @ M, atol=1e-6)
+    R = hand.wrist_pose[:, :3, :3]
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-9)  # a proper frame, built for the left side
+
+
 def test_valid_mask_allows_nan_on_invalid_frames(take, tmp_path):
     a = small(take)
     verts = a["right_mano_verts"].copy()

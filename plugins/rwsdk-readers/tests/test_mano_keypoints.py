@@ -34,7 +34,7 @@ def take():
         return z["right_mano_verts"].astype(np.float64), z["right_mano_faces"].astype(np.int64)
 
 
-def test_shipped_rings_are_the_derivation(take):
+def test_shipped_regressor_is_the_derivation(take):
     derive = runpy.run_path(str(TOOLS / "derive_mano_regressor.py"))["derive_weights"]
     derived = derive(*take)
     assert derived.keys() == JOINT_WEIGHTS.keys()
