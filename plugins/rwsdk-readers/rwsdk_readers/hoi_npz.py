@@ -20,6 +20,7 @@ naming the key.
 
 from __future__ import annotations
 
+import warnings
 import zipfile
 from pathlib import Path
 from typing import Any, Final
@@ -43,7 +44,7 @@ from rwsdk_readers._hoi_npz_layout import (
     object_arrays,
     up_axis,
 )
-from rwsdk_readers._mano_keypoints import keypoints_from_mano_verts, mediapipe_from_mano_joints
+from rwsdk_readers._mano_keypoints import keypoints_from_mano_verts, mediapipe_from_mano_joints, palm_normals
 from rwsdk_readers._npy_keypoints import NATIVE_HEADER_ENTRY
 
 OPTIONS: Final = ("license",)
@@ -100,6 +101,7 @@ class HoiNpzReader:
         t = np.arange(T) / fps
         clock = check_clock(path, t)
         hands = tuple(self._hand(path, a, t, R) for a in sides)
+        observations = [note for a, h in zip(sides, hands) if (note := _mirrored(path, a, h, R)) is not None]
         tracks = ()
         if objects is not None:
             lift = np.eye(4)
@@ -129,6 +131,7 @@ class HoiNpzReader:
             "demo_frame": "world, z-up",
             "conversions": conversions,
             "hand_forms": {a.side: a.form for a in sides},
+            "observations": observations,
             "frames": T,
         }
         return HOIDemo(timestamps=t, hands=hands, objects=tracks, frame="world", provenance=provenance)
@@ -160,3 +163,26 @@ class HoiNpzReader:
             "MANO vertices -> 21 keypoints without the MANO model; wrist_pose from the keypoints",
             "options": "license=None",
         }
+
+
+def _mirrored(path: Path, a: HandArrays, hand: HandTrack, R: NDArray[np.float64]) -> str | None:
+    """A note (and a UserWarning) when a MANO mesh's palm faces away from the palm side of its wrist frame.
+
+    The rwsdk wrist frame's x is the palm normal of a hand of the track's side; a mesh whose palm (its palmar
+    vertices, by MANO topology) faces -x on most valid frames is the mirror image of such a hand: a mislabelled
+    side or a reflected world. The data is kept as it is.
+    """
+    if a.form != "mano_verts" or not a.valid.any():
+        return None
+    n = palm_normals(a.points[a.valid]) @ R.T
+    x = hand.wrist_pose[a.valid, :3, 0]
+    facing = float(np.mean(np.einsum("tc,tc->t", n, x) < 0.0))
+    if facing <= 0.5:
+        return None
+    note = (
+        f"{a.side}_mano_verts: the mesh's palm faces away from the palm side of the {a.side} wrist frame on "
+        f"{facing:.0%} of the valid frames: it is the mirror image of a {a.side} hand (side mislabelled, or the "
+        "world is a reflection); kept as read"
+    )
+    warnings.warn(f"{path}: {note}", UserWarning, stacklevel=3)
+    return note

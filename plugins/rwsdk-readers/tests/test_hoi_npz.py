@@ -136,6 +136,18 @@ def test_left_hand_is_the_mirror_image(demo, take, tmp_path):
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-9)  # a proper frame, built for the left side
 
 
+def test_mirror_image_meshes_are_noted(demo, take, tmp_path):
+    """The bundled "right" mesh is a left hand's geometry (its fingers curl to -x of the right wrist frame, where
+    its palmar vertices face): noted and warned, kept as read. Its mirror image, labelled right, is not noted."""
+    assert len(demo.provenance["observations"]) == 1 and "mirror image of a right hand" in demo.provenance["observations"][0]
+    with pytest.warns(UserWarning, match="mirror image of a right hand"):
+        READER.read(TAKE)
+    arrays = small(take)
+    arrays["right_mano_verts"] = arrays["right_mano_verts"] @ np.diag([-1.0, 1.0, 1.0])
+    arrays["object_poses"] = np.diag([-1.0, 1.0, 1.0, 1.0]) @ arrays["object_poses"] @ np.diag([-1.0, 1.0, 1.0, 1.0])
+    assert READER.read(write(tmp_path, arrays)).provenance["observations"] == []
+
+
 def test_valid_mask_allows_nan_on_invalid_frames(take, tmp_path):
     a = small(take)
     verts = a["right_mano_verts"].copy()

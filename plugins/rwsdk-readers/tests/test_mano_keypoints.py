@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 import trimesh
 from rwsdk_readers._mano_keypoints import (
+    DORSAL_VERTICES,
     JOINT_WEIGHTS,
     MANO_JOINT_NAMES,
     MEDIAPIPE_FROM_MANO,
+    PALMAR_VERTICES,
     TIP_VERTICES,
     VERTEX_REGRESSOR,
     keypoints_from_mano_verts,
@@ -35,8 +37,9 @@ def take():
 
 
 def test_shipped_regressor_is_the_derivation(take):
-    derive = runpy.run_path(str(TOOLS / "derive_mano_regressor.py"))["derive_weights"]
-    derived = derive(*take)
+    tool = runpy.run_path(str(TOOLS / "derive_mano_regressor.py"))
+    assert tool["derive_palm_sides"](*take) == (PALMAR_VERTICES, DORSAL_VERTICES)
+    derived = tool["derive_weights"](*take)
     assert derived.keys() == JOINT_WEIGHTS.keys()
     for name, row in JOINT_WEIGHTS.items():
         assert derived[name].keys() == row.keys(), name

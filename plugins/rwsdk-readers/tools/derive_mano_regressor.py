@@ -190,12 +190,36 @@ def derive_weights(
     return weights
 
 
+def derive_palm_sides(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Palm vertices (rigid with the wrist rim) on the palmar and on the dorsal side: those whose outward normal
+    (face winding), averaged over the frames, points along (> 0.6) / against (< -0.6) the side the fingertips curl
+    to, away from the wrist -> middle-MCP axis. Topology, so valid for any MANO mesh, left or right."""
+    from rwsdk_readers._mano_keypoints import keypoints_from_mano_verts
+
+    verts = np.asarray(verts, float)
+    _, boundary = edges(np.asarray(faces))
+    rim = np.unique(boundary)
+    rim_dist = np.linalg.norm(verts[:, :, None] - verts[:, None, rim], axis=-1)
+    palm = np.flatnonzero(rim_dist.std(axis=0).max(axis=1) < PALM_RIGID_M)
+    kp = keypoints_from_mano_verts(verts)
+    axis = kp[:, 9] - kp[:, 0]
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    tips = kp[:, [8, 12, 16, 20]].mean(axis=1) - kp[:, 0]
+    curl = tips - np.sum(tips * axis, axis=1, keepdims=True) * axis
+    curl /= np.linalg.norm(curl, axis=1, keepdims=True)
+    normals = np.stack([trimesh.Trimesh(v, faces, process=False).vertex_normals[palm] for v in verts])
+    side = np.einsum("tkc,tc->k", normals, curl) / len(verts)
+    return tuple(int(i) for i in palm[side > 0.6]), tuple(int(i) for i in palm[side < -0.6])
+
+
 def main(path: Path = DEFAULT_TAKE) -> None:
     report: list[str] = []
     with np.load(path, allow_pickle=False) as z:
         table = derive_weights(z["right_mano_verts"], z["right_mano_faces"], report)
+        palmar, dorsal = derive_palm_sides(z["right_mano_verts"], z["right_mano_faces"])
     for name, row in table.items():
         print(f'    "{name}": {row},')
+    print(f"PALMAR_VERTICES = {palmar}\nDORSAL_VERTICES = {dorsal}")
     print("\n".join(report), file=sys.stderr)
 
 
