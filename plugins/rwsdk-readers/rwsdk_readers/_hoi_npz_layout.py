@@ -66,6 +66,8 @@ class ObjectArrays:
 
 def archive_headers(path: Path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
     """key -> (shape, dtype) from the .npy headers of the archive, after the size checks; raises FileFormatError."""
+    if not path.is_file():  # a folder, a FIFO or a device: never opened (a FIFO would block)
+        raise FileFormatError(path, "not a regular file" if path.exists() else "no such file")
     try:
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:

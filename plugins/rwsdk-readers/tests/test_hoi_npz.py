@@ -252,6 +252,15 @@ def test_pickles_and_size_limits_refused(take, tmp_path, monkeypatch):
         READER.read(TAKE)
 
 
+def test_special_files_refused_without_blocking(tmp_path):
+    fifo = tmp_path / "take.npz"
+    os.mkfifo(fifo)
+    assert not READER.sniff(fifo)
+    for p in (fifo, tmp_path, tmp_path / "missing.npz"):
+        with pytest.raises(FileFormatError, match=r"regular file|no such file"):
+            READER.read(p)
+
+
 def test_options_checked():
     with pytest.raises(ValidationError, match="unknown"):
         READER.read(TAKE, fps=30)
