@@ -17,6 +17,15 @@ dropped: on the real HOT3D excerpt, headset jitter moves a coffee pot and the ha
 the same ~1 cm (common-mode noise of world poses computed through the headset), which passes
 the follow test but is not a carry.
 
+Growing over contact (objects with a mesh): the rigid-follow test fails while a grasp forms and while
+it ends, although the hand is what moves the object: the closing fingers drag and tip it before the
+lift, and it slides and settles on the table before the fingers leave it (the real TACO take: the
+roller moves 1-1.3 cm per 2 frames in the hand frame over the 6 frames before the lift). So each hold
+grows over the neighbouring frames where the object moves faster than ``speed_on`` (the strict level:
+these frames lack the follow evidence) while a hand keypoint is within ``contact_radius`` (0.01 m) of
+its mesh surface (:mod:`rwsdk_grasp.contact`); such runs closer than ``min_gap`` to a hold join it.
+An object without a mesh keeps the rigid-follow hold (contact cannot be measured).
+
 An object at rest in the hand cannot be told from an object at rest on the table by motion alone:
 the hold starts when the object starts moving with the hand and ends when it stops (for a
 minimum-jerk carry this is within ~2-3 frames of the true grasp and release, see the tests).
@@ -33,6 +42,7 @@ from rwsdk.conventions import invert_pose, make_pose, transform_points
 from rwsdk.core import HOIDemo, ObjectTrack
 from rwsdk.errors import ValidationError
 from rwsdk_grasp._inputs import check_options, hand_of, nearest_object, usable
+from rwsdk_grasp.contact import keypoint_surface_distance
 from rwsdk_grasp.features import palm_centre
 from rwsdk_grasp.frames import orthonormalize, whole_hand_axes
 from rwsdk_grasp.state import GraspState, finish, seconds_to_frames
@@ -50,6 +60,8 @@ OPTIONS = (
     "min_hold",
     "min_gap",
     "ramp_frames",
+    "min_travel",
+    "contact_radius",
 )
 
 
@@ -85,7 +97,7 @@ class GraspStateObject:
     Options (defaults): ``object`` name (the nearest object within ``near_radius``), ``window``
     frames (1), ``speed_on`` 0.03 m/s, ``speed_off`` 0.01 m/s, ``follow_ratio`` 0.3,
     ``follow_tol`` 0.001 m, ``near_radius`` 0.15 m, ``min_hold`` 0.2 s, ``min_gap`` 0.2 s,
-    ``ramp_frames`` 3, ``min_travel`` 0.02 m.
+    ``ramp_frames`` 3, ``min_travel`` 0.02 m, ``contact_radius`` 0.01 m.
     """
 
     name = "grasp_state_object"
@@ -127,6 +139,16 @@ class GraspStateObject:
             seg = p[start:end][ok[start:end]]
             if len(seg) == 0 or np.linalg.norm(seg - seg[0], axis=1).max() < min_travel:
                 closed[start:end] = False  # common-mode jitter of hand and object is not a carry
+        if obj.mesh is not None and closed.any():
+            moving = pair & (np.nan_to_num(speed) > float(options.get("speed_on", 0.03))) & ~closed
+            radius = float(options.get("contact_radius", 0.01))
+            if not (np.isfinite(radius) and radius >= 0):
+                raise ValidationError("grasp_state_object.contact_radius", "a distance >= 0 m", repr(radius))
+            frames = np.flatnonzero(moving)
+            touching = np.zeros(len(closed), bool)
+            touching[frames] = keypoint_surface_distance(obj, hand.keypoints, frames) < radius
+            grown = clean_runs(closed | touching, 0, seconds_to_frames("min_gap", timing[1], fps))
+            closed = two_level_hysteresis(closed, grown)
         return finish(closed, demo.fps, *timing, side, obj.name, "object", speed)
 
     @staticmethod
