@@ -1,9 +1,10 @@
 """Derive the MANO vertex regressor that :mod:`rwsdk_readers._mano_keypoints` applies to get joints.
 
-Run: ``python plugins/rwsdk-readers/tools/derive_mano_regressor.py [take.npz]`` (default: the bundled TACO take). It
-prints the weight table; ``tests/test_mano_keypoints.py`` re-runs :func:`derive_weights` and checks the shipped
-table is what it gives. Only the take's posed vertices and the MANO faces are used, never the MANO model or its
-joint regressor. A MANO joint is the point about which the bones on either side of it rotate (linear blend
+Run: ``python plugins/rwsdk-readers/tools/derive_mano_regressor.py [take.npz] [--write]`` (default: the bundled TACO
+take). It prints the table as JSON, or with ``--write`` writes it to ``rwsdk_readers/data/mano_keypoints.json``;
+``tests/test_mano_keypoints.py`` re-runs :func:`derive_weights` and checks the shipped table is what it gives.
+Only the take's posed vertices and the MANO faces are used, never the MANO model or its joint regressor.
+A MANO joint is the point about which the bones on either side of it rotate (linear blend
 skinning), so each joint is found from the motion, for each finger:
 
 1. ``d``: geodesic distance of every vertex from the fingertip vertex (Dijkstra over the mesh edges, edge lengths
@@ -28,6 +29,7 @@ skinning), so each joint is found from the motion, for each finger:
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -212,16 +214,36 @@ def derive_palm_sides(verts: NDArray[np.float64], faces: NDArray[np.int64]) -> t
     return tuple(int(i) for i in palm[side > 0.6]), tuple(int(i) for i in palm[side < -0.6])
 
 
-def main(path: Path = DEFAULT_TAKE) -> None:
-    report: list[str] = []
+def table(path: Path = DEFAULT_TAKE, report: list[str] | None = None) -> dict:
+    """The JSON document of ``rwsdk_readers/data/mano_keypoints.json`` derived from the take at ``path``."""
     with np.load(path, allow_pickle=False) as z:
-        table = derive_weights(z["right_mano_verts"], z["right_mano_faces"], report)
-        palmar, dorsal = derive_palm_sides(z["right_mano_verts"], z["right_mano_faces"])
-    for name, row in table.items():
-        print(f'    "{name}": {row},')
-    print(f"PALMAR_VERTICES = {palmar}\nDORSAL_VERTICES = {dorsal}")
+        verts, faces = z["right_mano_verts"], z["right_mano_faces"]
+    weights = derive_weights(verts, faces, report)
+    palmar, dorsal = derive_palm_sides(verts, faces)
+    return {
+        "about": "MANO vertex -> joint regressor of rwsdk_readers._mano_keypoints, written by tools/derive_mano_regressor.py "
+        "from the bundled TACO take (posed vertices and MANO topology only; no MANO model). Do not edit by hand.",
+        "joint_weights": {name: {str(k): v for k, v in row.items()} for name, row in weights.items()},
+        "palmar_vertices": list(palmar),
+        "dorsal_vertices": list(dorsal),
+    }
+
+
+def main(argv: list[str]) -> None:
+    """``[take.npz] [--write]``: print the table as JSON, or write it into the package (``--write``)."""
+    args = [a for a in argv if a != "--write"]
+    report: list[str] = []
+    doc = table(Path(args[0]) if args else DEFAULT_TAKE, report)
+    if "--write" in argv:
+        out = Path(__file__).resolve().parents[1] / "rwsdk_readers" / "data" / "mano_keypoints.json"
+        with out.open("w", encoding="utf-8") as fh:
+            json.dump(doc, fh, indent=1)
+            fh.write("\n")
+        print(f"wrote {out}")
+    else:
+        json.dump(doc, sys.stdout, indent=1)
     print("\n".join(report), file=sys.stderr)
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT_TAKE)
+    main(sys.argv[1:])
