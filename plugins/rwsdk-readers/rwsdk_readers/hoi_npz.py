@@ -118,7 +118,7 @@ class HoiNpzReader:
             + (
                 "MANO joint order -> MediaPipe order"
                 if a.form == "joints"
-                else "21 keypoints from the 778 MANO vertices (ring centroids, tip vertices; no MANO model)"
+                else "21 keypoints from the 778 MANO vertices (fixed vertex regressor, tip vertices; no MANO model)"
             )
             + "; wrist_pose = rwsdk wrist frame from the keypoints"
             for a in sides
