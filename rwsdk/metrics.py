@@ -34,6 +34,29 @@ def gripper_switches(gripper: NDArray | None, threshold: float = 0.5) -> int:
     return int(np.count_nonzero(closed[1:] != closed[:-1]))
 
 
+def grasp_segments(gripper: NDArray | None) -> list[list[int]]:
+    """``[[start, end), ...]`` frame runs where the gripper is fully closed (closure >= 1 - 1e-9): the holds
+    of the grasp estimator (its closure is 1 exactly on hold frames, ramps below 1 around them); [] without
+    a gripper."""
+    if gripper is None or len(gripper) == 0:
+        return []
+    closed = np.concatenate([[0], (np.asarray(gripper, float) >= 1.0 - 1e-9).astype(np.int8), [0]])
+    edges = np.flatnonzero(np.diff(closed))
+    return [[int(a), int(b)] for a, b in zip(edges[::2], edges[1::2])]
+
+
+def source_segments(segments: list[list[int]], source_time: Any, num_frames: int) -> list[list[float]] | None:
+    """Segments of a retimed trajectory on the demo's clock: ``[[t_first, t_last], ...]`` [s], the source
+    times (``metadata["source_time"]`` (M,), what each frame plays) of each segment's first and last frame;
+    None when the trajectory was not retimed."""
+    if source_time is None:
+        return None
+    st = np.asarray(source_time, float)
+    if st.shape != (num_frames,):
+        raise ValidationError("RobotTrajectory.metadata['source_time']", f"shape ({num_frames},)", f"shape {st.shape}")
+    return [[float(st[a]), float(st[b - 1])] for a, b in segments]
+
+
 def jerk(q: NDArray, timestamps: NDArray) -> float | None:
     """Mean |third time derivative| of the joints [unit/s^3] (finite differences, mean dt)."""
     if len(q) < 4:
@@ -67,6 +90,8 @@ def trajectory_report(
 
     Keys: embodiment, frames, converged_frames, max/mean pos_err_m, max/mean rot_err_rad,
     limit_violations (frames), min_limit_margin, self_collisions (frames), gripper_switches,
+    grasp_segments (``[[start, end), ...]`` trajectory frames where the gripper is fully closed; a retimed
+    trajectory adds grasp_segments_source_s, the same holds in seconds on the demo's clock),
     jerk, ms_per_frame, backend. ``lower``/``upper`` (k,) cover the first k columns of ``traj.q``;
     without them the trajectory's own ``limit_violation`` flags are counted.
     """
@@ -74,6 +99,8 @@ def trajectory_report(
         margin, violations = limit_margin(traj.q, lower, upper)
     else:
         margin, violations = None, int(filled(traj.limit_violation, "RobotTrajectory.limit_violation").sum())
+    holds = grasp_segments(traj.gripper)
+    retimed = source_segments(holds, traj.metadata.get("source_time"), traj.num_frames)
     return {
         "embodiment": traj.embodiment,
         "frames": traj.num_frames,
@@ -86,6 +113,8 @@ def trajectory_report(
         "min_limit_margin": margin,
         "self_collisions": int(filled(traj.self_collision, "RobotTrajectory.self_collision").sum()),
         "gripper_switches": gripper_switches(traj.gripper),
+        "grasp_segments": holds,
+        **({"grasp_segments_source_s": retimed} if retimed is not None else {}),
         "jerk": jerk(traj.q, traj.timestamps),
         "ms_per_frame": traj.metadata.get("ms_per_frame"),
         "backend": traj.metadata.get("backend"),
