@@ -17,7 +17,6 @@ from numpy.typing import NDArray
 
 from rwsdk.conventions import invert_pose
 from rwsdk.core import ObjectTrack
-from rwsdk.errors import MissingDependencyError
 
 
 def keypoint_surface_distance(obj: ObjectTrack, keypoints: NDArray[np.float64], frames: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -25,13 +24,10 @@ def keypoint_surface_distance(obj: ObjectTrack, keypoints: NDArray[np.float64], 
     object's frame of reference (world or canonical) -> (len(frames),); NaN where a keypoint or the pose is NaN.
 
     Raises:
-        MissingDependencyError: trimesh (``rwsdk[mesh]``) is not installed.
         ValidationError: the object has no mesh.
     """
-    try:
-        import trimesh
-    except ImportError:
-        raise MissingDependencyError("trimesh", "mesh") from None
+    import trimesh  # a declared dependency, imported on first use (it is slow to import)
+
     frames = np.asarray(frames, dtype=np.int64)
     out = np.full(len(frames), np.nan)
     if len(frames) == 0:

@@ -146,7 +146,8 @@ def main(argv: list[str] | None = None) -> int:
     if len(args) not in (1, 2):
         sys.stderr.write("usage: grasp_truth.py TAKE.npz [OUT.json]\n")
         return 2
-    text = json.dumps(grasp_truth(args[0]), indent=1) + "\n"
+    truth = grasp_truth(args[0])  # one key per line, per-frame lists on one line each
+    text = "{\n" + ",\n".join(f" {json.dumps(k)}: {json.dumps(v)}" for k, v in truth.items()) + "\n}\n"
     if len(args) == 2:
         Path(args[1]).write_text(text)
     else:
