@@ -57,6 +57,12 @@ def source_segments(segments: list[list[int]], source_time: Any, num_frames: int
     return [[float(st[a]), float(st[b - 1])] for a, b in segments]
 
 
+def frames_within(residual: NDArray, tol: float) -> int:
+    """Frames whose residual (T,) is below ``tol`` (NaN, i.e. not solved, never is)."""
+    r = np.asarray(residual, float)
+    return int(np.count_nonzero(np.isfinite(r) & (r < tol)))
+
+
 def jerk(q: NDArray, timestamps: NDArray) -> float | None:
     """Mean |third time derivative| of the joints [unit/s^3] (finite differences, mean dt)."""
     if len(q) < 4:
@@ -92,7 +98,10 @@ def trajectory_report(
     limit_violations (frames), min_limit_margin, self_collisions (frames), gripper_switches,
     grasp_segments (``[[start, end), ...]`` trajectory frames where the gripper is fully closed; a retimed
     trajectory adds grasp_segments_source_s, the same holds in seconds on the demo's clock),
-    jerk, ms_per_frame, backend. ``lower``/``upper`` (k,) cover the first k columns of ``traj.q``;
+    jerk, ms_per_frame, backend; frames_within_2mm / frames_within_20mrad / frames_within_2mm_20mrad (frames
+    whose position / orientation residual to the gripper target is below 2 mm / 20 mrad / both) and filter (the
+    smoothing of the targets before IK, ``metadata["filter"]``; None for kinds that record none).
+    ``lower``/``upper`` (k,) cover the first k columns of ``traj.q``;
     without them the trajectory's own ``limit_violation`` flags are counted.
     """
     if lower is not None and upper is not None:
@@ -100,11 +109,17 @@ def trajectory_report(
     else:
         margin, violations = None, int(filled(traj.limit_violation, "RobotTrajectory.limit_violation").sum())
     holds = grasp_segments(traj.gripper)
+    pos = filled(traj.pos_residual, "RobotTrajectory.pos_residual")
+    rot = filled(traj.rot_residual, "RobotTrajectory.rot_residual")
     retimed = source_segments(holds, traj.metadata.get("source_time"), traj.num_frames)
     return {
         "embodiment": traj.embodiment,
         "frames": traj.num_frames,
         "converged_frames": int(filled(traj.converged, "RobotTrajectory.converged").sum()),
+        "frames_within_2mm": frames_within(pos, 2e-3),
+        "frames_within_20mrad": frames_within(rot, 20e-3),
+        "frames_within_2mm_20mrad": frames_within(np.where(np.nan_to_num(rot, nan=np.inf) < 20e-3, pos, np.nan), 2e-3),
+        "filter": traj.metadata.get("filter"),
         "max_pos_err_m": _nanmax(filled(traj.pos_residual, "RobotTrajectory.pos_residual")),
         "mean_pos_err_m": _nanmean(filled(traj.pos_residual, "RobotTrajectory.pos_residual")),
         "max_rot_err_rad": _nanmax(filled(traj.rot_residual, "RobotTrajectory.rot_residual")),

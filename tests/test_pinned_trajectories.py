@@ -6,7 +6,9 @@ reason. On the machine that wrote them they are reproduced bit for bit; the comp
 because a different CPU may round a BLAS sum differently. Boolean flags must match exactly.
 
 Re-pinned: panda (issue 16 item 2), because the HOT3D reader now yields one frame per capture time (34 frames,
-not the files' 68 camera timestamps in pairs 90 us apart).
+not the files' 68 camera timestamps in pairs 90 us apart); and panda again (issue 16 item 4), because the arms now
+smooth the gripper targets before IK (rwsdk.core.smoothing, a 0.4 s SE(3) Savitzky-Golay; here it moves them by at
+most 0.2 mm / 3 mrad).
 """
 
 from __future__ import annotations

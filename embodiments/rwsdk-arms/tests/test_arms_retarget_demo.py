@@ -9,6 +9,8 @@ import pytest
 
 import rwsdk
 from rwsdk.conventions import invert_pose, make_pose, pose_errors, transform_points
+from rwsdk.core.smoothing import smooth_grasp
+from rwsdk.embodiments.arm.embodiment import DEFAULT_FILTER
 from rwsdk.errors import FrameMismatchError, PluginNotFoundError, ValidationError
 
 from arms_helpers import embodiment
@@ -80,7 +82,10 @@ def test_retarget_demo_reports_truthfully(rid: str) -> None:
     assert np.array_equal(actions.grasp("right", "test").ee_poses, grasp.ee_poses, equal_nan=True)
     assert traj.num_frames == len(demo.timestamps) and v_frac(grasp) > 0.9
     v = grasp.valid
-    pos, rot = pose_errors(arm.model.fk_batch(traj.q[v, : arm.spec.dof]), grasp.ee_poses[v])
+    smoothed, record = smooth_grasp(grasp, DEFAULT_FILTER)  # the targets: the estimator's poses, filtered (recorded)
+    assert traj.metadata["filter"] == record and record["name"] == "savgol_se3"
+    np.testing.assert_allclose(traj.targets[v], smoothed.ee_poses[v], atol=1e-12)
+    pos, rot = pose_errors(arm.model.fk_batch(traj.q[v, : arm.spec.dof]), smoothed.ee_poses[v])
     assert np.allclose(traj.pos_residual[v], pos) and np.allclose(traj.rot_residual[v], rot)
     assert np.array_equal(traj.converged[v], (pos < 1e-4) & (rot < 1e-3))
     assert not traj.limit_violation.any()

@@ -21,6 +21,7 @@ import numpy as np
 
 from rwsdk.actions import CanonicalActions
 from rwsdk.core.grasp import GraspAction
+from rwsdk.core.smoothing import PoseFilter, smooth_grasp
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
 from rwsdk.embodiments.arm.holds import hold_indices
@@ -39,6 +40,7 @@ if TYPE_CHECKING:
     from rwsdk.kinematics import RobotModel
 
 HOLDING = 0.95  # closure from which the gripper holds the object (the simulator's grasp threshold)
+DEFAULT_FILTER = PoseFilter()  # SE(3) Savitzky-Golay of the gripper targets before IK (docs/embodiments/arms.md)
 _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "pos_tol", "rot_tol", "max_iters", "seeds")
 
 
@@ -186,7 +188,7 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
 
     def retarget_actions(
         self, grasp: GraspAction, *, ik_backend: str = "builtin", options: IKOptions | None = None, anchor: int | None = None,
-        retime: bool | RetimeOptions = False,
+        retime: bool | RetimeOptions = False, smoothing: bool | PoseFilter = False,
     ) -> RobotTrajectory:  # fmt: skip
         """Joint trajectory (arm + gripper columns) following ``grasp`` (canonical frame).
 
@@ -200,6 +202,11 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
                 (:mod:`rwsdk.embodiments.arm.retime`; True = default :class:`RetimeOptions`). The trajectory then
                 has more frames than ``grasp``, at the same period; ``metadata["source_time"]`` (M,) [s] maps each
                 back to the grasp's clock. ``metadata["retime"]`` says whether and why (not) it was retimed.
+            smoothing: the SE(3) filter of the gripper poses before IK (:mod:`rwsdk.core.smoothing`; True =
+                :data:`DEFAULT_FILTER`). Off here: a given grasp action is followed as given; :meth:`retarget` (hand-
+                derived actions, what :func:`rwsdk.retarget` runs) turns it on. The filtered poses are the targets
+                (``targets``, residuals); ``metadata["filter"]`` records the filter (``{"name": "none"}`` when off) and
+                how far it moved them (``max_shift_m``, ``max_turn_rad``).
 
         Raises:
             FrameMismatchError: ``grasp`` is not in the canonical frame.
@@ -210,6 +217,19 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
             raise FrameMismatchError("canonical", grasp.frame, f"{self.name}.retarget_actions")
         if not isinstance(retime, (bool, RetimeOptions)):
             raise ValidationError(f"{self.name}.retarget_actions.retime", "a bool or a RetimeOptions", type(retime).__name__)
+        if not isinstance(smoothing, (bool, PoseFilter)):
+            raise ValidationError(f"{self.name}.retarget_actions.smoothing", "a bool or a PoseFilter", type(smoothing).__name__)
+        pose_filter = DEFAULT_FILTER if smoothing is True else smoothing or None
+        record: dict[str, Any] = {"name": "none"}
+        if pose_filter is not None:
+            grasp, record = smooth_grasp(grasp, pose_filter)
+        traj = self._retarget_filtered(grasp, ik_backend, options, anchor, retime)
+        return dataclasses.replace(traj, metadata={**traj.metadata, "filter": record})
+
+    def _retarget_filtered(
+        self, grasp: GraspAction, ik_backend: str, options: IKOptions | None, anchor: int | None, retime: bool | RetimeOptions
+    ) -> RobotTrajectory:  # fmt: skip
+        """:meth:`retarget_actions` of the (already filtered) ``grasp``."""
         t, n = grasp.timestamps, grasp.num_frames
         if options is None:
             options = self.ik_options(float(np.median(np.diff(t))) if n > 1 else None)
@@ -315,12 +335,14 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         ik_backend: str = "builtin",
         options: IKOptions | None = None,
         retime: bool | RetimeOptions = False,
+        smoothing: bool | PoseFilter = True,
     ) -> RobotTrajectory:
         """Retarget the gripper actions of ``hand`` (:class:`rwsdk.actions.CanonicalActions`, canonical frame).
 
         The actions come from :func:`rwsdk.canonical_actions` (the grasp estimator runs there, with
         :meth:`grasp_options`); :func:`rwsdk.retarget` does both steps from a demo. ``options`` are the IK options;
-        ``retime`` as in :meth:`retarget_actions`.
+        ``retime`` and ``smoothing`` as in :meth:`retarget_actions`, but ``smoothing`` is on by default: these
+        gripper poses come from a tracked hand and carry its jitter (docs/embodiments/arms.md, "Real captures").
 
         Raises:
             ValidationError: ``actions`` is not a CanonicalActions (a demo: make its actions first) or has no gripper
@@ -336,7 +358,7 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         if actions.frame != "canonical":
             raise FrameMismatchError("canonical", actions.frame, f"{self.name}.retarget (call rwsdk.canonicalize(demo) first)")
         grasp = actions.grasp(hand, f"{self.name}.retarget")
-        return self.retarget_actions(grasp, ik_backend=ik_backend, options=options, retime=retime)
+        return self.retarget_actions(grasp, ik_backend=ik_backend, options=options, retime=retime, smoothing=smoothing)
 
     def posed_model(self, trajectory: RobotTrajectory) -> Any:
         """The model file posed by ``trajectory`` (arm columns first, then gripper columns), the base where the

@@ -5,7 +5,8 @@ SO-100: about 0.3 m reach, a 5-DoF wrist) does not: a demo that places the objec
 robot puts it on the robot's own base, one that places it 20 cm away puts it out of reach. With
 ``[base].placement = "around_object"`` the spec's base pose is a nominal one; for each demo the base is
 turned about the canonical z axis through the origin (the object at the first grasp) by the yaw that
-lets the arm reach the most *key frames* (the final approach and the hold) while keeping the held ones at
+lets the arm reach the most *key frames* (the final approach and the hold) without self-collision (on the
+TACO take the spec yaw reached every key frame of the Panda folded onto its own link 1), keeping the held ones at
 least ``[base].keep_out`` from the base origin, the smallest |yaw| on ties.
 Each candidate is scored by a real IK solve of the key frames from the home posture (no velocity
 limits), so the placement is what the arm's kinematics say, not a guessed radius. The yaw chosen and the
@@ -64,9 +65,9 @@ def choose_yaw(
 ) -> tuple[float, int]:
     """The base yaw [rad] reaching the most key frames, and that count.
 
-    A key frame counts when its IK converges and, if it is ``carried`` (a bool per key frame: the gripper is
-    closed on the object, closure >= 0.95), its TCP target is at least ``keep_out`` [m] (horizontally) from the
-    base origin: the object must not be carried into the robot's own base. Turning the base by ``yaw`` about the
+    A key frame counts when its IK converges to a configuration free of self-collision and, if it is ``carried``
+    (a bool per key frame: the gripper is closed on the object, closure >= 0.95), its TCP target is at least
+    ``keep_out`` [m] (horizontally) from the base origin: the object must not be carried into the robot's own base. Turning the base by ``yaw`` about the
     canonical z axis is the same as turning the targets by ``-yaw`` for the nominally placed ``model``, which is
     what is solved (re-placing a model reloads it).
 
@@ -91,7 +92,7 @@ def choose_yaw(
         clear = np.linalg.norm(targets[:, :2, 3] - model.base_pose[:2, 3], axis=1) >= keep_out
         if carried is not None:
             clear |= ~carried
-        score = int((res.converged & clear).sum())
+        score = int((res.converged & clear & ~res.self_collision).sum())
         if score > best_score:
             best_score, best_yaw = score, float(yaw)
         if score == len(keys):
