@@ -67,9 +67,9 @@ def choose_yaw(
 
     A key frame counts when its IK converges to a configuration free of self-collision and, if it is ``carried``
     (a bool per key frame: the gripper is closed on the object, closure >= 0.95), its TCP target is at least
-    ``keep_out`` [m] (horizontally) from the base origin: the object must not be carried into the robot's own base. Turning the base by ``yaw`` about the
-    canonical z axis is the same as turning the targets by ``-yaw`` for the nominally placed ``model``, which is
-    what is solved (re-placing a model reloads it).
+    ``keep_out`` [m] (horizontally) from the base origin: the object must not be carried into the robot's own base.
+    Turning the base by ``yaw`` about the canonical z axis is the same as turning the targets by ``-yaw`` for the
+    nominally placed ``model``, which is what is solved (re-placing a model reloads it).
 
     Args:
         model: the arm's model at the spec's (nominal) base pose.
