@@ -30,6 +30,7 @@ from rwsdk.plugins.registry import Registry, default_registry
 
 CONSUMES = ("gripper_actions", "hand_keypoints", "body", "objects")
 DEFAULT_GRASP_ESTIMATOR = "robowheel_grasp"
+PENETRATION_RESOLVER = "penetration_resolver"  # the estimator of the optional hand-object penetration stage
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,12 +99,50 @@ def _estimator_record(reg: Registry, name: str) -> dict[str, Any]:
     return {"name": name, "distribution": rec.distribution, "version": rec.version}
 
 
+def penetration_stage(demo: HOIDemo, options: Mapping[str, Any] | None = None, registry: Registry | None = None) -> HOIDemo:
+    """The demo (canonicalized first) with its hands moved out of the objects by the ``penetration_resolver``
+    estimator, and what ran in ``provenance["penetration_resolver"]``: estimator, distribution, version, options,
+    ``depth_before_max_m`` / ``depth_after_max_m`` [m] (deepest hand-object penetration over all frames and hands)
+    and ``frames_changed``. A demo without an object mesh is returned unchanged with ``{"ran": False, "reason": ...}``
+    recorded (the stage runs wherever a mesh exists); a demo that already carries the record is returned as is.
+
+    Raises:
+        PluginNotFoundError: the resolver (distribution rwsdk-physical) is not installed.
+        ValidationError: the estimator returned no demo.
+    """
+    import numpy as np
+
+    canon = demo if demo.frame == "canonical" else canonicalize(demo)[0]
+    if PENETRATION_RESOLVER in canon.provenance:
+        return canon
+    if not any(o.mesh is not None for o in canon.objects):
+        record: dict[str, Any] = {"ran": False, "reason": "no object with a mesh"}
+        return canon.replace(provenance={**canon.provenance, PENETRATION_RESOLVER: record})
+    reg = registry or default_registry()
+    rep = reg.get("estimator", PENETRATION_RESOLVER).estimate(canon, **dict(options or {}))
+    moved = getattr(rep, "demo", None)
+    if not isinstance(moved, HOIDemo):
+        raise ValidationError(f"estimator {PENETRATION_RESOLVER!r}.estimate(...).demo", "an rwsdk.HOIDemo", type(moved).__name__)
+
+    def deepest(depths: Any) -> float | None:
+        d = np.asarray(depths, float)
+        return None if not np.isfinite(d).any() else float(np.nanmax(d))
+
+    record = {
+        **_estimator_record(reg, PENETRATION_RESOLVER), "ran": True, "options": dict(getattr(rep, "options", {})),
+        "depth_before_max_m": deepest(rep.depth_before_max), "depth_after_max_m": deepest(rep.depth_after_max),
+        "frames_changed": int(np.asarray(rep.changed).any(axis=1).sum()),
+    }  # fmt: skip
+    return moved.replace(provenance={**moved.provenance, PENETRATION_RESOLVER: record})
+
+
 def canonical_actions(
     demo: HOIDemo,
     *,
     hands: tuple[str, ...] | list[str] = ("right",),
     grasp_estimator: str = DEFAULT_GRASP_ESTIMATOR,
     estimator_options: Mapping[str, Any] | None = None,
+    resolve_penetration: bool | Mapping[str, Any] = False,
     registry: Registry | None = None,
 ) -> CanonicalActions:
     """The canonical actions of ``demo`` (canonicalized first when it is not in the canonical frame).
@@ -113,6 +152,8 @@ def canonical_actions(
         grasp_estimator: the estimator plugin that makes them (``estimate(demo, side=...) -> GraspAction``).
         estimator_options: options of that estimator (an arm's spec ``[grasp]`` defaults are merged in by
             :func:`rwsdk.retarget`, a given option wins).
+        resolve_penetration: True (or the resolver's options) runs :func:`penetration_stage` first; its record,
+            also of a demo that went through the stage before, is ``provenance["penetration_resolver"]``.
 
     Raises:
         ValidationError: an unknown side, or the estimator returned something that is not a GraspAction.
@@ -127,6 +168,9 @@ def canonical_actions(
         raise ValidationError("canonical_actions.hands", f"sides among {HAND_SIDES}", repr(bad))
     canon = demo if demo.frame == "canonical" else canonicalize(demo)[0]
     reg = registry or default_registry()
+    if resolve_penetration:
+        resolver = resolve_penetration if isinstance(resolve_penetration, Mapping) else None
+        canon = penetration_stage(canon, resolver, reg)
     options = dict(estimator_options or {})
     grasps: dict[str, GraspAction] = {}
     records: dict[str, Any] = {}
@@ -136,4 +180,7 @@ def canonical_actions(
             raise ValidationError(f"estimator {grasp_estimator!r}.estimate", "a GraspAction", type(grasp).__name__)
         grasps[side] = grasp
         records[side] = {**_estimator_record(reg, grasp_estimator), "options": options}
-    return CanonicalActions(canon, grasps, {"frame": "canonical", "grasp_estimators": records})
+    provenance: dict[str, Any] = {"frame": "canonical", "grasp_estimators": records}
+    if PENETRATION_RESOLVER in canon.provenance:
+        provenance[PENETRATION_RESOLVER] = canon.provenance[PENETRATION_RESOLVER]
+    return CanonicalActions(canon, grasps, provenance)

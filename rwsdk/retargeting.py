@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rwsdk.actions import DEFAULT_GRASP_ESTIMATOR, CanonicalActions, canonical_actions
+from rwsdk.actions import DEFAULT_GRASP_ESTIMATOR, CanonicalActions, canonical_actions, penetration_stage
 from rwsdk.canonical import canonicalize
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
@@ -61,19 +61,23 @@ def actions_for(
     hand: str = "right",
     grasp_estimator: str = DEFAULT_GRASP_ESTIMATOR,
     estimator_options: dict[str, Any] | None = None,
+    resolve_penetration: bool | dict[str, Any] = False,
 ) -> CanonicalActions:
     """The canonical actions ``emb`` consumes (its declared ``consumes``) from ``demo``; actions pass through.
 
     Gripper actions are made for ``hand`` when the embodiment consumes ``"gripper_actions"`` (arms), with its
-    ``grasp_options`` (spec ``[grasp]`` defaults) under ``estimator_options``.
+    ``grasp_options`` (spec ``[grasp]`` defaults) under ``estimator_options``. ``resolve_penetration``: see
+    :func:`rwsdk.canonical_actions`.
     """
     if isinstance(demo, CanonicalActions):
         return demo
     consumes = getattr(type(emb), "consumes", frozenset())  # a declared class attribute (rwsdk.actions.CONSUMES)
     if "gripper_actions" not in consumes:
-        return canonical_actions(demo, hands=())
+        return canonical_actions(demo, hands=(), resolve_penetration=resolve_penetration)
     options = emb.grasp_options(grasp_estimator, estimator_options)
-    return canonical_actions(demo, hands=(hand,), grasp_estimator=grasp_estimator, estimator_options=options)
+    return canonical_actions(
+        demo, hands=(hand,), grasp_estimator=grasp_estimator, estimator_options=options, resolve_penetration=resolve_penetration
+    )
 
 
 def retarget(
@@ -82,6 +86,7 @@ def retarget(
     *,
     grasp_estimator: str = DEFAULT_GRASP_ESTIMATOR,
     estimator_options: dict[str, Any] | None = None,
+    resolve_penetration: bool | dict[str, Any] = False,
     **options: Any,
 ) -> RobotTrajectory:
     """Retarget ``demo`` to one embodiment (name or plugin): canonical actions (:func:`rwsdk.canonical_actions`:
@@ -89,10 +94,11 @@ def retarget(
     ``retarget(actions, **options)``.
 
     ``options`` (``hand``, ``ik_backend``, ``retime``, ``objective``, ...) go to the embodiment; ``estimator_options`` to
-    the grasp estimator. The stage's provenance is kept in ``metadata["canonical_actions"]``.
+    the grasp estimator. ``resolve_penetration``: run the ``penetration_resolver`` stage first (True or its options;
+    :func:`rwsdk.actions.penetration_stage`). The stage's provenance is kept in ``metadata["canonical_actions"]``.
     """
     emb = get_embodiment(embodiment) if isinstance(embodiment, str) else embodiment
-    actions = actions_for(demo, emb, options.get("hand", "right"), grasp_estimator, estimator_options)
+    actions = actions_for(demo, emb, options.get("hand", "right"), grasp_estimator, estimator_options, resolve_penetration)
     start = time.perf_counter()
     traj = emb.retarget(actions, **options)
     seconds = time.perf_counter() - start
@@ -134,8 +140,12 @@ def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, 
     """Retarget to each embodiment in turn; each result is written to ``out/<name>/`` when done.
 
     One embodiment failing (a typed rwsdk error) is recorded in its report and the others go on.
+    ``resolve_penetration`` (an option) runs the penetration stage once, for every embodiment.
     """
     canon = to_canonical(demo)
+    resolve = options.pop("resolve_penetration", False)
+    if resolve:
+        canon = penetration_stage(canon, resolve if isinstance(resolve, dict) else None)
     outcomes = []
     for name in names:
         try:

@@ -76,6 +76,8 @@ def cmd_retarget(args: argparse.Namespace) -> int:
     demo = load_demo(args.path, reader=args.reader)
     names = expand_embodiments(args.embodiment)
     options = {"hand": args.hand, "ik_backend": args.ik_backend}
+    if args.resolve_penetration:
+        options["resolve_penetration"] = True
     outcomes = retarget_many(demo, names, args.out, **options)
     reports = [o.report for o in outcomes]
     doc = reports[0] if len(reports) == 1 else {"reports": reports}
@@ -203,6 +205,10 @@ def register(sub: argparse._SubParsersAction, registry: Any = None) -> None:
     )
     p.add_argument("--ik-backend", default="builtin", help="builtin (default), pink, mink or placo")
     p.add_argument("--hand", choices=("right", "left"), default="right")
+    p.add_argument(
+        "--resolve-penetration", action="store_true",
+        help="move the hands out of the objects first (penetration_resolver of rwsdk-physical; demos with an object mesh)",
+    )  # fmt: skip
     p.add_argument("--out", type=Path, help="output directory: NAME/trajectory.npz, NAME/report.json and report.json")
     p.add_argument("--reader")
     p.add_argument("--json", action="store_true")

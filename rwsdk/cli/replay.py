@@ -50,6 +50,11 @@ def register(sub: Any) -> None:
         "approach axis (robowheel_grasp align_closing / approach_straight; helps pinch demos)",
     )  # fmt: skip
     p.add_argument(
+        "--hold-rot-tol", type=float, default=None, metavar="RAD",
+        help="also bound the object's rotation against the human's at the end of each hold (e.g. 0.3; default: reported, "
+        "not checked)",
+    )  # fmt: skip
+    p.add_argument(
         "--no-retime", dest="retime", action="store_false",
         help="do not slow arm trajectories down where the joint velocity limits bind (default: retime when needed)",
     )  # fmt: skip
@@ -102,7 +107,8 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
                 retime_opt = {"retime": True} if args.retime and retimes else {}
                 refine = REFINE if args.refine_grasp and retimes else {}
                 traj = retarget(demo, emb, **retime_opt, estimator_options=refine)
-                rep = sim.replay(emb, traj, demo, mode=args.mode)
+                tol = {} if args.hold_rot_tol is None else {"hold_rot_tol": args.hold_rot_tol}
+                rep = sim.replay(emb, traj, demo, mode=args.mode, **tol)
             except RwsdkError as exc:  # one embodiment the simulator cannot run must not hide the others
                 cell["error"] = f"{type(exc).__name__}: {exc}"
                 continue
@@ -124,7 +130,8 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
         c["success_rate"] = c["successes"] / c["trials"] if c["trials"] else None
         c["ik_converged_fraction_mean"] = None if not ik or None in ik else sum(ik) / len(ik)
     return {
-        "simulator": args.simulator, "mode": args.mode, "retime": args.retime, "embodiments": names, "table": table,
+        "simulator": args.simulator, "mode": args.mode, "retime": args.retime, "hold_rot_tol": args.hold_rot_tol,
+        "embodiments": names, "table": table,
         "episodes": episodes,
     }  # fmt: skip
 

@@ -28,6 +28,8 @@ class Tolerances:
     pos_tol: float = 0.03
     tilt_tol: float = 0.5  # angle between the final and the demo's final object z axis (upright check)
     rot_tol: float | None = None  # full rotation error bound; None: reported, not checked (fingers may re-align it)
+    hold_rot_tol: float | None = None  # [rad] rotation bound vs the human's object at the end of each hold (rwsdk_mujoco.follow)
+    lift_ratio: float = 0.5  # a held object the human lifted must rise by at least this fraction of the human's rise
     drop_tol: float = 0.03
     slip_tol: float = 0.002
     closed_at: float = 0.95

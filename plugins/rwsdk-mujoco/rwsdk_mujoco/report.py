@@ -17,8 +17,10 @@ class ReplayReport:
         mode: ``"physics"`` (fingers close on the object, friction holds it), ``"weld"`` (an explicit weld
             constraint holds the object during hold segments, used where the model has no fingers) or
             ``"kinematic"`` (joint positions set directly, no dynamics, no objects).
-        success: the object ended within tolerance of the demo's final pose and was not dropped while held
-            (kinematic mode: the simulated TCP followed the trajectory's FK within ``pos_tol``).
+        success: the object followed the human's while held (each hold's ``holds`` check passes: lifted where the
+            human lifted it, within ``pos_tol`` (and ``hold_rot_tol`` when set) of the human's object at the end of
+            the hold), was not dropped while held, and ended within tolerance of the demo's final pose (kinematic
+            mode: the simulated TCP followed the trajectory's FK within ``pos_tol``).
         failure_frame: first frame where it failed (None on success).
         reason: why it failed ("" on success).
         ee_error_max / ee_error_mean: [m] simulated TCP vs the trajectory's FK TCP.
@@ -36,6 +38,8 @@ class ReplayReport:
         other_objects: the other simulated objects: name -> ``{"body": "free" | "fixed", "displacement": m}``
             (largest distance from its start over the replay; a fixed body does not move).
         omitted_objects: demo objects not simulated (no mesh, or never a valid pose).
+        holds: per hold run, :meth:`rwsdk_mujoco.follow.HoldFollow.as_dict` (start, end, pos_error [m], rot_error
+            [rad], human_lift / sim_lift [m], reason).
     """
 
     embodiment: str
@@ -60,10 +64,12 @@ class ReplayReport:
     object: str | None = None
     other_objects: dict[str, dict[str, Any]] = field(default_factory=dict)
     omitted_objects: tuple[str, ...] = ()
+    holds: tuple[dict[str, Any], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict."""
         d = asdict(self)
         d["grasp_frames"] = list(self.grasp_frames)
         d["omitted_objects"] = list(self.omitted_objects)
+        d["holds"] = [dict(h) for h in self.holds]
         return d

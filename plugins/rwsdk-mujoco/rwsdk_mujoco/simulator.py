@@ -269,9 +269,13 @@ class MujocoSimulator:
             tr = run_physics(sc, q, t, hold, g, mode == "weld", tol, half, on_frame)
         ee = np.linalg.norm(tr.tcp[:, :3, 3] - ref[:, :3, 3], axis=1)
         held = mode != "kinematic" and demo_holds and bool(hold.any())
-        rep = self._report(
-            embodiment.name, mode, tr, ee, None if mode == "kinematic" else obj, held, tol, len(t), float(t[-1] - t[0])
-        )
+        follow = None
+        if mode != "kinematic":
+            from rwsdk_mujoco.follow import follow_checks
+
+            follow = follow_checks(tr.obj, obj.poses, played, hold, tol.pos_tol, tol.hold_rot_tol, tol.lift_ratio)
+        target = None if mode == "kinematic" else obj
+        rep = self._report(embodiment.name, mode, tr, ee, target, held, tol, len(t), float(t[-1] - t[0]), follow=follow)
         if mode != "kinematic":
             others = {}
             for name, (_, adr, _) in sc.objects.items():
@@ -320,9 +324,10 @@ class MujocoSimulator:
 
     def _report(
         self, emb: str, mode: str, tr: Any, ee: np.ndarray, target: Any, held: bool, tol: Tolerances, n: int, sim_s: float,
-        tracked: str = "TCP",
+        tracked: str = "TCP", follow: list[Any] | None = None,
     ) -> ReplayReport:  # fmt: skip
         pos_err = rot_err = tilt = None
+        failed_hold = next((f for f in follow or () if f.reason), None)
         fail, reason = None, ""
         if mode == "kinematic":
             if ee.max() > 1e-3:
@@ -337,6 +342,8 @@ class MujocoSimulator:
                 fail, reason = n - 1, "no grasp established in a hold segment (object not within reach of the closed gripper)"
             elif tr.dropped_at is not None:
                 fail, reason = tr.dropped_at, f"object dropped during a hold segment (moved > {tol.drop_tol} m from the TCP)"
+            elif failed_hold is not None:
+                fail, reason = failed_hold.end, failed_hold.reason
             elif pos_err > tol.pos_tol or tilt > tol.tilt_tol or (tol.rot_tol is not None and rot_err > tol.rot_tol):
                 fail, reason = (
                     n - 1,
@@ -347,7 +354,7 @@ class MujocoSimulator:
             ee_error_max=float(ee.max()), ee_error_mean=float(ee.mean()), max_penetration=float(tr.penetration),
             contact_events=tr.contact_events, slip_events=tr.slip_events, object_pos_error=pos_err, object_rot_error=rot_err,
             dropped=tr.dropped_at is not None, grasp_frames=tuple(tr.grasp_frames), frames=n, sim_seconds=sim_s,
-            tolerances=dict(vars(tol)), object_tilt_error=tilt,
+            tolerances=dict(vars(tol)), object_tilt_error=tilt, holds=tuple(f.as_dict() for f in follow or ()),
         )  # fmt: skip
 
     def render(self, embodiment: Any, trajectory: Any, demo: Any, out: Any, **options: Any) -> tuple[Any, ReplayReport]:

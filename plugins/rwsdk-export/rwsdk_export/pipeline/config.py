@@ -9,6 +9,7 @@ Example::
     [retarget]
     embodiments = ["panda", "ur5e"]   # names or groups such as "all-arms"
     retime = true                 # slow arms down where their joint velocity limits bind (default; as rwsdk replay)
+    resolve_penetration = false   # move the hands out of the object meshes first (rwsdk-physical's penetration_resolver)
     [[augment]]
     name = "hand_mirror"
     options = { screw_threshold = 0.5 }
@@ -59,6 +60,7 @@ class PipelineConfig:
     workers: int
     render: dict[str, Any] | None = None
     retime: bool = True
+    resolve_penetration: bool = False
     raw: dict[str, Any] = field(default_factory=dict)
     export_options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
@@ -73,6 +75,7 @@ class PipelineConfig:
             "keep_failed": self.keep_failed,
             "render": self.render,
             "retime": self.retime,
+            "resolve_penetration": self.resolve_penetration,
         }
 
 
@@ -167,6 +170,7 @@ def load_config(path: str | Path) -> PipelineConfig:
         workers=workers,
         render=render,
         retime=_get(path, ret, "retime", bool, True),
+        resolve_penetration=_get(path, ret, "resolve_penetration", bool, False),
         raw=doc,
         export_options=export_options,
     )

@@ -71,6 +71,7 @@ def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str
 def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: str, stage: _Stage) -> tuple[dict, list, Path]:
     from rwsdk_augment import AugmentationRejected, acting_hand
 
+    from rwsdk.actions import penetration_stage
     from rwsdk.canonical import canonicalize
     from rwsdk.io.native import save
     from rwsdk.loading import load_demo
@@ -82,6 +83,9 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
     demo = load_demo(path, reader=cfg["reader"])
     stage.name = "canonicalize"
     demo = demo if demo.frame == "canonical" else canonicalize(demo)[0]
+    if cfg.get("resolve_penetration", False):
+        stage.name = "resolve_penetration"
+        demo = penetration_stage(demo)  # once per demo; every candidate's trajectory records it (canonical_actions)
     emb = get_embodiment(embodiment)
     sim = get_plugin("simulator", cfg["simulator"])
     candidates = [("orig", demo)]

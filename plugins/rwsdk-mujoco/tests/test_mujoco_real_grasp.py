@@ -1,0 +1,72 @@
+"""Physical replay of the real TACO grasp (issue 16 item 5) and the follow-the-human success criterion.
+
+The full table (seven arms, TACO and HOT3D) is produced by the command in docs/simulation.md ("Real captures");
+here one arm keeps the runtime down (~15 s).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rwsdk_mujoco.follow import LIFT_MIN, follow_checks, hold_runs
+
+import rwsdk
+from rwsdk.plugins.registry import get_plugin
+
+TACO = Path(__file__).parents[2] / "rwsdk-readers" / "tests" / "data" / "hoi_taco" / "taco_20231104_010.npz"
+
+
+def _poses(z: np.ndarray) -> np.ndarray:
+    P = np.tile(np.eye(4), (len(z), 1, 1))
+    P[:, 2, 3] = z
+    return P
+
+
+def test_hold_runs_are_inclusive_runs_of_the_mask():
+    assert hold_runs(np.array([0, 1, 1, 0, 1, 0, 0, 1], bool)) == [(1, 2), (4, 4), (7, 7)]
+    assert hold_runs(np.zeros(4, bool)) == []
+
+
+def test_follow_rejects_an_object_left_on_the_table_while_the_human_carried_it():
+    human = _poses(np.r_[np.zeros(5), np.linspace(0, 0.2, 10), np.linspace(0.2, 0, 10), np.zeros(5)])
+    source, hold = np.arange(30), np.r_[np.zeros(5), np.ones(20), np.zeros(5)].astype(bool)
+    left = follow_checks(_poses(np.zeros(30)), human, source, hold, 0.03, 0.3, 0.5)
+    assert len(left) == 1 and left[0].reason.startswith("not lifted while held")
+    assert left[0].human_lift == pytest.approx(0.2) and left[0].sim_lift == 0.0
+    carried = follow_checks(human.copy(), human, source, hold, 0.03, 0.3, 0.5)
+    assert carried[0].reason == "" and carried[0].pos_error == 0.0
+
+
+def test_follow_bounds_the_pose_at_the_end_of_the_hold():
+    human = _poses(np.zeros(10))
+    sim = human.copy()
+    sim[-1, :3, :3] = [[1, 0, 0], [0, np.cos(0.4), -np.sin(0.4)], [0, np.sin(0.4), np.cos(0.4)]]
+    hold = np.ones(10, bool)
+    assert follow_checks(sim, human, np.arange(10), hold, 0.03, None, 0.5)[0].reason == ""  # rotation reported only
+    turned = follow_checks(sim, human, np.arange(10), hold, 0.03, 0.3, 0.5)[0]
+    assert turned.rot_error == pytest.approx(0.4) and turned.reason.startswith("off the human's object")
+    pushed = _poses(np.full(10, LIFT_MIN / 2))  # a push along the table is not a carry: no lift asked
+    assert follow_checks(pushed, _poses(np.r_[np.zeros(9), LIFT_MIN / 2]), np.arange(10), hold, 0.03, None, 0.5)[0].reason == ""
+
+
+@pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
+def test_taco_replay_on_panda_is_judged_by_whether_the_roller_followed_the_hand():
+    """Measured 2026-12-24: the retargeted panda closes beside the roller's handle (the TCP is 1-2 cm outside the
+    mesh), the roller stays on the table (or is dragged and slips out: "dropped"), and it ends within 3 cm of where
+    the human set it down: the final-pose check alone passed this replay; the follow criterion fails it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # robowheel_grasp's palm-normal flip note on this take
+        demo = rwsdk.canonicalize(rwsdk.load_demo(TACO))[0]
+        emb = rwsdk.get_embodiment("panda")
+        traj = rwsdk.retarget(demo, emb, retime=True)
+    rep = get_plugin("simulator", "mujoco").replay(emb, traj, demo, mode="physics", hold_rot_tol=0.3)
+    assert rep.mode == "physics" and rep.object == "roller"
+    assert len(rep.holds) == 1
+    hold = rep.holds[0]
+    assert hold["human_lift"] > 0.15  # the human carried the roller ~0.19 m up during the hold
+    assert not rep.success
+    assert hold["reason"].startswith("not lifted while held") and hold["sim_lift"] < 0.5 * hold["human_lift"]
+    assert rep.object_pos_error < rep.tolerances["pos_tol"]  # what the final-pose check alone would have accepted
