@@ -91,6 +91,22 @@ def _window_pairs(ok: NDArray[np.bool_], w: int) -> tuple[NDArray[np.int64], NDA
     return a, b, pair
 
 
+def _grow_over_contact(
+    closed: NDArray[np.bool_],
+    fast: NDArray[np.bool_],
+    obj: ObjectTrack,
+    keypoints: NDArray[np.float64],
+    radius: float,
+    min_gap: int,
+) -> NDArray[np.bool_]:
+    """Holds (T,) grown over the adjacent ``fast`` frames (object faster than ``speed_on``) on which a hand
+    keypoint (T, 21, 3) [m] is within ``radius`` [m] of the object's mesh; runs within ``min_gap`` frames join."""
+    frames = np.flatnonzero(fast & ~closed)
+    touching = np.zeros(len(closed), bool)
+    touching[frames] = keypoint_surface_distance(obj, keypoints, frames) < radius
+    return two_level_hysteresis(closed, clean_runs(closed | touching, 0, min_gap))
+
+
 class GraspStateObject:
     """Entry point ``grasp_state_object``: ``estimate(demo, side="right", **options) -> GraspState``.
 
@@ -110,6 +126,9 @@ class GraspStateObject:
         centre = palm_centre(np.where(usable(hand)[:, None, None], hand.keypoints, np.nan))
         near_radius = float(options.get("near_radius", 0.15))
         obj = self._object(demo, options.get("object"), centre, near_radius)
+        radius = float(options.get("contact_radius", 0.01))
+        if not (np.isfinite(radius) and radius >= 0):
+            raise ValidationError("grasp_state_object.contact_radius", "a distance >= 0 m", repr(radius))
         w = int(options.get("window", 1))
         if w < 1:
             raise ValidationError("grasp_state_object.window", "an integer >= 1", repr(w))
@@ -139,16 +158,9 @@ class GraspStateObject:
             seg = p[start:end][ok[start:end]]
             if len(seg) == 0 or np.linalg.norm(seg - seg[0], axis=1).max() < min_travel:
                 closed[start:end] = False  # common-mode jitter of hand and object is not a carry
-        if obj.mesh is not None and closed.any():
-            moving = pair & (np.nan_to_num(speed) > float(options.get("speed_on", 0.03))) & ~closed
-            radius = float(options.get("contact_radius", 0.01))
-            if not (np.isfinite(radius) and radius >= 0):
-                raise ValidationError("grasp_state_object.contact_radius", "a distance >= 0 m", repr(radius))
-            frames = np.flatnonzero(moving)
-            touching = np.zeros(len(closed), bool)
-            touching[frames] = keypoint_surface_distance(obj, hand.keypoints, frames) < radius
-            grown = clean_runs(closed | touching, 0, seconds_to_frames("min_gap", timing[1], fps))
-            closed = two_level_hysteresis(closed, grown)
+        if obj.mesh is not None and radius > 0 and closed.any():
+            fast = pair & (np.nan_to_num(speed) > float(options.get("speed_on", 0.03)))
+            closed = _grow_over_contact(closed, fast, obj, hand.keypoints, radius, seconds_to_frames("min_gap", timing[1], fps))
         return finish(closed, demo.fps, *timing, side, obj.name, "object", speed)
 
     @staticmethod

@@ -114,6 +114,10 @@ def test_typed_errors():
         GraspStateObject().estimate(demo, window=0)
     with pytest.raises(errors.ValidationError, match="speed_threshold"):
         GraspStateObject().estimate(demo, speed_threshold=0.1)
+    with pytest.raises(errors.ValidationError, match="contact_radius"):
+        GraspStateObject().estimate(demo, contact_radius=-0.01)
+    # min_travel is an option (it was documented and refused): a huge one drops the hold
+    assert [x.label for x in GraspStateObject().estimate(demo, min_travel=5.0).segments] == ["open"]
     with pytest.raises(errors.ValidationError, match="close_below"):
         GraspStatePinch().estimate(demo, close_below=0.6, open_above=0.5)
     with pytest.raises(errors.ValidationError, match="min_hold"):
