@@ -2,8 +2,9 @@
 
 The target: >= 98 % of frames within 2 mm and 20 mrad of the gripper target (``traj.targets``: the grasp
 estimator's gripper poses after the SE(3) filter, :mod:`rwsdk.core.smoothing`), 0 limit violations and
-0 self-collisions, with the retimer on where velocity limits bind. docs/embodiments/arms.md ("Real captures")
-has the table; the TACO cases that miss it are strict xfails naming why, so they fail loudly once fixed.
+0 self-collisions, with the retimer on where velocity limits bind (Kinova Gen3 on TACO with ``max_scale=8``).
+docs/embodiments/arms.md ("Real captures") has the table; the TACO cases that miss it are strict xfails naming
+why, so they fail loudly once fixed.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from scipy.spatial.transform import Rotation
 import rwsdk
 from rwsdk.conventions import make_pose
 from rwsdk.core.smoothing import PoseFilter, smooth_poses
+from rwsdk.embodiments.arm.retime import RetimeOptions
 from rwsdk.retargeting import report_for
 
 from arms_helpers import embodiment
@@ -30,11 +32,13 @@ TAKES = {
 }
 SIX = ("panda", "iiwa7", "xarm7", "ur5e", "kinova_gen3", "sawyer")
 MISSES = {  # measured (docs/embodiments/arms.md, "Real captures"): what keeps these from the target on TACO
-    ("taco", "panda"): "within 2 mm / 20 mrad on ~88 % of frames: the wrist (joint 7) runs out of range in the turn",
-    ("taco", "kinova_gen3"): "within on ~86 % of frames: the lag stays where the retimer's 4x stretch cap binds",
-    ("taco", "xarm7"): "self-collisions at the approach / release (hand low, 30 cm from the base, pointing away)",
-    ("taco", "ur5e"): "self-collisions at the approach / release (hand low, 30 cm from the base, pointing away)",
+    ("taco", "panda"): "within 2 mm / 20 mrad on ~88 % of frames: the lift off the table (source frames 7-15) lags, "
+    "even stretched 8x",
+    ("taco", "xarm7"): "100 % within, but ~18 self-colliding frames at the approach / release: the hand rests low, "
+    "30 cm from the base, pointing away from it, and the arm folds onto itself there",
+    ("taco", "ur5e"): "100 % within, but ~17 self-colliding frames at the approach / release (as xarm7)",
 }
+RETIME = {("taco", "kinova_gen3"): RetimeOptions(max_scale=8.0)}  # the release flick (10 rad/s) needs more than 4x
 
 
 @functools.cache
@@ -48,7 +52,7 @@ def demo(take: str) -> rwsdk.HOIDemo:
 def retimed(take: str, arm: str) -> rwsdk.RobotTrajectory:
     with warnings.catch_warnings():  # and the grasp estimator flips its palm normal on it, also with a UserWarning
         warnings.simplefilter("ignore", UserWarning)
-        return rwsdk.retarget(demo(take), embodiment(arm), hand="right", retime=True)
+        return rwsdk.retarget(demo(take), embodiment(arm), hand="right", retime=RETIME.get((take, arm), True))
 
 
 CASES = [
