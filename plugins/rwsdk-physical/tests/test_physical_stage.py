@@ -67,3 +67,35 @@ def test_cli_retarget_resolve_penetration_records_the_stage_in_the_trajectory(ta
     rec = meta[PENETRATION_RESOLVER]
     assert rec["ran"] and rec["depth_after_max_m"] < rec["depth_before_max_m"]
     assert rec["depth_before_max_m"] == pytest.approx(resolved.provenance[PENETRATION_RESOLVER]["depth_before_max_m"])
+
+
+def test_pipeline_option_runs_the_stage_before_retargeting(tmp_path):
+    """``[retarget] resolve_penetration = true`` in ``rwsdk run``: parsed, and every kept episode's trajectory records it."""
+    pytest.importorskip("rwsdk_export")
+    from rwsdk_export.pipeline import load_config
+    from rwsdk_export.pipeline.work import run_unit
+
+    from rwsdk.errors import FileFormatError
+    from rwsdk.io.native import load_trajectory
+
+    demos = tmp_path / "demos"
+    demos.mkdir()
+    rwsdk.save(rwsdk.generate_pick_and_place(seed=0), demos / "pp0.npz")
+    toml = tmp_path / "PIPELINE.toml"
+    body = (
+        '[input]\nfolder = "demos"\n[retarget]\nembodiments = ["panda"]\nresolve_penetration = {}\n'
+        '[replay]\nkeep_failed = true\n[export]\nout = "out"\n'
+    )
+    toml.write_text(body.format('"yes"'))
+    with pytest.raises(FileFormatError, match="resolve_penetration"):
+        load_config(toml)
+    toml.write_text(body.format("true"))
+    cfg = load_config(toml)
+    assert cfg.resolve_penetration and cfg.to_dict()["resolve_penetration"] is True
+    rec = run_unit(cfg.to_dict(), str(demos / "pp0.npz"), "panda", str(tmp_path / "work"))
+    assert rec["status"] == "done", rec
+    trajs = sorted((tmp_path / "work").glob("*/*.traj.npz"))
+    assert trajs
+    for path in trajs:
+        stage = load_trajectory(path).metadata["canonical_actions"][PENETRATION_RESOLVER]
+        assert stage["ran"] and stage["depth_after_max_m"] <= stage["depth_before_max_m"] + 1e-9
