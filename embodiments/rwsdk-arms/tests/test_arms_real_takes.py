@@ -4,7 +4,7 @@ The target: >= 98 % of frames within 2 mm and 20 mrad of the gripper target (``t
 estimator's gripper poses after the SE(3) filter, :mod:`rwsdk.core.smoothing`), 0 limit violations and
 0 self-collisions, with the retimer on where velocity limits bind (Kinova Gen3 on TACO with ``max_scale=8``).
 docs/embodiments/arms.md ("Real captures") has the table; the TACO cases that miss it are strict xfails naming
-why, so they fail loudly once fixed.
+why, so they fail loudly once fixed. xArm7 reaches it through its symmetric gripper's half turn (``half_turn``).
 """
 
 from __future__ import annotations
@@ -32,11 +32,9 @@ TAKES = {
 }
 SIX = ("panda", "iiwa7", "xarm7", "ur5e", "kinova_gen3", "sawyer")
 MISSES = {  # measured (docs/embodiments/arms.md, "Real captures"): what keeps these from the target on TACO
-    ("taco", "panda"): "within 2 mm / 20 mrad on ~88 % of frames: the lift off the table (source frames 7-15) lags, "
-    "even stretched 8x",
-    ("taco", "xarm7"): "100 % within, but ~18 self-colliding frames at the approach / release: the hand rests low, "
-    "30 cm from the base, pointing away from it, and the arm folds onto itself there",
-    ("taco", "ur5e"): "100 % within, but ~17 self-colliding frames at the approach / release (as xarm7)",
+    ("taco", "panda"): "within 2 mm / 20 mrad on ~94 % of frames: the lift off the table (source frames 7-15) lags",
+    ("taco", "ur5e"): "100 % within, but ~17 self-colliding frames at the approach / release: the hand rests low, "
+    "30 cm from the base, pointing away from it, and the arm folds onto itself there (upper arm against wrist 1)",
 }
 RETIME = {("taco", "kinova_gen3"): RetimeOptions(max_scale=8.0)}  # the release flick (10 rad/s) needs more than 4x
 
@@ -83,6 +81,15 @@ def test_taco_retiming_is_what_makes_the_frames_reach(arm: str) -> None:
     np.testing.assert_allclose(np.diff(traj.timestamps), np.median(np.diff(src)), rtol=1e-6)
     st = np.asarray(traj.metadata["source_time"])
     assert st.shape == (traj.num_frames,) and np.all(np.diff(st) >= 0) and st[-1] <= src[-1] + 1e-9
+
+
+def test_half_turn_of_a_symmetric_gripper_runs_only_where_it_reaches_more() -> None:
+    """xArm7 on TACO: 18 self-colliding frames at the approach / release; turned by pi about the approach axis (the
+    same grasp for its two identical fingers) none. HOT3D reaches every frame, so it is never tried there."""
+    taco = retimed("taco", "xarm7")
+    assert taco.metadata["half_turn"] is True and embodiment("xarm7").spec.gripper.symmetric
+    assert all(not retimed("hot3d", arm).metadata["half_turn"] for arm in SIX)
+    assert not embodiment("so100").spec.gripper.symmetric  # a fixed + a moving jaw
 
 
 def test_report_carries_the_filter_and_the_within_counts() -> None:

@@ -79,8 +79,9 @@ def _broken_copy(tmp_path: Path, rid: str, old: str, new: str) -> Path:
         ("pos_weight = 1.0", "pos_weight = -1.0", "[retarget].pos_weight"),
         ("in_model = true", "", "[gripper].in_model must be true or false"),
         ('ee_frame = "panda_hand_tcp"', 'ee_frame = "panda_hand_tcp', "invalid TOML"),
+        ("symmetric = true", 'symmetric = "yes"', "[gripper].symmetric must be true or false"),
     ],
-    ids=["dof", "format", "stroke", "id", "table_z", "xyz", "weight", "in_model", "syntax"],
+    ids=["dof", "format", "stroke", "id", "table_z", "xyz", "weight", "in_model", "syntax", "symmetric"],
 )
 def test_broken_spec_names_the_key(tmp_path: Path, old: str, new: str, message: str) -> None:
     d = _broken_copy(tmp_path, "panda", old, new)

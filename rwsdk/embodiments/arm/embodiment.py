@@ -40,6 +40,7 @@ if TYPE_CHECKING:
     from rwsdk.kinematics import RobotModel
 
 HOLDING = 0.95  # closure from which the gripper holds the object (the simulator's grasp threshold)
+HALF_TURN_Z = np.diag([-1.0, -1.0, 1.0, 1.0])  # a pose turned by pi about its own z axis: T @ HALF_TURN_Z
 DEFAULT_FILTER = PoseFilter()  # SE(3) Savitzky-Golay of the gripper targets before IK (docs/embodiments/arms.md)
 _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "pos_tol", "rot_tol", "max_iters", "seeds")
 
@@ -253,7 +254,30 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
     def _solve(
         self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None, placement: tuple[RobotModel, float]
     ) -> RobotTrajectory:  # fmt: skip
-        """:meth:`retarget_actions` of ``grasp`` on the placed model ``placement`` = (model, base yaw [rad]), no retiming."""
+        """:meth:`retarget_actions` of ``grasp`` on the placed model ``placement`` = (model, base yaw [rad]), no retiming.
+
+        A gripper declared ``[gripper].symmetric`` (full orientation task) whose solve leaves valid frames unreached
+        or in self-collision is solved again with every target turned by pi about its approach axis (the same grasp
+        for it); the solve with more reached, collision-free frames is kept (``metadata["half_turn"]``).
+        """
+        first = self._solve_once(grasp, ik_backend, options, anchor, placement, False)
+        valid = np.asarray(grasp.valid, bool)
+        if not (self.spec.gripper.symmetric and self.spec.orientation == "full" and valid.any()):
+            return first
+
+        def good(traj: RobotTrajectory) -> int:
+            return int((np.asarray(traj.converged, bool) & ~np.asarray(traj.self_collision, bool))[valid].sum())
+
+        if good(first) == int(valid.sum()):
+            return first
+        turned = self._solve_once(grasp, ik_backend, options, anchor, placement, True)
+        return turned if good(turned) > good(first) else first
+
+    def _solve_once(
+        self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None,
+        placement: tuple[RobotModel, float], half_turn: bool,
+    ) -> RobotTrajectory:  # fmt: skip
+        """One solve of :meth:`_solve`; ``half_turn``: the targets turned by pi about their z (approach) axis."""
         from rwsdk.conventions import pose_errors
 
         t, n = grasp.timestamps, grasp.num_frames
@@ -268,6 +292,8 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         closure_all = np.asarray(grasp.closure, float)
         model, yaw = placement
         asked, dropped = self.tcp_targets(grasp, model)
+        if half_turn:
+            asked = asked @ HALF_TURN_Z
         if valid.any():
             if anchor is None:
                 anchor = choose_anchor(grasp.ee_poses, valid)
@@ -309,6 +335,7 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
                 "orientation_task": self.spec.orientation,
                 "base_placement": self.spec.base.placement,
                 "base_yaw_rad": yaw,
+                "half_turn": half_turn,
                 "base_pose": model.base_pose.tolist(),
                 "orientation_dropped_max_rad": float(np.nanmax(dropped)) if np.isfinite(dropped).any() else None,
                 "orientation_dropped_mean_rad": float(np.nanmean(dropped)) if np.isfinite(dropped).any() else None,

@@ -48,6 +48,9 @@ class GripperSpec:
         servo_kp: [N m/rad or N/m] stiffness of a simulator's position servo on each driven finger joint
             (None: the simulator's default).
         servo_force: [N m or N] that servo's force limit (None: the simulator's default).
+        symmetric: the gripper is the same after a half turn about its approach axis (two identical fingers
+            closing on the centre line): the IK may then take the target turned by pi about z where that reaches
+            more frames (:meth:`rwsdk.embodiments.arm.ArmEmbodiment.retarget_actions`). False unless declared.
     """
 
     name: str
@@ -63,6 +66,7 @@ class GripperSpec:
     sim_grasp_reason: str = ""
     servo_kp: float | None = None
     servo_force: float | None = None
+    symmetric: bool = False
 
     def joint_values(self, closure: ArrayLike) -> NDArray[np.float64]:
         """Driven joint values for ``closure``: (T,) in [0, 1] -> (T, k).
@@ -92,6 +96,7 @@ class GripperSpec:
             "sim_grasp_reason": self.sim_grasp_reason,
             "servo_kp": self.servo_kp,
             "servo_force": self.servo_force,
+            "symmetric": self.symmetric,
         }
 
 
@@ -128,7 +133,10 @@ def parse_gripper(t: Table) -> GripperSpec:
         if value is not None and not value > 0:
             raise FileFormatError(t.path, f"[gripper].{key} must be > 0, got {value}")
         servo.append(value)
+    symmetric = t.data.get("symmetric", False)
+    if not isinstance(symmetric, bool):
+        raise FileFormatError(t.path, f"[gripper].symmetric must be true or false, got {symmetric!r}")
     return GripperSpec(
         req(t, "name", str), joints, opened, closed, stroke, in_model, tuple(mimics), req(t, "source", str), links,
-        sim_grasp, reason, *servo,
+        sim_grasp, reason, *servo, symmetric,
     )  # fmt: skip
