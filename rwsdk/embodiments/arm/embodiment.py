@@ -6,7 +6,9 @@ each spec's ``[tcp]`` rotation already gives the robot's TCP that convention (5-
 ``[kinematics].orientation = "pan_plane"`` get the grasp orientations projected onto the ones they can
 realise, :mod:`rwsdk.embodiments.arm.pan_plane`); the model is placed at the
 spec's base pose, so FK is in the canonical frame. Invalid grasp frames hold the previous solution and
-are flagged not converged with NaN residuals.
+are flagged not converged with NaN residuals. Hand-derived gripper poses are smoothed before IK
+(:mod:`rwsdk.core.smoothing`, on in :meth:`ArmEmbodiment.retarget`), and a symmetric gripper may take its targets
+half-turned about the approach axis where that reaches more frames (:meth:`ArmEmbodiment._solve`).
 """
 
 from __future__ import annotations
