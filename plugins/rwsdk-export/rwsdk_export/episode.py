@@ -1,6 +1,6 @@
 """An episode: one demo retargeted to one embodiment, its replay report and optional rendered frames.
 
-A retimed trajectory (``emb.retarget(demo, retime=True)`` on an arm, :mod:`rwsdk.embodiments.arm.retime`) has
+A retimed trajectory (``rwsdk.retarget(demo, arm, retime=True)``, :mod:`rwsdk.embodiments.arm.retime`) has
 more frames than its demo and maps each back to the demo's clock through ``metadata["source_time"]``; the
 episode then exports the demo resampled at those times (:attr:`Episode.aligned_demo`), so every per-frame array
 has the trajectory's length.
