@@ -103,9 +103,9 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
             cell = cells.setdefault((task, name), empty)
             emb = get_embodiment(name)
             try:
-                retimes = has_capability(emb, "retime")  # the arms: they also take the grasp estimator options
-                retime_opt = {"retime": True} if args.retime and retimes else {}
-                refine = REFINE if args.refine_grasp and retimes else {}
+                retime_opt = {"retime": True} if args.retime and has_capability(emb, "retime") else {}
+                grasps = "gripper_actions" in getattr(type(emb), "consumes", frozenset())  # declared (rwsdk.actions)
+                refine = REFINE if args.refine_grasp and grasps else {}  # options of the estimator that makes them
                 traj = retarget(demo, emb, **retime_opt, estimator_options=refine)
                 tol = {} if args.hold_rot_tol is None else {"hold_rot_tol": args.hold_rot_tol}
                 rep = sim.replay(emb, traj, demo, mode=args.mode, **tol)
