@@ -112,7 +112,12 @@ class Exporter(Protocol):
 
 @runtime_checkable
 class Augmenter(Protocol):
-    """Makes new demos or trajectories from old ones."""
+    """Makes new demos or trajectories from old ones.
+
+    Optional declaration: a class attribute ``embodiment_kinds`` (frozenset of ``info()["kind"]`` values, e.g.
+    ``{"arm"}`` for an augmenter that swaps the hand's side and drops the body) names the embodiment kinds its demos
+    are meant for; ``rwsdk run`` skips it for other kinds and records why. Without it, every kind.
+    """
 
     name: str
 
