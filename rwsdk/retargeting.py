@@ -108,6 +108,17 @@ def retarget(
     return _with_metadata(traj, meta)
 
 
+def _actions_key(
+    emb: Any, hand: str, grasp_estimator: str = DEFAULT_GRASP_ESTIMATOR, estimator_options: dict[str, Any] | None = None
+) -> str:
+    """What :func:`actions_for` makes ``emb``'s actions from: the same key, the same actions (no gripper actions, or one
+    estimator with one set of options for one hand)."""
+    if "gripper_actions" not in getattr(type(emb), "consumes", frozenset()):
+        return "no gripper actions"
+    options = emb.grasp_options(grasp_estimator, estimator_options)
+    return json.dumps([grasp_estimator, hand, options], sort_keys=True, default=repr)
+
+
 def _with_metadata(traj: RobotTrajectory, meta: dict) -> RobotTrajectory:
     import dataclasses
 
@@ -140,17 +151,23 @@ def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, 
     """Retarget to each embodiment in turn; each result is written to ``out/<name>/`` when done.
 
     One embodiment failing (a typed rwsdk error) is recorded in its report and the others go on.
-    ``resolve_penetration`` (an option) runs the penetration stage once, for every embodiment.
+    ``resolve_penetration`` (an option) runs the penetration stage once, for every embodiment; the canonical actions
+    are made once per estimator input (embodiments whose spec defaults give the same grasp options share them).
     """
     canon = to_canonical(demo)
     resolve = options.pop("resolve_penetration", False)
     if resolve:
         canon = penetration_stage(canon, resolve if isinstance(resolve, dict) else None)
+    stage = {k: options.pop(k) for k in ("grasp_estimator", "estimator_options") if k in options}
+    made: dict[str, CanonicalActions] = {}  # the actions of one estimator input, made once for every embodiment
     outcomes = []
     for name in names:
         try:
             emb = get_embodiment(name)
-            traj = retarget(canon, emb, **options)
+            key = _actions_key(emb, options.get("hand", "right"), **stage)
+            if key not in made:
+                made[key] = actions_for(canon, emb, options.get("hand", "right"), **stage)
+            traj = retarget(made[key], emb, **options)
             outcome = RetargetOutcome(name, report_for(emb, traj), traj)
         except RwsdkError as exc:
             outcome = RetargetOutcome(name, {"embodiment": name, "error": f"{type(exc).__name__}: {exc}"}, None, str(exc))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import runpy
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,8 @@ def test_actions_hold_the_estimators_grasp_and_say_who_made_it() -> None:
     grasp = actions.grasp("right", "test")
     assert np.array_equal(grasp.ee_poses, direct.ee_poses, equal_nan=True) and np.array_equal(grasp.closure, direct.closure)
     rec = actions.provenance["grasp_estimators"]["right"]
-    assert rec == {"name": "robowheel_grasp", "distribution": "rwsdk-grasp", "version": rec["version"], "options": {"approach_straight": True}}
+    expected = {"name": "robowheel_grasp", "distribution": "rwsdk-grasp", "options": {"approach_straight": True}}
+    assert rec == {**expected, "version": metadata.version("rwsdk-grasp")}
     assert actions.frame == "canonical" and actions.num_frames == demo.num_frames
 
 
@@ -73,3 +75,24 @@ def test_example_runs(capsys: pytest.CaptureFixture[str]) -> None:
     runpy.run_path(str(ROOT / "examples" / "canonical_actions.py"), run_name="__main__")
     out = capsys.readouterr().out
     assert "by robowheel_grasp (rwsdk-grasp" in out and "allegro-right: 34 frames" in out
+
+
+def test_retarget_many_makes_each_set_of_actions_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Arms with the same grasp options share one estimator run; so100's [grasp] defaults get their own; a hand none."""
+    from rwsdk import retargeting
+
+    calls: list[dict] = []
+    real = retargeting.canonical_actions
+
+    def counting(demo, **kwargs):
+        calls.append(kwargs)
+        return real(demo, **kwargs)
+
+    monkeypatch.setattr(retargeting, "canonical_actions", counting)
+    demo = _demo()
+    outcomes = retargeting.retarget_many(demo, ["panda", "ur5e", "so100", "allegro-right"])
+    assert [o.error for o in outcomes] == [None] * 4
+    assert [c["hands"] for c in calls] == [("right",), ("right",), ()]  # panda = ur5e, so100, the hand
+    assert calls[1]["estimator_options"] == {"approach_straight": True}  # so100's spec default
+    alone = rwsdk.retarget(demo, "ur5e")
+    np.testing.assert_array_equal(outcomes[1].trajectory.q, alone.q)

@@ -69,7 +69,7 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise FileFormatError(path, f"invalid TOML: {exc}") from None
 
 
-def _inside(root: Path, rel: str, t: Table, key: str) -> None:
+def check_inside(root: Path, rel: str, t: Table, key: str) -> None:
     """Refuse a robot-directory path that is absolute or leaves ``root`` (symlinks resolved)."""
     if Path(rel).is_absolute() or not (root / rel).resolve().is_relative_to(root.resolve()):
         raise FileFormatError(t.path, f"{t.key(key)} {rel!r} leaves the robot directory {root} (a spec reads only inside it)")
@@ -92,7 +92,7 @@ def parse_model_source(t: Table) -> ModelSource:
     if "wheel" not in t.data:
         root = t.path.parent
         for rel, key in [(path, "path"), *((d, "package_dirs") for d in pkg)]:
-            _inside(root, rel, t, key)
+            check_inside(root, rel, t, key)
     src = ("" if root is not None else req(t, "wheel", str), path, fmt, pkg, req(t, "upstream", str), req(t, "licence", str))
     return ModelSource(*src, rename_links=dict(renames), root=root)
 

@@ -108,7 +108,9 @@ class RobotPackage:
 
     def factory(self, name: str) -> Callable[[], Any]:
         """``<package>.<attr>``: the zero-argument factory of embodiment ``attr`` (the entry-point target)."""
-        found = None if name.startswith("_") else self._split(name)
+        if name.startswith("_"):  # introspection (__wrapped__, _pytest...) is no robot: answer without reading specs
+            raise AttributeError(f"module {self.package!r} has no attribute {name!r}")
+        found = self._split(name)
         if found is None:
             raise AttributeError(
                 f"module {self.package!r} has no attribute {name!r} (robots: {', '.join(self.embodiment_names())})"

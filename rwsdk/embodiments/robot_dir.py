@@ -13,6 +13,7 @@ from rwsdk.embodiments.toml_table import Table, req, req_strs
 from rwsdk.errors import FileFormatError
 
 REQUIRED_FILES = ("spec.toml", "README.md", "LICENSE")
+PLACEHOLDER = "TODO: fill in"  # what `rwsdk new embodiment` writes where it knows no value (licence, upstream, a link)
 
 
 @dataclass(frozen=True)

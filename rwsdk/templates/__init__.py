@@ -16,13 +16,13 @@ from collections.abc import Sequence
 from importlib.resources import files
 from pathlib import Path
 
+from rwsdk.embodiments.robot_dir import PLACEHOLDER
 from rwsdk.errors import FileFormatError, ValidationError
 from rwsdk.templates.hand_scan import scan_hand
 from rwsdk.templates.urdf_scan import Chain, actuated_chain, check_xacro_includes, mesh_uris, parse_urdf, resolve_mesh
 
 KINDS = ("arm", "hand", "humanoid")
 NAME_RE = re.compile(r"^[a-z][a-z0-9_]{1,40}$")
-PLACEHOLDER = "TODO: fill in"
 
 
 def _render(template: str, values: dict[str, str], kind: str = "arm") -> str:
@@ -77,12 +77,13 @@ def _values(name: str, urdf: Path, chain: Chain, mesh_count: int, meta: dict[str
             home.append(0.5 * (j.lower + j.upper))
     model_name = urdf.name[: -len(".xacro")] if urdf.name.endswith(".xacro") else urdf.name
     model_name = model_name if model_name.endswith(".urdf") else model_name + ".urdf"
+    package = f"rwsdk_{name}"
     return {
         "name": name,
         "embodiment_name": name,
-        "entry_point": f'{name} = "rwsdk_{name}:{name}"',
+        "entry_point": f'{name} = "{package}:{name}"',  # hands: <id>-<side> (rwsdk.templates.hand)
         "dist": f"rwsdk-{name.replace('_', '-')}",
-        "package": f"rwsdk_{name}",
+        "package": package,
         "robot_title": meta.get("title") or chain.robot_name,
         "maker": meta.get("maker") or PLACEHOLDER,
         "licence": meta.get("licence") or PLACEHOLDER,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from rwsdk.templates.hand_scan import HandScan
 
-PLACEHOLDER = "TODO: fill in"
 TIP_RADIUS = 0.01  # [m] collision sphere of a fingertip point (a 20 mm wide finger); edit per robot
 KEYPOINT = {"thumb": 4, "index": 8, "middle": 12, "ring": 16, "pinky": 20}
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from rwsdk.embodiments.robot_dir import PLACEHOLDER
 from rwsdk.templates.humanoid_scan import HumanoidScan
 
-PLACEHOLDER = "TODO: fill in"
 PARENTS = {
     "pelvis": None, "left_hip": "pelvis", "left_knee": "left_hip", "left_ankle": "left_knee", "left_toe": "left_ankle",
     "right_hip": "pelvis", "right_knee": "right_hip", "right_ankle": "right_knee", "right_toe": "right_ankle",

@@ -125,7 +125,8 @@ def _check_side(tree: UrdfTree, side: str, chain: list[Joint]) -> None:
         raise FileFormatError(
             tree.path,
             f"the limb {chain[0].name!r}..{chain[-1].name!r} is named {named} but lies at {'+' if side == 'left' else '-'}y "
-            f"of the root link {tree.root!r}: the generic humanoid (rwsdk.embodiments.humanoid) needs a root frame with x forward, y left, z up (REP 103)",
+            f"of the root link {tree.root!r}: the generic humanoid (rwsdk.embodiments.humanoid) needs a root frame "
+            "with x forward, y left, z up (REP 103)",
         )
 
 

@@ -266,7 +266,8 @@ def test_pipeline_randomize_key_and_visual_augmenter(short, tmp_path):
     with np.load(tmp_path / "out/work/pp0__panda/pp0__panda__visual0.frames.npz") as z:
         assert np.abs(orig.astype(float) - z["third_person"]).mean() > 10.0
     demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=0, **SHORT))[0]
-    _, again = replay_with_frames(sim, emb, rwsdk.retarget(demo, emb, retime=True), demo, cameras=("third_person",), width=64, height=48,
+    traj = rwsdk.retarget(demo, emb, retime=True)
+    _, again = replay_with_frames(sim, emb, traj, demo, cameras=("third_person",), width=64, height=48,
                                   randomize=eps["orig"]["render_randomization"])  # fmt: skip
     np.testing.assert_array_equal(again["third_person"], orig)  # reproducible from the recorded seed
     info = json.loads((tmp_path / "out/export/lerobot/panda/meta/info.json").read_text())

@@ -15,6 +15,7 @@ does not.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,10 +46,7 @@ class HoldFollow:
     reason: str = ""
 
     def as_dict(self) -> dict[str, float | int | str]:
-        return {
-            "start": self.start, "end": self.end, "pos_error": self.pos_error, "rot_error": self.rot_error,
-            "human_lift": self.human_lift, "sim_lift": self.sim_lift, "reason": self.reason,
-        }  # fmt: skip
+        return dataclasses.asdict(self)
 
 
 def hold_runs(hold: np.ndarray) -> list[tuple[int, int]]:

@@ -1,8 +1,9 @@
 """Arm + hand composite embodiments: the arm follows the human wrist, the hand follows the fingers.
 
 A composite is data (a robot directory of kind ``arm+hand``, :mod:`rwsdk.embodiments.composite.spec`): a robot
-reference to the arm, one to the hand, the sides, and where the palm sits on the arm's flange (``mount = "model-root"``: the palm's pose in
-the hand model's root frame, for hand models written to be attached at the flange, as robosuite's are).
+reference to the arm, one to the hand, the sides, and where the palm sits on the arm's flange
+(``mount = "model-root"``: the palm's pose in the hand model's root frame, for hand models written to be attached
+at the flange, as robosuite's are).
 One trajectory holds the arm columns then the hand columns.
 """
 

@@ -125,7 +125,8 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
         return k.lower.copy(), k.upper.copy()
 
     def conformance_kinematics(self) -> Any:
-        """The ``frame_kinematics`` adapter the conformance suite checks (:mod:`rwsdk.embodiments.hand.conformance_kinematics`)."""
+        """The ``frame_kinematics`` adapter the conformance suite checks
+        (:mod:`rwsdk.embodiments.hand.conformance_kinematics`)."""
         from rwsdk.embodiments.hand.conformance_kinematics import HandFrameKinematics
 
         return HandFrameKinematics(self)

@@ -1,4 +1,7 @@
-"""Jitted Levenberg-Marquardt over a whole sequence, warm-started frame to frame (cost: see :mod:`rwsdk.embodiments.hand.kernels`)."""
+"""Jitted Levenberg-Marquardt over a whole sequence, warm-started frame to frame.
+
+The cost: see :mod:`rwsdk.embodiments.hand.kernels`.
+"""
 
 from __future__ import annotations
 

@@ -102,7 +102,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
                 p.human: {"link": p.link, "offset": p.offset.tolist(), "parent": p.parent, "weight": p.weight}
                 for p in s.body_map
             },
-            "retarget": dict(s.retarget), "spec": str(s.spec_path), "hands": {side: f"{h.rpartition(':')[2]}-{side}" for side, h in s.hands.items()},
+            "retarget": dict(s.retarget), "spec": str(s.spec_path),
+            "hands": {side: f"{ref.rpartition(':')[2]}-{side}" for side, ref in s.hands.items()},
         }  # fmt: skip
 
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
@@ -144,7 +145,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return PosedModel(self.name, Path(path), self.spec.model.format, tuple(package_dirs), roots, joints, links)
 
     def conformance_kinematics(self) -> Any:
-        """The ``frame_kinematics`` adapter the conformance suite checks (:mod:`rwsdk.embodiments.humanoid.conformance_kinematics`)."""
+        """The ``frame_kinematics`` adapter the conformance suite checks
+        (:mod:`rwsdk.embodiments.humanoid.conformance_kinematics`)."""
         from rwsdk.embodiments.humanoid.conformance_kinematics import HumanoidFrameKinematics
 
         return HumanoidFrameKinematics(self)
@@ -228,7 +230,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
 
     @functools.cached_property
     def hands(self):
-        """``{side: HandColumns}`` of the spec's ``[hands]`` table (:func:`rwsdk.embodiments.humanoid.hands.resolve_hands`; {} without)."""
+        """``{side: HandColumns}`` of the spec's ``[hands]`` table ({} without one;
+        :func:`rwsdk.embodiments.humanoid.hands.resolve_hands`)."""
         from rwsdk.embodiments.humanoid.hands import resolve_hands
 
         return resolve_hands(self.spec, self.model)
@@ -242,7 +245,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return pinned_hands(self.model, self.hands) if self.spec.hands else self.model
 
     def _with_hands(self, traj: RobotTrajectory, demo: HOIDemo | None, objective: str = "vector") -> RobotTrajectory:
-        """``traj`` with its hand columns filled (:func:`rwsdk.embodiments.humanoid.hands.fill_hands`); unchanged without ``[hands]``."""
+        """``traj`` with its hand columns filled (:func:`rwsdk.embodiments.humanoid.hands.fill_hands`); unchanged
+        without ``[hands]``."""
         if not self.spec.hands:
             return traj
         from rwsdk.embodiments.humanoid.hands import fill_hands

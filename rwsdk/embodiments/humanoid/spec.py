@@ -17,8 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
-from rwsdk.embodiments.model_source import ModelSource, parse_model_source
-from rwsdk.embodiments.robot_dir import RobotHeader, retarget_weights
+from rwsdk.embodiments.model_source import ModelSource, check_inside, parse_model_source
+from rwsdk.embodiments.robot_dir import PLACEHOLDER, RobotHeader, retarget_weights
 from rwsdk.embodiments.toml_table import Table, req, req_floats
 from rwsdk.errors import FileFormatError
 
@@ -138,14 +138,9 @@ def _srdf(kin: Table, model: ModelSource) -> str | None:
     if "collision_srdf" not in kin.data:
         return None
     rel = req(kin, "collision_srdf", str)
-    if model.root is not None and (
-        Path(rel).is_absolute() or not (model.root / rel).resolve().is_relative_to(model.root.resolve())
-    ):
-        raise FileFormatError(kin.path, f"[kinematics].collision_srdf {rel!r} leaves the robot directory {model.root}")
+    if model.root is not None:
+        check_inside(model.root, rel, kin, "collision_srdf")
     return rel
-
-
-PLACEHOLDER = "TODO: fill in"  # what `rwsdk new embodiment --kind humanoid` writes where its scan found no link
 
 
 def _refuse_placeholders(spec: HumanoidSpec) -> None:
