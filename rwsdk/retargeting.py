@@ -152,13 +152,15 @@ def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, 
 
     One embodiment failing (a typed rwsdk error) is recorded in its report and the others go on.
     ``resolve_penetration`` (an option) runs the penetration stage once, for every embodiment; the canonical actions
-    are made once per estimator input (embodiments whose spec defaults give the same grasp options share them).
+    are made once per estimator input (embodiments whose spec defaults give the same grasp options share them);
+    ``retime`` goes to the embodiments that declare the ``retime`` capability.
     """
     canon = to_canonical(demo)
     resolve = options.pop("resolve_penetration", False)
     if resolve:
         canon = penetration_stage(canon, resolve if isinstance(resolve, dict) else None)
     stage = {k: options.pop(k) for k in ("grasp_estimator", "estimator_options") if k in options}
+    retime = options.pop("retime", False)  # for the embodiments that declare the capability (arms), not the others
     made: dict[str, CanonicalActions] = {}  # the actions of one estimator input, made once for every embodiment
     outcomes = []
     for name in names:
@@ -167,7 +169,8 @@ def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, 
             key = _actions_key(emb, options.get("hand", "right"), **stage)
             if key not in made:
                 made[key] = actions_for(canon, emb, options.get("hand", "right"), **stage)
-            traj = retarget(made[key], emb, **options)
+            extra = {"retime": retime} if retime and has_capability(emb, "retime") else {}
+            traj = retarget(made[key], emb, **options, **extra)
             outcome = RetargetOutcome(name, report_for(emb, traj), traj)
         except RwsdkError as exc:
             outcome = RetargetOutcome(name, {"embodiment": name, "error": f"{type(exc).__name__}: {exc}"}, None, str(exc))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import rwsdk
 from rwsdk.conventions import pose_errors
 
 pytest.importorskip("rwsdk_arms", reason="the first-party arms distribution is not installed")
+ROOT = Path(__file__).resolve().parents[1]
 REPORT_KEYS = {
     "embodiment",
     "frames",
@@ -102,3 +104,19 @@ def test_json_stdout_stays_one_document_when_native_libraries_print(tmp_path):
     proc = run("retarget", keypoints, "-e", "inspire-right", "--out", str(tmp_path), "--json", check=True)
     doc = json.loads(proc.stdout)
     assert doc["embodiment"] == "inspire-right" and doc["hand_metrics"]["valid_frames"] == 621
+
+
+def test_retime_reaches_the_real_grasp_for_arms_and_leaves_hands_alone(tmp_path):
+    """``--retime`` on the real TACO take: the arm is slowed down where it lags (more frames, mapped back to the
+    demo's clock) and reaches more frames; the hand takes no such option and is retargeted as before."""
+    taco = ROOT / "plugins" / "rwsdk-readers" / "tests" / "data" / "hoi_taco" / "taco_20231104_010.npz"
+    plain = json.loads(run("retarget", str(taco), "-e", "iiwa7", "allegro-right", "--json", check=True).stdout)
+    out = tmp_path / "out"
+    timed = json.loads(
+        run("retarget", str(taco), "-e", "iiwa7", "allegro-right", "--retime", "--out", str(out), "--json", check=True).stdout
+    )
+    (arm0, hand0), (arm1, hand1) = plain["reports"], timed["reports"]
+    assert arm0["frames"] == 135 and arm1["frames"] > 135
+    assert arm1["frames_within_2mm_20mrad"] / arm1["frames"] > arm0["frames_within_2mm_20mrad"] / arm0["frames"]
+    assert rwsdk.load_trajectory(out / "iiwa7" / "trajectory.npz").metadata["retime"]["retimed"]
+    assert hand1["frames"] == hand0["frames"] == 135

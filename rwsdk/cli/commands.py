@@ -78,6 +78,8 @@ def cmd_retarget(args: argparse.Namespace) -> int:
     options = {"hand": args.hand, "ik_backend": args.ik_backend}
     if args.resolve_penetration:
         options["resolve_penetration"] = True
+    if args.retime:
+        options["retime"] = True
     outcomes = retarget_many(demo, names, args.out, **options)
     reports = [o.report for o in outcomes]
     doc = reports[0] if len(reports) == 1 else {"reports": reports}
@@ -205,6 +207,10 @@ def register(sub: argparse._SubParsersAction, registry: Any = None) -> None:
     )
     p.add_argument("--ik-backend", default="builtin", help="builtin (default), pink, mink or placo")
     p.add_argument("--hand", choices=("right", "left"), default="right")
+    p.add_argument(
+        "--retime", action="store_true",
+        help="slow the demo down where velocity limits make an arm lag (embodiments with the retime capability)",
+    )  # fmt: skip
     p.add_argument(
         "--resolve-penetration", action="store_true",
         help="move the hands out of the objects first (penetration_resolver of rwsdk-physical; demos with an object mesh)",
