@@ -114,6 +114,56 @@ EMBODIMENTS = {
         "class Plugin(Good):\n    entry = 'tiny_budget'\n    conformance = {'budget': {'fk_ms': 1e-9}}\n",
         None,  # over budget, but the budget is only enforced when asked (see the meta-tests)
     ),
+    "declaration_lies": (
+        "class Plugin(Good):\n    entry = 'declaration_lies'\n"
+        "    def info(self):  # lists a capability the plugin does not declare (nor have)\n"
+        "        i = super().info()\n        return {**i, 'capabilities': [*i['capabilities'], 'frame_kinematics']}\n",
+        "common.declaration",
+    ),
+    "declaration_unknown_check": (
+        "class Plugin(Good):\n    entry = 'declaration_unknown_check'\n"
+        "    conformance = {'expected_failures': {'embodiment.ik_round_trip': 'misspelt: no such check'}}\n",
+        "common.declaration",
+    ),
+    "pinocchio_mismatch": (
+        "class Plugin(Good):\n    entry = 'pinocchio_mismatch'\n"
+        "    @functools.cached_property\n"
+        "    def model(self):  # FK of a hand-copied chain whose link lengths are 2e-7 too long: not the file's FK\n"
+        "        m = ArmEmbodiment.model.func(self)\n"
+        "        fk, b = m.fk, m.base_pose[:3, 3].copy()\n"
+        "        def scaled(q):\n"
+        "            T = fk(q).copy()\n"
+        "            T[:3, 3] = b + (1 + 2e-7) * (T[:3, 3] - b)\n"
+        "            return T\n"
+        "        m.fk = scaled\n"
+        "        return m\n",
+        "embodiment.pinocchio_model",  # 0.1-0.2 um: over Pinocchio's 1e-9, within MuJoCo's 1e-6
+    ),
+    "mujoco_ref_offset": (
+        "import dataclasses, types\n"
+        "from pathlib import Path\n"
+        "from rwsdk.embodiments.model_source import resolve\n"
+        "class Plugin(Good):\n    entry = 'mujoco_ref_offset'\n"
+        "    @functools.cached_property\n"
+        "    def model(self):  # its MJCF gives wrist_3 a joint ref (MuJoCo's zero moves by it; Pinocchio ignores it)\n"
+        "        src = self.spec.model\n"
+        "        path, _ = resolve(src)\n"
+        "        xml = path.read_text().replace('<compiler angle=\"radian\"/>', f'<compiler angle=\"radian\" meshdir=\"{path.parent}\"/>')\n"
+        "        xml = xml.replace('name=\"wrist_3_joint\"', 'name=\"wrist_3_joint\" ref=\"0.01\"', 1)\n"
+        "        out = Path(__file__).parent / 'rwtest_ur5e_ref.xml'\n"
+        "        out.write_text(xml)\n"
+        "        local = dataclasses.replace(src, wheel='', path=out.name, root=out.parent)\n"
+        "        return ArmEmbodiment.model.func(types.SimpleNamespace(spec=dataclasses.replace(self.spec, model=local)))\n",
+        "embodiment.mujoco_agreement",
+    ),
+    "trajectory_loses_keys": (
+        "import dataclasses\n"
+        "class Plugin(Good):\n    entry = 'trajectory_loses_keys'\n"
+        "    def retarget_actions(self, grasp, **kw):  # metadata keyed by frame index: JSON makes the keys strings\n"
+        "        t = super().retarget_actions(grasp, **kw)\n"
+        "        return dataclasses.replace(t, metadata={**t.metadata, 'notes': {0: 'first frame'}})\n",
+        "embodiment.trajectory_roundtrip",
+    ),
     "stale_expected_failure": (
         "class Plugin(Good):\n    entry = 'stale_expected_failure'\n"
         "    conformance = {'expected_failures': {'embodiment.fk_deterministic': 'was flaky once'}}\n",
@@ -243,6 +293,74 @@ READERS = {
         "reader.malformed_typed_errors",
     ),
 }
+
+READERS["csv_sniffs_anything"] = (
+    "class Plugin(CsvHands):\n    name = 'csv_sniffs_anything'\n"
+    "    def sniff(self, path):\n        return True  # claims every path, foreign or missing\n",
+    "reader.sniff_foreign",
+)
+
+NATIVE_READER = """
+from pathlib import Path
+
+from rwsdk.io.native_reader import NativeReader
+
+HERE = Path(__file__).parent
+
+
+class Base(NativeReader):
+    name = "native_copy"
+    conformance = {"samples": [{"path": str(HERE / "rwtest_native_sample.npz")}]}
+"""
+
+NATIVE_READERS = {
+    "native_copy": ("class Plugin(Base):\n    name = 'native_copy'\n", None),
+    "native_loses_precision": (
+        "import dataclasses\n"
+        "import numpy as np\n"
+        "class Plugin(Base):\n    name = 'native_loses_precision'\n"
+        "    def read(self, path, **options):  # keypoints pass through float32: 7 digits of 16 kept\n"
+        "        demo = super().read(path)\n"
+        "        hands = [dataclasses.replace(h, keypoints=h.keypoints.astype(np.float32).astype(float)) for h in demo.hands]\n"
+        "        return dataclasses.replace(demo, hands=tuple(hands))\n",
+        "reader.native_roundtrip",
+    ),
+}
+
+SIMULATOR = """
+import dataclasses
+
+import numpy as np
+from rwsdk_mujoco import MujocoSimulator
+
+
+class Base(MujocoSimulator):
+    name = "good_sim"
+"""
+
+SIMULATORS = {
+    "good_sim": ("class Plugin(Base):\n    name = 'good_sim'\n", None),
+    "sim_state_noop": (
+        "class Plugin(Base):\n    name = 'sim_state_noop'\n"
+        "    def set_state(self, state):\n        pass  # restores nothing\n",
+        "simulator.state_restore",
+    ),
+    "sim_nondeterministic": (
+        "class Plugin(Base):\n    name = 'sim_nondeterministic'\n"
+        "    def replay(self, embodiment, trajectory, *args, **kw):  # an unseeded generator in the loop\n"
+        "        r = super().replay(embodiment, trajectory, *args, **kw)\n"
+        "        return dataclasses.replace(r, ee_error_max=r.ee_error_max + np.random.default_rng().uniform(0, 1e-9))\n",
+        "simulator.deterministic",
+    ),
+    "sim_fk_offset": (
+        "class Plugin(Base):\n    name = 'sim_fk_offset'\n"
+        "    def tcp_pose(self, embodiment, q):  # puts its own 1 mm finger pad on the TCP\n"
+        "        pad = np.eye(4)\n        pad[2, 3] = 0.001\n"
+        "        return super().tcp_pose(embodiment, q) @ pad\n",
+        "simulator.fk_agreement",
+    ),
+}
+
 
 ESTIMATOR = """
 import dataclasses

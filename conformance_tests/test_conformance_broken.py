@@ -38,6 +38,9 @@ def _site(root: str) -> Path:
                       {"rwsdk.estimators": {"video_unavailable": "rwtest_video_est:Plugin"}})  # fmt: skip
     _dist(site, "rwtest-recording-estimators", "rwtest_rec_", bp.RECORDING_ESTIMATOR, bp.RECORDING_ESTIMATORS,
           "rwsdk.estimators", "Plugin")  # fmt: skip
+    helpers.gappy_native(site)[0].rename(site / "rwtest_native_sample.npz")
+    _dist(site, "rwtest-broken-native", "rwtest_native_", bp.NATIVE_READER, bp.NATIVE_READERS, "rwsdk.readers", "Plugin")
+    _dist(site, "rwtest-broken-simulators", "rwtest_sim_", bp.SIMULATOR, bp.SIMULATORS, "rwsdk.simulators", "Plugin")
     return site
 
 
@@ -61,6 +64,11 @@ CASES += [("embodiment", k, v[1]) for k, v in bp.HANDS.items()]
 CASES += [("reader", k, v[1]) for k, v in bp.READERS.items()]
 CASES += [("estimator", k, v[1]) for k, v in bp.ESTIMATORS.items()]
 CASES += [("estimator", k, v[1]) for k, v in bp.RECORDING_ESTIMATORS.items()]
+CASES += [("reader", k, v[1]) for k, v in bp.NATIVE_READERS.items()]
+CASES += [("simulator", k, v[1]) for k, v in bp.SIMULATORS.items()]
+
+ENFORCED_BUDGET_TWINS = {"tiny_budget": "common.performance"}
+"""Broken plugins that fail their check only under ``enforce_budget`` (see the budget test)."""
 
 
 @pytest.mark.parametrize(("kind", "name", "breaks"), CASES, ids=[c[1] for c in CASES])
@@ -69,6 +77,26 @@ def test_broken_plugin_fails_exactly_the_check_it_breaks(site: Path, kind: str, 
     failing = [r.check_id for r in report.results if r.failed]
     assert failing == ([breaks] if breaks else []), report.table()
     assert report.ok is (breaks is None)
+
+
+def test_every_check_id_has_a_broken_twin() -> None:
+    """Each registered check id is the one check some broken plugin here fails: a check without a twin could
+    pass everything (a check that cannot fail) and no test would notice."""
+    from rwsdk.conformance import all_checks
+
+    twinned = {breaks for _, _, breaks in CASES if breaks} | set(ENFORCED_BUDGET_TWINS.values())
+    missing = sorted(set(all_checks()) - twinned)
+    assert not missing, f"check ids without a broken-plugin twin in broken_plugins.py: {missing}"
+    assert not twinned - set(all_checks()), twinned - set(all_checks())
+
+
+def test_state_restore_changes_the_state_before_restoring(site: Path) -> None:
+    """The good simulator's state_restore saw the state change (a no-op set_state cannot pass by replaying the
+    same trajectory again) and the no-op twin fails with the restored state differing."""
+    good = _report(site, "simulator", "good_sim").result("simulator.state_restore")
+    assert good.status == "pass" and "changed the state" in good.reason, good.reason
+    noop = _report(site, "simulator", "sim_state_noop").result("simulator.state_restore")
+    assert noop.status == "fail" and "restored state differs" in noop.reason, noop.reason
 
 
 def test_stale_expected_failure_is_reported_as_xpass(site: Path) -> None:

@@ -23,19 +23,27 @@ def _samples(ctx: Context) -> list[Any]:
 
 @check("reader.native_roundtrip", "reader")
 def native_roundtrip(ctx: Context) -> str:
-    """Every sample reads, saves with rwsdk.save and loads back field-for-field identical (NaN frames included)."""
+    """Every sample reads, saves with rwsdk.save and loads back field-for-field identical (NaN frames included);
+    a sample in the native format reads as rwsdk's own loader reads it (a reader of that format loses nothing)."""
     from rwsdk.conformance.compare import differences
     from rwsdk.io.native import load_demo, save
+    from rwsdk.io.native_reader import NativeReader
 
-    frames = []
+    frames, native = [], 0
     for i, s in enumerate(_samples(ctx)):
         demo = ctx.plugin.read(s.path)
+        if NativeReader().sniff(s.path):  # the format's own loader is the reference for what the file holds
+            native += 1
+            diff = differences(load_demo(s.path), demo, "HOIDemo", skip=("provenance",))
+            if diff:
+                raise CheckFailed(f"{s.path.name}: reads differently from rwsdk.load_demo of the same file: " + "; ".join(diff))
         path = save(demo, ctx.tmpdir / f"roundtrip_{i}.npz")
         diff = differences(demo, load_demo(path), "HOIDemo", skip=("provenance",))
         if diff:
             raise CheckFailed(f"{s.path.name}: reloaded demo differs: " + "; ".join(diff))
         frames.append(demo.num_frames)
-    return f"{len(frames)} sample(s), {frames} frames, identical after save/load"
+    also = f"; {native} native sample(s) equal rwsdk.load_demo's read" if native else ""
+    return f"{len(frames)} sample(s), {frames} frames, identical after save/load{also}"
 
 
 def _garble(src: Path, dst: Path, how: str, rng: np.random.Generator) -> None:
@@ -121,12 +129,13 @@ def no_invented_frames(ctx: Context) -> str:
 
 @check("reader.sniff_foreign", "reader")
 def sniff_foreign(ctx: Context) -> str:
-    """sniff() returns a bool and never raises on foreign input (random bytes, an empty folder, a missing path)."""
+    """sniff() returns False, never raising, on foreign input (random bytes, an empty folder, a missing path)."""
     rng = ctx.rng(10)
     junk = ctx.tmpdir / "foreign.bin"
     junk.write_bytes(rng.integers(0, 256, 512, dtype=np.uint8).tobytes())
     empty = ctx.tmpdir / "empty_folder"
     empty.mkdir(exist_ok=True)
+    claimed = []
     for p in (junk, empty, ctx.tmpdir / "does_not_exist.csv"):
         try:
             r = ctx.plugin.sniff(p)
@@ -134,4 +143,8 @@ def sniff_foreign(ctx: Context) -> str:
             raise CheckFailed(f"sniff({p.name}) raised {type(exc).__name__}: {exc}") from exc
         if not isinstance(r, (bool, np.bool_)):
             raise CheckFailed(f"sniff({p.name}) returned {type(r).__name__}, expected bool")
-    return "3 foreign inputs, no exception"
+        if r:
+            claimed.append(p.name)
+    if claimed:
+        raise CheckFailed(f"sniff() claims foreign input as its format: {claimed} (random bytes, an empty folder, a missing path)")
+    return "3 foreign inputs: False, no exception"

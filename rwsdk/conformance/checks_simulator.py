@@ -39,18 +39,37 @@ def deterministic(ctx: Context) -> str:
     return f"{traj.num_frames} frames replayed twice identically with {emb.name}"
 
 
+def _backwards(traj: Any) -> Any:
+    """``traj`` played backwards (same timestamps): it ends where ``traj`` starts, so its end state differs."""
+    import dataclasses
+
+    return dataclasses.replace(traj, q=np.ascontiguousarray(np.asarray(traj.q)[::-1]))
+
+
 @check("simulator.state_restore", "simulator", requires=("state",))
 def state_restore(ctx: Context) -> str:
-    """set_state(get_state()) after a replay restores the state exactly."""
+    """set_state(s0) restores a state s0 of get_state() after another replay has changed it, exactly.
+
+    The change is a replay of the same trajectory played backwards (it ends where the first starts): a
+    replay of the same trajectory would end in s0 again in a deterministic simulator, so a set_state that
+    does nothing would pass.
+    """
     emb, traj = _setup(ctx)
     ctx.plugin.replay(emb, traj)
-    s0 = ctx.plugin.get_state()
-    ctx.plugin.replay(emb, traj)
+    s0 = np.array(ctx.plugin.get_state(), copy=True)
+    ctx.plugin.replay(emb, _backwards(traj))
+    moved = np.array(ctx.plugin.get_state(), copy=True)
+    if not differences(s0, moved, "state"):
+        raise CheckFailed(
+            "get_state() is the same after replaying the trajectory backwards (it ends elsewhere): "
+            "the state does not follow the simulation, so restoring it cannot be checked"
+        )
     ctx.plugin.set_state(s0)
     diff = differences(s0, ctx.plugin.get_state(), "state")
     if diff:
         raise CheckFailed("restored state differs: " + "; ".join(diff))
-    return "state restored exactly"
+    changed = f"{int(np.count_nonzero(s0 != moved))} values" if s0.shape == moved.shape else "its shape"
+    return f"a replay backwards changed the state ({changed}); set_state restored it exactly"
 
 
 @check("simulator.fk_agreement", "simulator", requires=("fk",))
