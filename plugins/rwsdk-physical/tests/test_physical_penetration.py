@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rwsdk_physical.distance import sphere_clearance
 from rwsdk_physical.hand_spheres import hand_spheres
 from rwsdk_physical.resolver import PenetrationResolver
 
@@ -26,24 +25,44 @@ def _profile(depth: float) -> np.ndarray:
     return depth * ramp
 
 
+def _cuboid(box) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, half extents) (3,) each [m] of the synthetic box in its own frame: its mesh is exactly the
+    cuboid of its bounds (8 vertices, every one a corner), checked here."""
+    mesh = box.load_mesh()
+    lo, hi = mesh.bounds
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    assert len(mesh.vertices) == 8 and all(np.abs(corners - v).sum(axis=1).min() < 1e-12 for v in mesh.vertices)
+    return 0.5 * (lo + hi), 0.5 * (hi - lo)
+
+
+def _depths(box, t: int, keypoints: np.ndarray) -> np.ndarray:
+    """(S,) [m] penetration of each hand sphere into the box at frame ``t`` (negative: clearance), analytically
+    and independently of the resolver's mesh queries: the signed distance of a point p to a cuboid (centre c,
+    half extents h, box frame) is |max(q, 0)| + min(max_i q_i, 0), q = |p - c| - h; depth = radius - that."""
+    c, h = _cuboid(box)
+    centres, radii = hand_spheres(keypoints)
+    T = box.poses[t]
+    q = np.abs((centres - T[:3, 3]) @ T[:3, :3] - c) - h
+    sdf = np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+    return radii - sdf
+
+
 def _penetrating_demo(seed: int, depth: float) -> tuple[rwsdk.HOIDemo, np.ndarray, np.ndarray]:
     """The synthetic demo with the hand pushed into the box on WINDOW frames so that its deepest
     sphere sinks ``_profile(depth)`` below the face it was closest to. Returns the demo, the depths and the
     (W, 3) translation of a known feasible fix (pulling the hand back along the push until contact)."""
     demo = rwsdk.generate_pick_and_place(seed=seed)
     hand, box = demo.hands[0], demo.objects[0]
-    mesh = box.load_mesh()
     kp, wp, prof = hand.keypoints.copy(), hand.wrist_pose.copy(), _profile(depth)
     undo = np.zeros((len(prof), 3))
     for i, t in enumerate(WINDOW):
-        c, r = hand_spheres(kp[t])
-        g, _ = sphere_clearance(mesh, box.poses[t], c, r, reach=1.0)
-        span = np.linalg.norm(c[np.argmin(g)] - box.poses[t][:3, 3])
-        n = (c[np.argmin(g)] - box.poses[t][:3, 3]) / span  # push the closest sphere towards the box centre
+        c, _ = hand_spheres(kp[t])
+        closest = c[np.argmax(_depths(box, t, kp[t]))]
+        span = np.linalg.norm(closest - box.poses[t][:3, 3])
+        n = (closest - box.poses[t][:3, 3]) / span  # push the closest sphere towards the box centre
 
-        def depth(s: float, t: int = t, n: np.ndarray = n, r: np.ndarray = r) -> float:
-            g, _ = sphere_clearance(mesh, box.poses[t], hand_spheres(kp[t] - s * n)[0], r, reach=1.0)
-            return -float(g.min())
+        def depth(s: float, t: int = t, n: np.ndarray = n) -> float:
+            return float(_depths(box, t, kp[t] - s * n).max())
 
         grid = np.linspace(0.0, span, 30)  # first bracket where the depth reaches prof[i]
         j = next(j for j in range(1, len(grid)) if depth(grid[j]) >= prof[i])
@@ -70,7 +89,10 @@ def test_physical_inserted_penetration_is_removed(seed: int, depth: float) -> No
     w = np.array(WINDOW)
     before, after = rep.depth_before_max[w, 0], rep.depth_after_max[w, 0]
     np.testing.assert_allclose(before, prof, atol=2e-4)  # the inserted depth is what the resolver measures
-    assert after.max() <= 1e-3
+    resolved = rep.demo.hands[0].keypoints
+    truth = np.array([_depths(demo.objects[0], t, resolved[t]).max() for t in w])  # analytic, not the resolver's
+    assert truth.max() <= 1e-3, truth.max()
+    np.testing.assert_allclose(after, np.maximum(truth, 0.0), atol=2e-4)  # and the resolver reports it
     # displacement close to the minimal one: at least the depth (distance is 1-Lipschitz), at most the known fix
     moved = rep.translation_norm[w, 0]
     assert np.all(moved >= before - after - 1e-9)
@@ -105,6 +127,8 @@ def test_physical_rotation_stage_takes_over_when_translation_is_bounded() -> Non
     assert rep.translation_norm[plateau, 0].max() <= 0.004 * np.sqrt(3) + 1e-9
     assert rep.rotation_angle[plateau, 0].min() > 0.01  # [rad] the rotation did the rest
     assert rep.depth_after_max[plateau, 0].max() <= 1e-3
+    resolved = rep.demo.hands[0].keypoints
+    assert max(_depths(demo.objects[0], t, resolved[t]).max() for t in plateau) <= 1e-3  # analytic reference
 
 
 def test_physical_invalid_frames_stay_invalid() -> None:
@@ -129,6 +153,9 @@ def test_physical_invalid_frames_stay_invalid() -> None:
     assert not out.valid[[12, 13, 20]].any() and np.isnan(out.keypoints[[12, 13, 20]]).all()
     assert np.isnan(rep.depth_before_max[[12, 13, 20], 0]).all() and not rep.changed[[12, 13, 20], 0].any()
     assert rep.depth_after_max[[11, 14, 19, 21], 0].max() <= 1e-3 and rep.depth_before_max[[11, 14, 19, 21], 0].min() >= 0.009
+    box = demo.objects[0]  # the same by the analytic reference
+    assert min(_depths(box, t, gappy.keypoints[t]).max() for t in (11, 14, 19, 21)) >= 0.009
+    assert max(_depths(box, t, out.keypoints[t]).max() for t in (11, 14, 19, 21)) <= 1e-3
 
 
 def test_physical_hot3d_without_contact_is_unchanged() -> None:
