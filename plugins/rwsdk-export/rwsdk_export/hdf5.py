@@ -14,12 +14,27 @@ from rwsdk_export._common import check_episodes
 from rwsdk_export.episode import UNITS, episode_arrays, joint_units
 
 
+ROBOMIMIC_GYM_TYPE = 2  # robomimic.envs.env_base.EnvType.GYM_TYPE
+
+
+def _next_obs(h5py: Any, obs: Any, nxt: Any) -> None:
+    """``nxt[key][t] = obs[key][min(t + 1, T - 1)]`` for every key, as virtual datasets over ``obs`` (same file)."""
+    for key, ds in obs.items():
+        n = ds.shape[0]
+        layout = h5py.VirtualLayout(shape=ds.shape, dtype=ds.dtype)
+        src = h5py.VirtualSource(".", ds.name, shape=ds.shape)
+        if n > 1:
+            layout[: n - 1] = src[1:]
+        layout[n - 1] = src[n - 1]
+        nxt.create_virtual_dataset(key, layout)
+
+
 class Hdf5Exporter:
     """``export(episodes, out)`` writes one ``.hdf5`` file in the robomimic layout.
 
     Layout::
 
-        data/                     attrs: total (frames), env_args (JSON: embodiments, units, joint names)
+        data/                     attrs: total (frames), env_args (JSON, below)
           demo_<i>/               attrs: num_samples, episode_id, embodiment, task, success, report (JSON),
                                   retimed, stretch, max_time_scale, source_frames (rwsdk_export.Episode.retime)
             actions   (T, n + 1)  next-frame joint targets + gripper command
@@ -28,10 +43,21 @@ class Hdf5Exporter:
             dones     (T,)        1 on the last frame
             obs/joint_pos (T, n), obs/gripper (T, 1), obs/eef_pos (T, 3) [m], obs/eef_quat (T, 4) (w, x, y, z),
             obs/object (T, 7) first object position + quaternion, obs/timestamps (T,) [s],
-            obs/source_time (T,) [s] the demo time each frame plays (differs from timestamps when retimed)
-        mask/train                 demo names (bytes)
+            obs/source_time (T,) [s] the demo time each frame plays (differs from timestamps when retimed),
+            obs/<camera>_image (T, H, W, 3) uint8
+            next_obs/<key>        obs/<key> one frame later (the last frame repeated): HDF5 virtual datasets
+                                  over obs/<key>, so they take no space
+        mask/train                 every demo name (bytes)
+        mask/<embodiment>          the demos of one embodiment (robomimic's ``filter_by_attribute``)
 
-    Episodes from several embodiments may share one file; each demo group records its joint names.
+    ``env_args`` holds what robomimic's ``EnvUtils`` reads: ``env_name`` (``rwsdk/<embodiment>``, or the names
+    joined by ``+``), ``type`` (2, robomimic's ``EnvType.GYM_TYPE``: no robomimic environment replays rwsdk
+    episodes, so train with rollouts off) and ``env_kwargs`` ({}), plus rwsdk's ``format``, ``version``,
+    ``units`` and per embodiment its joint names and units.
+
+    Episodes from several embodiments may share one file; each demo group records its joint names, and
+    ``mask/<embodiment>`` selects one embodiment, whose actions all have one width (robomimic batches them). ``rwsdk
+    run`` writes one file per embodiment (``export/hdf5/<embodiment>.hdf5``), which robomimic's defaults load.
     """
 
     name = "hdf5"
@@ -48,7 +74,16 @@ class Hdf5Exporter:
             raise ValidationError("hdf5.export.out", "a path that does not exist (or overwrite=True)", str(out))
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-        env = {"format": "rwsdk-robomimic", "version": 1, "units": UNITS, "embodiments": {}}
+        embs = list(dict.fromkeys(ep.trajectory.embodiment for ep in eps))
+        env = {
+            "env_name": "+".join(f"rwsdk/{e}" for e in embs),
+            "type": ROBOMIMIC_GYM_TYPE,
+            "env_kwargs": {},
+            "format": "rwsdk-robomimic",
+            "version": 2,
+            "units": UNITS,
+            "embodiments": {},
+        }
         total = 0
         with h5py.File(tmp, "w") as f:
             data = f.create_group("data")
@@ -78,6 +113,7 @@ class Hdf5Exporter:
                 obs.create_dataset("source_time", data=a["source_time"])
                 for cam, fr in ep.frames.items():
                     obs.create_dataset(f"{cam}_image", data=fr, compression="gzip", chunks=(1, *fr.shape[1:]))
+                _next_obs(h5py, obs, g.create_group("next_obs"))
                 units = joint_units(ep)
                 g.attrs.update(
                     num_samples=n,
@@ -96,6 +132,11 @@ class Hdf5Exporter:
                 }
             data.attrs["total"] = total
             data.attrs["env_args"] = json.dumps(env)
-            f.create_group("mask").create_dataset("train", data=np.array(names, dtype="S"))
+            mask = f.create_group("mask")
+            mask.create_dataset("train", data=np.array(names, dtype="S"))
+            for e in embs:
+                if e not in mask:  # an embodiment named "train" keeps mask/train (all demos)
+                    mine = [n for n, ep in zip(names, eps) if ep.trajectory.embodiment == e]
+                    mask.create_dataset(e, data=np.array(mine, dtype="S"))
         os.replace(tmp, out)
         return out

@@ -1,0 +1,101 @@
+"""robomimic 0.3.0 loads rwsdk's HDF5 exports with its own ``SequenceDataset`` and batches them with torch's
+DataLoader: its defaults (next_obs loaded, no frame stack), a frame stack with action sequences (as its diffusion
+and transformer policies use), one file per embodiment (what ``rwsdk run`` writes) and a mixed file through
+``mask/<embodiment>``; ``env_args`` answers robomimic's ``EnvUtils.get_env_type``. Every sample is compared with
+the trajectory it came from. robomimic runs in its own cached environment (tests/robomimic_env.py: built once,
+about 30 s, 1.1 GB)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+import pytest
+
+import rwsdk
+
+h5py = pytest.importorskip("h5py")
+HERE = Path(__file__).parent
+
+
+@pytest.fixture(scope="module")
+def robomimic_python() -> Path:
+    import robomimic_env
+
+    return robomimic_env.ensure()
+
+
+@pytest.fixture(scope="module")
+def episodes():
+    from mixed_episodes import mixed_episodes
+
+    return mixed_episodes()
+
+
+def load(python: Path, path: Path, out: Path, **kwargs) -> dict[str, np.ndarray]:
+    proc = subprocess.run(
+        [str(python), str(HERE / "robomimic_load.py"), str(path), str(out), json.dumps(kwargs)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        stdin=subprocess.DEVNULL,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with np.load(out, allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def check_samples(got: dict[str, np.ndarray], demos: dict[str, object], stack: int, seq: int) -> None:
+    """Every sample i of demo d at frame t: obs frames t - stack + 1 .. t + seq - 1 and actions over the same
+    window (robomimic pads by repeating the first / last frame), next_obs one frame later, from the source."""
+    length = stack - 1 + seq
+    assert len(got["demo"]) == sum(ep.num_frames for ep in demos.values())
+    assert sorted(set(got["demo"].tolist())) == sorted(demos)
+    for i, (d, t) in enumerate(zip(got["demo"].tolist(), got["index_in_demo"].tolist())):
+        ep = demos[d]
+        tr, n = ep.trajectory, ep.num_frames
+        win = np.clip(np.arange(t - stack + 1, t + seq), 0, n - 1)
+        nxt = np.minimum(win + 1, n - 1)
+        action = np.concatenate([tr.q[nxt], tr.gripper[win, None]], axis=1)
+        np.testing.assert_allclose(got["actions"][i].reshape(length, -1), action, atol=1e-6, err_msg=f"{d}[{t}]")
+        np.testing.assert_allclose(got["obs/joint_pos"][i].reshape(length, -1), tr.q[win], atol=1e-6)
+        np.testing.assert_allclose(got["next_obs/joint_pos"][i].reshape(length, -1), tr.q[nxt], atol=1e-6)
+        np.testing.assert_allclose(got["obs/gripper"][i].reshape(length), tr.gripper[win], atol=1e-6)
+        np.testing.assert_allclose(got["obs/eef_pos"][i].reshape(length, 3), tr.ee_poses[win, :3, 3], atol=1e-6)
+        np.testing.assert_allclose(got["dones"][i].reshape(length), (win == n - 1).astype(float))
+        if "obs/third_person_image" in got:  # the dataset hands out the stored uint8 HWC frames
+            img = got["obs/third_person_image"][i].reshape(length, 48, 64, 3)
+            np.testing.assert_array_equal(img, ep.frames["third_person"][win])
+
+
+def test_one_file_per_embodiment_with_robomimic_defaults(robomimic_python, episodes, tmp_path):
+    exp = rwsdk.get_plugin("exporter", "hdf5")
+    for emb in ("panda", "ur5e"):
+        mine = [ep for ep in episodes if ep.trajectory.embodiment == emb]
+        path = exp.export(mine, tmp_path / f"{emb}.hdf5")
+        demos = {f"demo_{i}": ep for i, ep in enumerate(mine)}
+        got = load(robomimic_python, path, tmp_path / f"{emb}.npz")  # every SequenceDataset default
+        assert int(got["env_type"]) == int(got["gym_type"]) and not bool(got["is_robosuite"])
+        assert int(got["n_demos"]) == len(mine)
+        check_samples(got, demos, stack=1, seq=1)
+        got = load(robomimic_python, path, tmp_path / f"{emb}s.npz", frame_stack=2, seq_length=8, hdf5_cache_mode="all")
+        check_samples(got, demos, stack=2, seq=8)
+
+
+def test_mixed_file_through_embodiment_masks(robomimic_python, episodes, tmp_path):
+    path = rwsdk.get_plugin("exporter", "hdf5").export(episodes, tmp_path / "mixed.hdf5")
+    with h5py.File(path, "a") as f:  # only low-dimensional keys: the ur5e demo has no camera
+        for i in range(len(episodes)):
+            for group in ("obs", "next_obs"):
+                if f"data/demo_{i}/{group}/third_person_image" in f:
+                    del f[f"data/demo_{i}/{group}/third_person_image"]
+    for emb in ("panda", "ur5e"):
+        demos = {f"demo_{i}": ep for i, ep in enumerate(episodes) if ep.trajectory.embodiment == emb}
+        got = load(robomimic_python, path, tmp_path / f"m{emb}.npz", filter_by_attribute=emb, frame_stack=3)
+        assert got["actions"].shape[-1] == (10 if emb == "panda" else 8)
+        check_samples(got, demos, stack=3, seq=1)
