@@ -4,6 +4,8 @@ joint selection / locking, TCP and base placement, self-collision and typed erro
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -209,9 +211,12 @@ def test_xacro_with_package_dirs_and_missing_meshes_warning(tmp_path) -> None:
     q = np.random.default_rng(9).uniform(plain.lower, plain.upper)
     np.testing.assert_allclose(mounted.fk(q), make_pose(np.eye(3), [0, 0, 0.1]) @ plain.fk(q), atol=1e-12)
     assert mounted.has_collision_geometry and mounted.source_format == "urdf"
-    # without package_dirs the meshes cannot be found from tmp_path: kinematics work, collisions are off, and it says so
+    # without package_dirs the include is outside the xacro's folder: refused (the trust model, docs/add_your_robot.md)
+    with pytest.raises(FileFormatError, match="outside the robot's folders"):
+        RobotModel.from_file(xacro, ee_frame="panda_hand_tcp")
+    # with only the include's folder the meshes cannot be found: kinematics work, collisions are off, and it says so
     with pytest.warns(UserWarning, match="self-collision checks are off"):
-        blind = RobotModel.from_file(xacro, ee_frame="panda_hand_tcp")
+        blind = RobotModel.from_file(xacro, ee_frame="panda_hand_tcp", package_dirs=[str(Path(example_robot(PANDA)).parent)])
     assert not blind.has_collision_geometry and "could not be found" in blind.collision_info
 
 

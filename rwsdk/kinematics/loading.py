@@ -55,16 +55,12 @@ def search_dirs(path: Path, package_dirs: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(dict.fromkeys(dirs))
 
 
-def expand_xacro(path: Path) -> str:
-    """Expand a ``.xacro`` file to URDF text with the ``xacro`` package."""
-    try:
-        import xacro
-    except ImportError as exc:
-        raise MissingDependencyError(module="xacro", extra="robotics") from exc
-    try:
-        return xacro.process_file(str(path)).toxml()
-    except Exception as exc:  # xacro raises its own XacroException and xml errors
-        raise FileFormatError(path, f"xacro expansion failed: {exc}") from exc
+def expand_xacro(path: Path, package_dirs: tuple[str | os.PathLike[str], ...] = ()) -> str:
+    """Expand a ``.xacro`` file to URDF text with the ``xacro`` package, confined to ``path``'s folder and
+    ``package_dirs`` (:mod:`rwsdk.kinematics.xacro_confined`: no file outside them, no environment, no ``vars``)."""
+    from rwsdk.kinematics.xacro_confined import expand
+
+    return expand(path, [Path(d) for d in package_dirs])
 
 
 def detect_format(path: Path) -> str:
@@ -130,7 +126,7 @@ def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ())
         if fmt == "mjcf":
             model = pin.buildModelFromMJCF(str(path))
         else:
-            urdf_xml = expand_xacro(path) if fmt == "xacro" else path.read_text()
+            urdf_xml = expand_xacro(path, package_dirs) if fmt == "xacro" else path.read_text()
             check_mesh_uris(urdf_xml, path)
             model = pin.buildModelFromXML(urdf_xml)
     except FileFormatError:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from rwsdk.templates.hand_scan import HandScan
+from rwsdk.templates.toml_text import literal
 
 TIP_RADIUS = 0.01  # [m] collision sphere of a fingertip point (a 20 mm wide finger); edit per robot
 KEYPOINT = {"thumb": 4, "index": 8, "middle": 12, "ring": 16, "pinky": 20}
 
 
 def _q(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return literal(s, "URDF name")
 
 
 def side_tables(scan: HandScan, side: str, values: dict[str, str]) -> str:
@@ -44,13 +45,14 @@ def hand_values(scan: HandScan, side: str, values: dict[str, str]) -> dict[str, 
     values = dict(values)
     values["model_path"] = f"model/{values['urdf_name']}"
     values["entry_point"] = f'{values["name"]}-{side} = "{values["package"]}:{values["name"]}_{side}"'
+    values["entry_name"], values["entry_target"] = f"{values['name']}-{side}", f"{values['package']}:{values['name']}_{side}"
     values["embodiment_name"] = f"{values['name']}-{side}"
     fingers = list(scan.tips)
     mimic_joints = {m[0] for m in scan.mimic}
     independent = [j.name for j in scan.joints if j.name not in mimic_joints]
     values.update(
         side=side,
-        fingers=", ".join(f'"{f}"' for f in fingers),
+        fingers=literal(fingers, "fingers")[1:-1],
         finger_list=", ".join(f"{f} `{lk}`" for f, lk in scan.tips.items()),
         n_fingers=str(len(fingers)),
         dof=str(len(independent)),

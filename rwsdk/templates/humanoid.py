@@ -6,6 +6,7 @@ import numpy as np
 
 from rwsdk.embodiments.robot_dir import PLACEHOLDER
 from rwsdk.templates.humanoid_scan import HumanoidScan
+from rwsdk.templates.toml_text import literal
 
 PARENTS = {
     "pelvis": None, "left_hip": "pelvis", "left_knee": "left_hip", "left_ankle": "left_knee", "left_toe": "left_ankle",
@@ -19,7 +20,7 @@ WEIGHTS = {"pelvis": 5.0, "hip": 0.0, "knee": 2.0, "ankle": 3.0, "toe": 1.0, "sh
 
 
 def _q(s: str) -> str:
-    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return literal(s, "URDF name")
 
 
 def _num(x: float) -> str:

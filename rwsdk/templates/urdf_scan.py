@@ -1,13 +1,15 @@
 """Reading a robot model file for the robot template: the actuated chain, limits and mesh files it needs.
 
-Mesh and include paths are resolved strictly: a ``package://`` URI or a relative path that leaves its
-package directory (``..`` segments, absolute or symlinked escapes) is a :class:`FileFormatError`, never a
-silent copy of a file outside the robot's tree.
+Mesh paths are resolved strictly (the trust model of docs/add_your_robot.md): a ``package://`` URI resolves
+only inside a ``--package-dir`` or the URDF's own package folder, a relative path only inside the URDF's folder;
+``..`` segments, absolute paths, symlinked escapes and non-regular files are a :class:`FileFormatError`, never
+a silent copy of a file outside the robot's tree. xacro includes are confined where xacro opens them
+(:mod:`rwsdk.kinematics.xacro_confined`).
 """
 
 from __future__ import annotations
 
-import re
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,7 +17,6 @@ from pathlib import Path
 from rwsdk.errors import FileFormatError, ValidationError
 
 ACTUATED = ("revolute", "prismatic", "continuous")
-INCLUDE_RE = re.compile(r"<xacro:include\s+filename\s*=\s*[\"']([^\"']+)[\"']")
 
 
 @dataclass(frozen=True)
@@ -48,28 +49,6 @@ def _inside(path: Path, root: Path) -> bool:
     return True
 
 
-def check_xacro_includes(path: Path, root: Path, depth: int = 0) -> None:
-    """Every ``xacro:include`` of ``path`` (recursively, ``$(find pkg)`` excluded) stays inside ``root``.
-
-    Raises:
-        FileFormatError: an include leaves ``root`` or is missing, or includes nest deeper than 32.
-    """
-    if depth > 32:
-        raise FileFormatError(path, "xacro includes nest deeper than 32 levels (a cycle?)")
-    text = path.read_text(errors="replace")
-    for m in INCLUDE_RE.finditer(text):
-        target = m.group(1)
-        if "$(" in target:
-            continue  # resolved by xacro itself against ROS packages
-        inc = (path.parent / target) if not Path(target).is_absolute() else Path(target)
-        line = text[: m.start()].count("\n") + 1
-        if not _inside(inc, root):
-            raise FileFormatError(path, f"line {line}: xacro include {target!r} leaves the robot directory {root}")
-        if not inc.is_file():
-            raise FileFormatError(path, f"line {line}: xacro include {target!r} does not exist")
-        check_xacro_includes(inc, root, depth + 1)
-
-
 def parse_urdf(text: str, path: Path) -> ET.Element:
     """The ``<robot>`` element of URDF ``text``.
 
@@ -89,9 +68,12 @@ def _float(el: ET.Element | None, key: str, path: Path, jname: str) -> float | N
     if el is None or el.get(key) is None:
         return None
     try:
-        return float(el.get(key, ""))
+        value = float(el.get(key, ""))
     except ValueError:
         raise FileFormatError(path, f"joint {jname!r}: limit {key}={el.get(key)!r} is not a number") from None
+    if not math.isfinite(value):
+        raise FileFormatError(path, f"joint {jname!r}: limit {key}={el.get(key)!r} is not finite")
+    return value
 
 
 def joints_of(robot: ET.Element, path: Path) -> list[Joint]:
@@ -149,38 +131,57 @@ def actuated_chain(robot: ET.Element, path: Path, ee_link: str | None = None) ->
     return Chain(robot.get("name", path.stem), roots[0], ee_link, chain)
 
 
+def package_roots(pkg: str, urdf_dir: Path, package_dirs: list[Path]) -> list[Path]:
+    """The folders ``package://PKG/...`` may resolve to: ``DIR/PKG`` for each ``--package-dir`` DIR whose real path
+    stays inside DIR (a symlinked package leading out of it is not one), then the URDF's own package: the nearest
+    of its folders or their ancestors named ``PKG`` (the ROS layout, ``PKG/urdf/robot.urdf``). Never any other
+    ancestor: ``package://etc/hostname`` does not reach ``/etc``."""
+    roots = [d / pkg for d in package_dirs if (d / pkg).is_dir() and _inside(d / pkg, d)]
+    return roots + [a for a in (urdf_dir, *urdf_dir.parents) if a.name == pkg][:1]
+
+
+def _regular_inside(src: Path, root: Path) -> bool:
+    return _inside(src, root) and src.is_file()
+
+
 def resolve_mesh(uri: str, urdf_dir: Path, package_dirs: list[Path], path: Path) -> tuple[Path, Path]:
     """(source file, destination relative to the model folder) of one mesh URI.
 
-    ``package://PKG/REST`` resolves as ``DIR/PKG/REST`` for the first package dir holding it and is copied to
-    ``PKG/REST``; a relative path resolves against the URDF's folder. Neither may leave its package / folder.
+    ``package://PKG/REST`` resolves as ``ROOT/REST`` for the first of :func:`package_roots` holding it and is
+    copied to ``PKG/REST``; a relative path resolves against the URDF's folder and is copied to the same relative
+    path. ``..`` segments are refused outright (with a symlinked folder they can climb anywhere, and the copy would
+    climb out of the destination); the source's real path (symlinks resolved) must stay inside its package /
+    folder and be a regular file.
 
     Raises:
         FileFormatError: an escaping, absolute, unsupported or missing mesh path.
     """
+    if "\x00" in uri:
+        raise FileFormatError(path, f"mesh path {uri!r} holds a NUL byte")
     if uri.startswith("package://"):
         rest = uri[len("package://") :]
-        pkg = rest.split("/", 1)[0]
-        if not pkg or pkg in (".", "..") or "/" not in rest:
+        pkg, _, sub = rest.partition("/")
+        if not pkg or pkg in (".", "..") or not sub:
             raise FileFormatError(path, f"mesh URI {uri!r}: expected package://PACKAGE/PATH")
-        for d in package_dirs:
-            src = d / rest
-            if src.is_file():
-                if not _inside(src, d / pkg):
-                    raise FileFormatError(path, f"mesh URI {uri!r} leaves its package directory {d / pkg}")
-                return src, Path(rest)
-        if ".." in Path(rest).parts:
-            raise FileFormatError(path, f"mesh URI {uri!r} leaves its package directory")
-        raise FileFormatError(
-            path, f"mesh URI {uri!r} not found under --package-dir {[str(d) for d in package_dirs] or 'none given'}"
-        )
+        if ".." in sub.split("/") or sub.startswith("/"):
+            raise FileFormatError(path, f"mesh URI {uri!r} leaves its package directory (.. or an absolute path)")
+        roots = package_roots(pkg, urdf_dir, package_dirs)
+        for root in roots:
+            if _regular_inside(root / sub, root):
+                return root / sub, Path(pkg, sub)
+            if (root / sub).exists():
+                raise FileFormatError(path, f"mesh URI {uri!r} is not a regular file inside its package {root}")
+        where = [str(r) for r in roots] or f"no folder named {pkg!r} (pass --package-dir DIR holding {pkg}/)"
+        raise FileFormatError(path, f"mesh URI {uri!r} not found in {where}")
     if "://" in uri or Path(uri).is_absolute():
         raise FileFormatError(path, f"mesh path {uri!r}: use package://PACKAGE/PATH or a path relative to the URDF")
+    if ".." in uri.split("/"):
+        raise FileFormatError(path, f"mesh path {uri!r} leaves the URDF's folder {urdf_dir} (..)")
     src = urdf_dir / uri
     if not _inside(src, urdf_dir):
-        raise FileFormatError(path, f"mesh path {uri!r} leaves the URDF's folder {urdf_dir}")
+        raise FileFormatError(path, f"mesh path {uri!r} leaves the URDF's folder {urdf_dir} (a symlink)")
     if not src.is_file():
-        raise FileFormatError(path, f"mesh path {uri!r} does not exist")
+        raise FileFormatError(path, f"mesh path {uri!r} does not exist or is not a regular file")
     return src, Path(uri)
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
@@ -182,6 +183,10 @@ def _csv_rows(path: Path, columns: tuple[str, ...]) -> list[tuple[int, list[str]
     return rows
 
 
+UID_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
+"""An object uid (HOT3D's are decimal numbers; a uid names a mesh file, so it is never a path)."""
+
+
 @dataclass
 class PoseTrack:
     """Samples of one id in a HOT3D pose CSV (``dynamic_objects.csv``, ``headset_trajectory.csv``)."""
@@ -199,6 +204,8 @@ def read_pose_csv(path: Path, stats: QuatStats) -> dict[str, PoseTrack]:
         uid = row[0].strip()
         if not uid:
             raise FileFormatError(path, f"line {line}: empty object_uid")
+        if not UID_RE.match(uid):  # it names <library>/<uid>.glb: never a path (../../x/evil)
+            raise FileFormatError(path, f"line {line}: object_uid {uid[:80]!r} is not a HOT3D uid (letters, digits, _ . -)")
         ts = _timestamp(path, line, row[1].strip())
         try:
             vals = [float(v) for v in row[2:]]

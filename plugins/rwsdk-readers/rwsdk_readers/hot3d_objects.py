@@ -32,7 +32,8 @@ class ObjectLibrary:
         if self.root is None:
             return None
         path = self.root / f"{uid}.glb"
-        return str(path) if path.is_file() else None
+        inside = path.resolve().is_relative_to(self.root.resolve())  # a uid is never a path out of the library
+        return str(path) if inside and path.is_file() else None
 
 
 def find_library(recording: Path, option: str | Path | None) -> ObjectLibrary:
