@@ -16,6 +16,7 @@ from rwsdk.embodiments.arm.retime import (
     RetimeOptions,
     output_period,
     resample_grasp,
+    scale_cap,
     scale_factors,
     speed_ratios,
     stretched_timeline,
@@ -54,7 +55,7 @@ def test_fast_demo_lags_under_velocity_limits_and_converges_after_retiming(kinov
     info = timed.metadata["retime"]
     assert info["retimed"] and info["reached_after"] == 1.0
     assert timed.converged.all()
-    assert 1.05 < info["stretch"] <= RetimeOptions().max_scale
+    assert 1.05 < info["stretch"] <= info["max_scale"] <= info["scale_cap"]
     assert timed.num_frames > fast_grasp.num_frames
 
 
@@ -126,7 +127,18 @@ def test_scale_factors_never_compress_and_cover_the_raw_demand() -> None:
     f = scale_factors(ratio, opts)
     assert (f >= 1.0).all() and f[30] >= 2.0 / 0.8 and f[:20].max() == 1.0 and f[40:].max() == 1.0
     np.testing.assert_array_equal(scale_factors(np.full(10, 0.5), opts), np.ones(10))
-    assert scale_factors(np.full(5, 100.0), opts).max() == opts.max_scale
+    assert scale_factors(np.full(5, 100.0), opts).max() == opts.start_scale  # the first solve starts at start_scale
+    assert scale_factors(np.full(5, 100.0), opts, cap=50.0).max() == 50.0
+
+
+def test_scale_cap_is_the_largest_demand_unless_fixed() -> None:
+    """No fixed cap by default: the factors may grow up to what the fastest interval asks for (ratio / headroom),
+    never further; a given max_scale is the cap; a demand below 1 caps at 1 (nothing to slow down)."""
+    ratio = np.array([0.2, 3.0, 8.5, 1.0])
+    assert scale_cap(ratio, RetimeOptions(headroom=0.85)) == pytest.approx(10.0)
+    assert scale_cap(ratio, RetimeOptions(max_scale=4.0)) == 4.0
+    assert scale_cap(np.full(3, 0.5), RetimeOptions()) == 1.0
+    assert scale_factors(ratio, RetimeOptions(start_scale=20.0)).max() == pytest.approx(10.0)  # start above the cap
 
 
 def test_stretched_timeline_keeps_unstretched_frames_on_the_source_clock() -> None:
@@ -167,6 +179,11 @@ def test_bad_resample_and_option_input_is_a_typed_error(kinova, fast_grasp) -> N
         speed_ratios(np.zeros((3, 2)), np.arange(3.0), np.array([1.0, np.nan]), np.ones(3, bool))
     with pytest.raises(ValidationError, match="headroom"):
         RetimeOptions(headroom=0.0)
+    for bad in (0.5, np.inf, True, "8"):
+        with pytest.raises(ValidationError, match="max_scale"):
+            RetimeOptions(max_scale=bad)
+        with pytest.raises(ValidationError, match="start_scale"):
+            RetimeOptions(start_scale=bad)
     with pytest.raises(ValidationError, match="retime"):
         kinova.retarget_actions(fast_grasp, retime="yes")
 

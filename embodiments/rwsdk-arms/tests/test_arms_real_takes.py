@@ -2,9 +2,10 @@
 
 The target: >= 98 % of frames within 2 mm and 20 mrad of the gripper target (``traj.targets``: the grasp
 estimator's gripper poses after the SE(3) filter, :mod:`rwsdk.core.smoothing`), 0 limit violations and
-0 self-collisions, with the retimer on where velocity limits bind (Kinova Gen3 on TACO with ``max_scale=8``).
-docs/embodiments/arms.md ("Real captures") has the table; the TACO cases that miss it are strict xfails naming
-why, so they fail loudly once fixed. xArm7 reaches it through its symmetric gripper's half turn (``half_turn``).
+0 self-collisions, with the retimer on where velocity limits bind (its default factors grow up to what the
+fastest interval asks for: Kinova Gen3 and Panda need about 9x locally on TACO). docs/embodiments/arms.md ("Real
+captures") has the table. xArm7 reaches it through its symmetric gripper's half turn (``half_turn``), UR5e through
+another IK branch at the anchor (``anchor_branch``): the one reached from home folds it onto itself.
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from scipy.spatial.transform import Rotation
 import rwsdk
 from rwsdk.conventions import make_pose
 from rwsdk.core.smoothing import PoseFilter, smooth_poses
-from rwsdk.embodiments.arm.retime import RetimeOptions
 from rwsdk.retargeting import report_for
 
 from arms_helpers import embodiment
@@ -31,12 +31,6 @@ TAKES = {
     "taco": REPO / "plugins/rwsdk-readers/tests/data/hoi_taco/taco_20231104_010.npz",
 }
 SIX = ("panda", "iiwa7", "xarm7", "ur5e", "kinova_gen3", "sawyer")
-MISSES = {  # measured (docs/embodiments/arms.md, "Real captures"): what keeps these from the target on TACO
-    ("taco", "panda"): "within 2 mm / 20 mrad on ~94 % of frames: the lift off the table (source frames 7-15) lags",
-    ("taco", "ur5e"): "100 % within, but ~17 self-colliding frames at the approach / release: the hand rests low, "
-    "30 cm from the base, pointing away from it, and the arm folds onto itself there (upper arm against wrist 1)",
-}
-RETIME = {("taco", "kinova_gen3"): RetimeOptions(max_scale=8.0)}  # the release flick (10 rad/s) needs more than 4x
 
 
 @functools.cache
@@ -50,17 +44,11 @@ def demo(take: str) -> rwsdk.HOIDemo:
 def retimed(take: str, arm: str) -> rwsdk.RobotTrajectory:
     with warnings.catch_warnings():  # and the grasp estimator flips its palm normal on it, also with a UserWarning
         warnings.simplefilter("ignore", UserWarning)
-        return rwsdk.retarget(demo(take), embodiment(arm), hand="right", retime=RETIME.get((take, arm), True))
+        return rwsdk.retarget(demo(take), embodiment(arm), hand="right", retime=True)
 
 
-CASES = [
-    pytest.param(take, arm, marks=pytest.mark.xfail(strict=True, reason=MISSES[(take, arm)]) if (take, arm) in MISSES else ())
-    for take in TAKES
-    for arm in SIX
-]
-
-
-@pytest.mark.parametrize(("take", "arm"), CASES)
+@pytest.mark.parametrize("arm", SIX)
+@pytest.mark.parametrize("take", TAKES)
 def test_six_arms_meet_the_real_capture_target(take: str, arm: str) -> None:
     traj = retimed(take, arm)
     rep = report_for(embodiment(arm), traj)
@@ -81,6 +69,39 @@ def test_taco_retiming_is_what_makes_the_frames_reach(arm: str) -> None:
     np.testing.assert_allclose(np.diff(traj.timestamps), np.median(np.diff(src)), rtol=1e-6)
     st = np.asarray(traj.metadata["source_time"])
     assert st.shape == (traj.num_frames,) and np.all(np.diff(st) >= 0) and st[-1] <= src[-1] + 1e-9
+
+
+@pytest.mark.parametrize("arm", ["kinova_gen3", "panda"])
+def test_taco_stretch_grows_past_the_old_fixed_cap_where_the_arm_still_lags(arm: str) -> None:
+    """Kinova Gen3's release flick and Panda's lift off the table need about 9x locally (the fixed cap of 4 left
+    14 % and 6 % of the frames lagging): the rounds grow the factors there, up to the take's largest demand
+    (scale_cap), and each frame's factor is recorded (time_scale)."""
+    traj = retimed("taco", arm)
+    info = traj.metadata["retime"]
+    scale = np.asarray(traj.metadata["time_scale"])
+    assert 4.0 < info["max_scale"] == scale.max() <= info["scale_cap"] and info["rounds"] >= 1, info
+    assert info["reached_after"] == 1.0 and info["fps"] <= 240.0, info
+    assert (scale[: traj.num_frames // 10] < info["max_scale"]).any()  # not one uniform slow-down
+
+
+def test_ur5e_takes_another_ik_branch_where_the_one_from_home_folds_it_onto_itself() -> None:
+    """From the home posture the UR5e reaches the TACO anchor elbow-up and then folds its upper arm onto wrist 1 at
+    the approach (self-collision on every retimed solve); solved from the other collision-free branches at the
+    anchor (anchor_alternatives), one keeps every frame reached and collision-free, continuously."""
+    from rwsdk.embodiments.arm.anchored import anchor_alternatives
+
+    ur5e, traj = embodiment("ur5e"), retimed("taco", "ur5e")
+    assert traj.metadata["anchor_branch"] is not None and not traj.self_collision.any()
+    a = int(traj.metadata["anchor_frame"])
+    dq = np.abs(np.diff(traj.q[:, : ur5e.spec.dof], axis=0)).max(axis=0)
+    assert (dq <= np.asarray(ur5e.model.velocity_limit) * np.diff(traj.timestamps).max() + 1e-9).all()  # no jump
+    model = ur5e.model.with_base(np.asarray(traj.metadata["base_pose"])) if traj.metadata["base_yaw_rad"] else ur5e.model
+    home = ur5e.ik_options(float(np.diff(traj.timestamps)[0]))
+    branches = anchor_alternatives(model, traj.targets[a], ur5e.spec.home, "builtin", home)
+    assert len(branches) >= 2 and not any(model.self_collision(q) for q in branches)
+    assert all(np.abs((p - q + np.pi) % (2 * np.pi) - np.pi).max() > 0.5 for i, p in enumerate(branches) for q in branches[:i])
+    d = [np.linalg.norm(q - ur5e.spec.home) for q in branches]
+    assert d == sorted(d)
 
 
 def test_half_turn_of_a_symmetric_gripper_runs_only_where_it_reaches_more() -> None:

@@ -8,10 +8,16 @@ origin: the object at the first grasp, which the base placement keeps in reach) 
 from the home posture; the frames after it are solved forward from there, the frames before it backward
 (time-reversed, the same velocity limits), so unreachable approach frames are flagged without spoiling
 the grasp and carry.
+
+The configuration at the anchor fixes the IK branch of the whole sequence (shoulder, elbow and wrist sides of a
+6-DoF arm; the self-motion of a 7-DoF one): the sequence follows it continuously under the velocity limits. Where
+the branch reached from home folds the arm onto itself elsewhere in the take, :func:`anchor_alternatives` gives the
+other collision-free branches at the anchor to solve from.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -73,3 +79,33 @@ def solve_anchored(
         seconds += back.seconds
         iters += int(back.iterations.sum())
     return AnchoredSolution(q, coll, checked, seconds, iters)
+
+
+def anchor_alternatives(
+    model: RobotModel, target: NDArray[np.float64], q_home: NDArray[np.float64], backend: str, options: IKOptions,
+    samples: int = 64, distinct: float = 0.5,
+) -> list[NDArray[np.float64]]:  # fmt: skip
+    """Distinct collision-free configurations (n,) reaching ``target`` (4, 4), nearest ``q_home`` (n,) first.
+
+    One single-frame solve (no velocity limits, no restarts) from each of ``samples`` configurations drawn
+    uniformly in :meth:`rwsdk.kinematics.RobotModel.sampling_bounds` (``np.random.default_rng(options.seed)``:
+    deterministic). Two solutions are the same branch when no joint differs by more than ``distinct`` [rad]
+    modulo one turn (the same pose of the links: a joint with more than one turn of range reaches it twice); of
+    those the one nearest ``q_home`` is kept. Converged, collision-free solutions only.
+    """
+    from rwsdk.ik import solve_sequence
+
+    single = dataclasses.replace(options, dt=None, seeds=0)
+    rng = np.random.default_rng(options.seed)
+    kept: list[NDArray[np.float64]] = []
+    for seed in rng.uniform(*model.sampling_bounds(), size=(samples, model.nq)):
+        res = solve_sequence(model, target[None], backend=backend, q_init=seed, options=single)
+        if not res.converged[0] or res.self_collision[0]:
+            continue
+        q = res.q[0]
+        same = [i for i, k in enumerate(kept) if np.abs((q - k + np.pi) % (2 * np.pi) - np.pi).max() <= distinct]
+        if not same:
+            kept.append(q)
+        elif np.linalg.norm(q - q_home) < np.linalg.norm(kept[same[0]] - q_home):
+            kept[same[0]] = q
+    return sorted(kept, key=lambda q: float(np.linalg.norm(q - q_home)))

@@ -25,7 +25,7 @@ from rwsdk.actions import CanonicalActions
 from rwsdk.core.grasp import GraspAction
 from rwsdk.core.smoothing import PoseFilter, smooth_grasp
 from rwsdk.core.trajectory import RobotTrajectory
-from rwsdk.embodiments.arm.anchored import choose_anchor, solve_anchored
+from rwsdk.embodiments.arm.anchored import anchor_alternatives, choose_anchor, solve_anchored
 from rwsdk.embodiments.arm.holds import hold_indices
 from rwsdk.embodiments.arm.pan_plane import PanPlane, pan_plane_geometry, project_targets
 from rwsdk.embodiments.arm.placement import choose_yaw, key_frames, yaw_pose
@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 HOLDING = 0.95  # closure from which the gripper holds the object (the simulator's grasp threshold)
 HALF_TURN_Z = np.diag([-1.0, -1.0, 1.0, 1.0])  # a pose turned by pi about its own z axis: T @ HALF_TURN_Z
 DEFAULT_FILTER = PoseFilter()  # SE(3) Savitzky-Golay of the gripper targets before IK (docs/embodiments/arms.md)
+BRANCHES = 16  # at most this many other IK branches at the anchor are solved where self-collisions remain
 _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "pos_tol", "rot_tol", "max_iters", "seeds")
 
 
@@ -260,26 +261,50 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
 
         A gripper declared ``[gripper].symmetric`` (full orientation task) whose solve leaves valid frames unreached
         or in self-collision is solved again with every target turned by pi about its approach axis (the same grasp
-        for it); the solve with more reached, collision-free frames is kept (``metadata["half_turn"]``).
+        for it); the solve with more reached, collision-free frames is kept (``metadata["half_turn"]``). Where the
+        kept solve still has valid frames in self-collision, the sequence is solved again from the other
+        collision-free IK branches at the anchor frame (:func:`rwsdk.embodiments.arm.anchored.anchor_alternatives`,
+        at most :data:`BRANCHES`, nearest home first), keeping the one with more reached, collision-free frames
+        (``metadata["anchor_branch"]``: None from home, else the index of the branch).
         """
-        first = self._solve_once(grasp, ik_backend, options, anchor, placement, False)
         valid = np.asarray(grasp.valid, bool)
-        if not (self.spec.gripper.symmetric and self.spec.orientation == "full" and valid.any()):
-            return first
 
-        def good(traj: RobotTrajectory) -> int:
-            return int((np.asarray(traj.converged, bool) & ~np.asarray(traj.self_collision, bool))[valid].sum())
+        def key(traj: RobotTrajectory) -> tuple[int, int]:  # (reached and collision-free, -colliding) valid frames
+            hit = np.asarray(traj.self_collision, bool)[valid]
+            return int((np.asarray(traj.converged, bool)[valid] & ~hit).sum()), -int(hit.sum())
 
-        if good(first) == int(valid.sum()):
-            return first
-        turned = self._solve_once(grasp, ik_backend, options, anchor, placement, True)
-        return turned if good(turned) > good(first) else first
+        best = self._solve_once(grasp, ik_backend, options, anchor, placement, False)
+        if not valid.any() or key(best)[0] == int(valid.sum()):
+            return best
+        if self.spec.gripper.symmetric and self.spec.orientation == "full":
+            turned = self._solve_once(grasp, ik_backend, options, anchor, placement, True)
+            best = turned if key(turned)[0] > key(best)[0] else best
+        if key(best)[1] == 0:
+            return best
+        a = int(best.metadata["anchor_frame"])
+        turns = (False, True) if self.spec.gripper.symmetric and self.spec.orientation == "full" else (False,)
+        asked = self.tcp_targets(grasp, placement[0])[0][a]
+        branches = [
+            (float(np.linalg.norm(q0 - self.spec.home)), half, k, q0)
+            for half in turns
+            for k, q0 in enumerate(anchor_alternatives(
+                placement[0], asked @ HALF_TURN_Z if half else asked, self.spec.home, ik_backend, options
+            ))
+        ]  # fmt: skip
+        for _, half, k, q0 in sorted(branches, key=lambda b: b[0])[:BRANCHES]:
+            traj = self._solve_once(grasp, ik_backend, options, a, placement, half, (k, q0))
+            if key(traj) > key(best):
+                best = traj
+            if key(best) == (int(valid.sum()), 0):
+                break
+        return best
 
     def _solve_once(
         self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None,
-        placement: tuple[RobotModel, float], half_turn: bool,
+        placement: tuple[RobotModel, float], half_turn: bool, branch: tuple[int, np.ndarray] | None = None,
     ) -> RobotTrajectory:  # fmt: skip
-        """One solve of :meth:`_solve`; ``half_turn``: the targets turned by pi about their z (approach) axis."""
+        """One solve of :meth:`_solve`; ``half_turn``: the targets turned by pi about their z (approach) axis;
+        ``branch``: (index, (n,) configuration) the anchor frame starts from instead of the home posture."""
         from rwsdk.conventions import pose_errors
 
         t, n = grasp.timestamps, grasp.num_frames
@@ -299,7 +324,8 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         if valid.any():
             if anchor is None:
                 anchor = choose_anchor(grasp.ee_poses, valid)
-            sol = solve_anchored(model, asked[src], anchor, self.spec.home, ik_backend, options)
+            start = self.spec.home if branch is None else branch[1]
+            sol = solve_anchored(model, asked[src], anchor, start, ik_backend, options)
             q_arm = sol.q.copy()
             q_arm[~valid] = q_arm[src[~valid]]  # invalid frames hold the solution of the frame they copy
             p, r = pose_errors(model.fk_batch(q_arm[valid]), asked[valid])
@@ -338,6 +364,7 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
                 "base_placement": self.spec.base.placement,
                 "base_yaw_rad": yaw,
                 "half_turn": half_turn,
+                "anchor_branch": None if branch is None else branch[0],
                 "base_pose": model.base_pose.tolist(),
                 "orientation_dropped_max_rad": float(np.nanmax(dropped)) if np.isfinite(dropped).any() else None,
                 "orientation_dropped_mean_rad": float(np.nanmean(dropped)) if np.isfinite(dropped).any() else None,

@@ -7,7 +7,11 @@ every target is in reach. Retiming slows the demo down there, never elsewhere an
 1. the joint speed each frame interval asks for is estimated from a solve *without* velocity limits
    (:func:`speed_ratios`: |dq| / (limit * dt), intervals whose two frames that solve reached);
 2. a per-interval time-scale factor >= 1 (:func:`scale_factors`: the ratio over a headroom, smoothed by a
-   moving maximum then a moving average, so it ramps in and out and stays >= the raw demand);
+   moving maximum then a moving average, so it ramps in and out and stays >= the raw demand), at most
+   ``start_scale`` in the first retimed solve; the rounds of the retiming loop grow it where frames still lag,
+   never beyond the largest demand of the take (:func:`scale_cap`: what the velocity limits ask for, not a fixed
+   number; a solve without velocity limits may jump between IK branches, whose demand overstates the need, hence
+   the growth from a smaller start);
 3. the source timeline is stretched by it and sampled uniformly again at (about) the original period
    (:func:`stretched_timeline`), so the velocity bound |dq| <= limit * dt of the IK is the joint limit; the
    period is never shorter than the source's mean period nor than 1 / ``max_fps`` (:func:`output_period`):
@@ -43,33 +47,43 @@ class RetimeOptions:
     Attributes:
         headroom: fraction of each joint's velocity limit the retimed motion aims at (0, 1]; below 1 leaves
             the IK room to track instead of riding the bound.
-        max_scale: largest local time-scale factor (>= 1); a stretch that needs more is capped there.
+        max_scale: largest local time-scale factor (>= 1), or None (default): no fixed cap, the largest the
+            velocity limits ask for anywhere in the take (:func:`scale_cap`).
+        start_scale: cap (>= 1) of the factors of the first retimed solve; the rounds grow them from there.
         smooth_frames: width [frames] of the moving maximum and moving average smoothing the factors (>= 1).
         rounds: re-solves allowed after the first retimed one, each growing the factors around frames that
-            still lag (>= 0).
+            still lag (>= 0); the loop stops early once nothing lags or every lagging stretch is at the cap.
         growth: factor (> 1) those rounds multiply the local time scale by.
         max_fps: highest frame rate [Hz] of a retimed trajectory (> 0); 240 by default, what video encoders and
             robot controllers commonly take. A retimed clock is sampled at :func:`output_period`.
     """
 
     headroom: float = 0.85
-    max_scale: float = 4.0
+    max_scale: float | None = None
+    start_scale: float = 4.0
     smooth_frames: int = 7
-    rounds: int = 2
+    rounds: int = 6
     growth: float = 1.5
     max_fps: float = 240.0
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.headroom) and 0.0 < self.headroom <= 1.0):
             raise ValidationError("RetimeOptions.headroom", "a number in (0, 1]", repr(self.headroom))
-        if not (np.isfinite(self.max_scale) and self.max_scale >= 1.0):
-            raise ValidationError("RetimeOptions.max_scale", "a finite number >= 1", repr(self.max_scale))
+        if self.max_scale is not None and not (_number(self.max_scale) and self.max_scale >= 1.0):
+            raise ValidationError("RetimeOptions.max_scale", "None or a finite number >= 1", repr(self.max_scale))
+        if not (_number(self.start_scale) and self.start_scale >= 1.0):
+            raise ValidationError("RetimeOptions.start_scale", "a finite number >= 1", repr(self.start_scale))
         if self.smooth_frames < 1 or self.rounds < 0:
             raise ValidationError("RetimeOptions", "smooth_frames >= 1 and rounds >= 0", repr(self))
         if not (np.isfinite(self.growth) and self.growth > 1.0):
             raise ValidationError("RetimeOptions.growth", "a finite number > 1", repr(self.growth))
         if isinstance(self.max_fps, bool) or not (np.isfinite(self.max_fps) and self.max_fps > 0.0):
             raise ValidationError("RetimeOptions.max_fps", "a finite frame rate > 0 [Hz]", repr(self.max_fps))
+
+
+def _number(x: object) -> bool:
+    """A finite real number (not a bool)."""
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) and bool(np.isfinite(x))
 
 
 def speed_ratios(
@@ -99,11 +113,22 @@ def speed_ratios(
     return np.where(ok[1:] & ok[:-1], ratio, 0.0)
 
 
-def scale_factors(ratio: NDArray[np.float64], options: RetimeOptions) -> NDArray[np.float64]:
-    """(K,) smooth time-scale factors in [1, max_scale] from speed ratios (K,) (see :func:`speed_ratios`).
+def scale_cap(ratio: NDArray[np.float64], options: RetimeOptions) -> float:
+    """The largest factor a retimed solve may use: ``options.max_scale`` when set, else the largest demand of
+    the take, max(ratio) / headroom (>= 1): slowing any stretch more than the fastest one asks for is never needed
+    by the velocity limits. ``ratio`` (K,) as from :func:`speed_ratios`."""
+    if options.max_scale is not None:
+        return float(options.max_scale)
+    ratio = as_array("scale_cap.ratio", ratio, (None,))
+    return max(1.0, float(ratio.max(initial=0.0)) / options.headroom)
+
+
+def scale_factors(ratio: NDArray[np.float64], options: RetimeOptions, cap: float | None = None) -> NDArray[np.float64]:
+    """(K,) smooth time-scale factors in [1, cap] from speed ratios (K,) (see :func:`speed_ratios`).
 
     The raw factor is ratio / headroom; a moving maximum then a moving average of the same width keep the
-    result >= the raw factor (capped at ``max_scale``) while ramping it in and out.
+    result >= the raw factor (capped at ``cap``) while ramping it in and out. ``cap`` defaults to
+    min(``start_scale``, :func:`scale_cap`): the factors of the first retimed solve.
 
     Raises:
         ValidationError: a ratio is negative or not finite.
@@ -111,11 +136,13 @@ def scale_factors(ratio: NDArray[np.float64], options: RetimeOptions) -> NDArray
     ratio = as_array("scale_factors.ratio", ratio, (None,))
     if not (np.isfinite(ratio).all() and (ratio >= 0).all()):
         raise ValidationError("scale_factors.ratio", "finite speed ratios >= 0", repr(ratio[~(ratio >= 0)][:3]))
-    raw = np.clip(ratio / options.headroom, 1.0, options.max_scale)
+    if cap is None:
+        cap = min(options.start_scale, scale_cap(ratio, options))
+    raw = np.clip(ratio / options.headroom, 1.0, cap)
     if raw.size == 0 or (raw <= 1.0).all():
         return raw
     w = options.smooth_frames
-    return np.clip(moving(moving(raw, w, np.max), w, np.mean), 1.0, options.max_scale)
+    return np.clip(moving(moving(raw, w, np.max), w, np.mean), 1.0, cap)
 
 
 def moving(x: NDArray[np.float64], width: int, reduce: Callable[..., NDArray[np.float64]]) -> NDArray[np.float64]:

@@ -17,6 +17,7 @@ from rwsdk.embodiments.arm.retime import (
     moving,
     output_period,
     resample_grasp,
+    scale_cap,
     scale_factors,
     speed_ratios,
     stretched_timeline,
@@ -45,33 +46,37 @@ def retime_solve(
 
     Returns:
         A trajectory whose ``metadata["retime"]`` says what was done (``retimed``, ``reason``, ``stretch``:
-        duration ratio, ``max_scale``, ``source_frames``, ``rounds``, ``reached_before`` / ``reached_after``:
-        fractions of the in-reach frames converged, ``fps`` / ``source_fps``: frame rate [Hz] of the trajectory and
-        mean rate of the source, None for one frame; a retimed ``fps`` is about ``min(1 / dt, source_fps,
-        options.max_fps)``, never above ``options.max_fps``: :func:`rwsdk.embodiments.arm.retime.output_period`).
+        duration ratio, ``max_scale``: the largest local factor used, ``scale_cap``: the largest allowed
+        (:func:`rwsdk.embodiments.arm.retime.scale_cap`), ``source_frames``, ``rounds``, ``reached_before`` /
+        ``reached_after``: fractions of the in-reach frames converged free of self-collision, ``fps`` /
+        ``source_fps``: frame rate [Hz] of the trajectory and mean rate of the source, None for one frame; a
+        retimed ``fps`` is about ``min(1 / dt, source_fps, options.max_fps)``, never above ``options.max_fps``:
+        :func:`rwsdk.embodiments.arm.retime.output_period`).
         When retimed, ``metadata["source_time"]`` (M,) [s] and ``metadata["time_scale"]`` (M,) map every frame back
         to the demo's clock. Otherwise ``first``'s arrays unchanged (same timestamps).
     """
     t, valid = grasp.timestamps, np.asarray(grasp.valid, bool)
-    converged = np.asarray(first.converged, bool)
+    converged = _fine(first)
     if ik_options.dt is None or len(t) < 2:
         return _noted(first, "no velocity limits (IKOptions.dt is None)" if ik_options.dt is None else "one frame")
     if converged[valid].all():
-        return _noted(first, "every frame converged under the velocity limits")
+        return _noted(first, "every frame converged free of self-collision under the velocity limits")
     free = solve(grasp, dataclasses.replace(ik_options, dt=None), None)
     reach = valid & np.asarray(free.converged, bool)  # frames the arm can reach when speed is free
     before = float(converged[reach].mean()) if reach.any() else 1.0
     if not (reach & ~converged).any():
         return _noted(first, "the frames that fail are out of reach even without velocity limits", before)
     nq = len(velocity_limit)
-    scale = scale_factors(speed_ratios(free.q[:, :nq], t, velocity_limit, reach), options)
+    ratio = speed_ratios(free.q[:, :nq], t, velocity_limit, reach)
+    cap = scale_cap(ratio, options)
+    scale = scale_factors(ratio, options)
     best, best_score = None, before
     target_period = output_period(t, ik_options.dt, options.max_fps)
     for r in range(options.rounds + 1):
         new_t, src, period = stretched_timeline(t, scale, target_period, 1.0 / options.max_fps)
         traj = solve(resample_grasp(grasp, new_t, src), dataclasses.replace(ik_options, dt=period), src)
         frame = np.clip(np.searchsorted(t, src + 1e-9, side="right") - 1, 0, len(t) - 1)  # source frame at or before
-        target, ok = reach[frame], np.asarray(traj.converged, bool)
+        target, ok = reach[frame], _fine(traj)
         score = float(ok[target].mean()) if target.any() else 1.0
         if score > best_score:
             meta = {"source_time": src.tolist(), "time_scale": interval_scale(t, scale, src).tolist()}
@@ -82,22 +87,32 @@ def retime_solve(
         grow = np.zeros(len(scale), bool)
         grow[np.clip(frame[lag], 0, len(scale) - 1)] = True
         grow = moving(grow.astype(float), 3 * options.smooth_frames, np.max) > 0
-        scale = np.where(grow, np.minimum(scale * options.growth, options.max_scale), scale)
+        grown = np.where(grow, np.minimum(scale * options.growth, cap), scale)
+        if np.array_equal(grown, scale):  # every lagging stretch is at the cap: more rounds cannot help
+            break
+        scale = grown
     if best is None:
         return _noted(first, "retiming did not converge more frames", before)
     traj, meta, rounds, stretch, fps = best
     info = {
         "retimed": True, "reason": "velocity limits bind", "stretch": stretch, "max_scale": float(max(meta["time_scale"])),
+        "scale_cap": cap,
         "source_frames": len(t), "rounds": rounds, "reached_before": before, "reached_after": best_score,
         "fps": fps, "source_fps": (len(t) - 1) / float(t[-1] - t[0]),
     }  # fmt: skip
     return dataclasses.replace(traj, metadata={**traj.metadata, **meta, "retime": info})
 
 
+def _fine(traj: RobotTrajectory) -> NDArray[np.bool_]:
+    """(T,) frames of ``traj`` that converged in a configuration free of self-collision."""
+    return np.asarray(traj.converged, bool) & ~np.asarray(traj.self_collision, bool)
+
+
 def _noted(traj: RobotTrajectory, reason: str, reached: float | None = None) -> RobotTrajectory:
     """``traj`` unchanged but for ``metadata["retime"]`` saying it was not retimed and why."""
     t = traj.timestamps
     fps = (len(t) - 1) / float(t[-1] - t[0]) if len(t) > 1 else None
-    info = {"retimed": False, "reason": reason, "stretch": 1.0, "max_scale": 1.0, "source_frames": traj.num_frames,
-            "rounds": 0, "reached_before": reached, "reached_after": reached, "fps": fps, "source_fps": fps}  # fmt: skip
+    info = {"retimed": False, "reason": reason, "stretch": 1.0, "max_scale": 1.0, "scale_cap": 1.0,
+            "source_frames": traj.num_frames, "rounds": 0, "reached_before": reached, "reached_after": reached,
+            "fps": fps, "source_fps": fps}  # fmt: skip
     return dataclasses.replace(traj, metadata={**traj.metadata, "retime": info})
