@@ -21,6 +21,7 @@ from rwsdk.core.demo import HOIDemo
 from rwsdk.core.resample import check_source_time, resample_demo
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.errors import ValidationError
+from rwsdk_export.replay_state import check_replay_state
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,6 +37,9 @@ class Episode:
         frames: camera name -> (T, H, W, 3) uint8 rendered RGB frames, optional.
         task: task text (defaults to the demo's task).
         metadata: augmentation chain, source file, anything worth keeping (JSON-ready).
+        replay_state: what the simulated replay observed, from :class:`rwsdk_export.replay_state.ReplayRecorder`:
+            ``q`` / ``qd`` (T, n) the simulated joint state, ``camera/<name>/intrinsics`` (3, 3) [px] and
+            ``camera/<name>/pose`` (T, 4, 4) (OpenCV axes, canonical frame); empty when not recorded.
     """
 
     episode_id: str
@@ -45,6 +49,7 @@ class Episode:
     frames: dict[str, NDArray[np.uint8]] = field(default_factory=dict)
     task: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    replay_state: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     _aligned: HOIDemo = field(init=False, repr=False)
     _source_time: NDArray[np.float64] = field(init=False, repr=False)
 
@@ -73,6 +78,9 @@ class Episode:
             arr = np.asarray(fr)
             if arr.dtype != np.uint8 or arr.ndim != 4 or arr.shape[0] != n or arr.shape[3] != 3:
                 raise ValidationError(f"{f}.frames[{cam!r}]", f"({n}, H, W, 3) uint8", f"{arr.shape} {arr.dtype}")
+        if self.replay_state:
+            state = check_replay_state(self.replay_state, n, len(self.trajectory.joint_names), f"{f}.replay_state")
+            object.__setattr__(self, "replay_state", state)
         if not self.task:
             object.__setattr__(self, "task", self.demo.task or "")
         object.__setattr__(self, "frames", {str(k): np.asarray(v) for k, v in self.frames.items()})

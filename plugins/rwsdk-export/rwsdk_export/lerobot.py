@@ -25,10 +25,11 @@ import numpy as np
 
 from rwsdk.errors import MissingDependencyError, ValidationError
 from rwsdk_export._common import check_episodes, commit_dir, staging_dir
-from rwsdk_export.episode import UNITS, Episode, episode_arrays, joint_units
+from rwsdk_export.episode import UNITS, Episode, joint_units
+from rwsdk_export.lerobot_columns import column, dataset_layout, episode_columns, features
 from rwsdk_export.lerobot_files import assign_files, check_chunks_size, check_size_mb, groups
 from rwsdk_export.lerobot_stats import array_stats, image_stats, merge_stats
-from rwsdk_export.lerobot_video import PIX_FMT, check_codec, encode_segment, join_segments
+from rwsdk_export.lerobot_video import check_codec, encode_segment, join_segments
 
 CODEBASE_VERSION = "v3.0"
 CHUNKS_SIZE = 1000  # LeRobot's defaults (DEFAULT_CHUNK_SIZE, DEFAULT_DATA_FILE_SIZE_IN_MB, ..._VIDEO_...)
@@ -38,43 +39,7 @@ DEFAULT_CODEC = "av1"  # as LeRobot (libsvtav1)
 DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
 VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
 EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
-INDEX_FEATURES = ("timestamp", "frame_index", "episode_index", "index", "task_index")
-SOURCE_TIME = "source_timestamp"  # [s] since the demo's first frame: the demo time each frame plays (retimed arms)
-
-
-def _features(ep: Episode, with_object: bool, codec: str) -> dict[str, dict[str, Any]]:
-    names = list(ep.trajectory.joint_names)
-    feats: dict[str, dict[str, Any]] = {
-        "observation.state": {"dtype": "float32", "shape": [len(names)], "names": names},
-        "action": {"dtype": "float32", "shape": [len(names) + 1], "names": [*names, "gripper"]},
-        "observation.ee_pose": {"dtype": "float32", "shape": [7], "names": ["x", "y", "z", "qw", "qx", "qy", "qz"]},
-    }
-    if with_object:
-        feats["observation.environment_state"] = {
-            "dtype": "float32",
-            "shape": [7],
-            "names": ["x", "y", "z", "qw", "qx", "qy", "qz"],
-        }
-    for cam, fr in ep.frames.items():
-        h, w = fr.shape[1:3]
-        feats[f"observation.images.{cam}"] = {
-            "dtype": "video",
-            "shape": [h, w, 3],
-            "names": ["height", "width", "channels"],
-            "info": {
-                "video.height": h,
-                "video.width": w,
-                "video.codec": codec,
-                "video.pix_fmt": PIX_FMT,
-                "video.is_depth_map": False,
-                "video.fps": ep.fps,
-                "video.channels": 3,
-                "has_audio": False,
-            },
-        }
-    for k in (*INDEX_FEATURES, SOURCE_TIME):
-        feats[k] = {"dtype": "float32" if k in ("timestamp", SOURCE_TIME) else "int64", "shape": [1], "names": None}
-    return feats
+RWSDK_META = "meta/rwsdk.json"  # what LeRobot has no field for (ids, joint units, frames); LeRobot leaves it alone
 
 
 def _check_uniform(eps: list[Episode]) -> None:
@@ -171,35 +136,31 @@ class LeRobotExporter:
         video_codec: str,
     ) -> None:
         """The whole dataset under the staging directory ``tmp``."""
-        arrays = [episode_arrays(ep) for ep in eps]
-        with_obj = all(np.isfinite(a["object_pos"]).all() and np.isfinite(a["object_quat"]).all() for a in arrays)
-        feats = _features(eps[0], with_obj, video_codec)
+        lay = dataset_layout(eps)
+        fps = _frame_rate(eps[0].fps)
+        units = joint_units(eps[0])
+        feats = features(lay, eps[0], video_codec, fps, units)
         tasks = list(dict.fromkeys(ep.task for ep in eps))
-        fps = eps[0].fps
         tables, rows, per_ep_stats = [], [], []
         start = 0
-        for e, (ep, a) in enumerate(zip(eps, arrays)):
+        for e, ep in enumerate(eps):
             n = ep.num_frames
-            cols = {
-                "observation.state": a["q"],
-                "action": a["action"],
-                "observation.ee_pose": np.concatenate([a["ee_pos"], a["ee_quat"]], axis=1),
-                "timestamp": (a["timestamps"] - a["timestamps"][0]).astype(np.float32),
-                SOURCE_TIME: (a["source_time"] - ep.demo.timestamps[0]).astype(np.float32),
-                "frame_index": np.arange(n, dtype=np.int64),
-                "episode_index": np.full(n, e, dtype=np.int64),
-                "index": np.arange(start, start + n, dtype=np.int64),
-                "task_index": np.full(n, tasks.index(ep.task), dtype=np.int64),
-            }
-            if with_obj:
-                cols["observation.environment_state"] = np.concatenate([a["object_pos"], a["object_quat"]], axis=1)
-            tables.append(pa.table({k: _column(pa, v, feats[k]) for k, v in cols.items()}))
+            cols = episode_columns(ep, lay, e, start, tasks.index(ep.task), fps)
+            tables.append(pa.table({k: column(pa, v, feats[k]) for k, v in cols.items()}))
             st = {k: array_stats(v) for k, v in cols.items()}
             st.update({f"observation.images.{c}": image_stats(fr) for c, fr in ep.frames.items()})
             per_ep_stats.append(st)
+            t = ep.trajectory.timestamps
             rows.append(
                 {"episode_index": e, "tasks": [ep.task], "length": n, "dataset_from_index": start, "dataset_to_index": start + n}
                 | {f"rwsdk/{k}": v for k, v in ep.retime.items()}
+                | {
+                    "rwsdk/episode_id": ep.episode_id,
+                    "rwsdk/success": ep.success,
+                    "rwsdk/objects": [o.name for o in ep.demo.objects],
+                    "rwsdk/hand_sides": [h.side for h in ep.demo.hands],
+                    "rwsdk/timestamp_deviation_s": float(np.abs((t - t[0]) - np.arange(n) / fps).max()),
+                }
             )
             start += n
         where = assign_files([t.nbytes for t in tables], data_mb, chunks_size)
@@ -216,10 +177,7 @@ class LeRobotExporter:
                 for k, v in s.items():
                     row[f"stats/{feat}/{k}"] = np.asarray(v, dtype=np.float64).ravel().tolist()
         self._episodes_meta(pa, pq, tmp, rows, data_mb, chunks_size)
-        pq.write_table(
-            pa.table({"task": pa.array(tasks, pa.string()), "task_index": pa.array(range(len(tasks)), pa.int64())}),
-            tmp / "meta" / "tasks.parquet",
-        )
+        pq.write_table(tasks_table(pa, tasks), tmp / "meta" / "tasks.parquet")
         stats = {feat: merge_stats([s[feat] for s in per_ep_stats]) for feat in per_ep_stats[0]}
         (tmp / "meta" / "stats.json").write_text(json.dumps(stats, indent=2))
         info = {
@@ -236,19 +194,25 @@ class LeRobotExporter:
             "data_path": DATA_PATH,
             "video_path": VIDEO_PATH if eps[0].frames else None,
             "features": feats,
-            "rwsdk": {
-                "units": UNITS,
-                "joint_names": list(eps[0].trajectory.joint_names),
-                "joint_units": joint_units(eps[0]),
-                "frame": "canonical",
-                "quaternion_order": "wxyz",
-                "episode_ids": [ep.episode_id for ep in eps],
-                "source_timestamp": "s since the demo's first frame: the demo time each frame plays (retimed arms "
-                "play the demo slower; equal to timestamp otherwise)",
-                "episode_retime_columns": [f"rwsdk/{k}" for k in eps[0].retime],
-            },
         }
         (tmp / "meta" / "info.json").write_text(json.dumps(info, indent=2))
+        rwsdk = {
+            "units": UNITS,
+            "joint_names": list(lay.joint_names),
+            "joint_units": units,
+            "frame": "canonical",
+            "quaternion_order": "wxyz",
+            "episode_ids": [ep.episode_id for ep in eps],
+            "state_source": lay.state_source,
+            "velocity_source": lay.velocity_source,
+            "objects": list(lay.objects),
+            "hand_sides": list(lay.hand_sides),
+            "left_out": lay.left_out,
+            "source_timestamp": "s since the demo's first frame: the demo time each frame plays (retimed arms "
+            "play the demo slower; equal to timestamp otherwise)",
+            "episode_columns": [k for k in rows[0] if k.startswith("rwsdk/")],
+        }
+        (tmp / RWSDK_META).write_text(json.dumps(rwsdk, indent=2))
 
     @staticmethod
     def _videos(
@@ -306,10 +270,27 @@ class LeRobotExporter:
             pq.write_table(table.slice(members[0], len(members)), path)
 
 
-def _column(pa: Any, x: np.ndarray, feat: dict[str, Any]) -> Any:
-    """A pyarrow column of the feature's dtype: fixed-size lists for vectors, scalars for shape [1]."""
-    dtype = {"float32": pa.float32(), "int64": pa.int64()}[feat["dtype"]]
-    if x.ndim == 1:
-        return pa.array(x, type=dtype)
-    flat = pa.array(x.astype(np.float32 if feat["dtype"] == "float32" else np.int64).ravel(), type=dtype)
-    return pa.FixedSizeListArray.from_arrays(flat, x.shape[1])
+def _frame_rate(fps: float) -> int | float:
+    """``fps`` as an int when it is one within 1e-6 relative (LeRobot's ``DatasetInfo.fps`` is an int)."""
+    r = round(fps)
+    return int(r) if r > 0 and abs(fps - r) <= 1e-6 * fps else fps
+
+
+def tasks_table(pa: Any, tasks: list[str]) -> Any:
+    """``meta/tasks.parquet`` as LeRobot writes it with pandas: the task sentences are the index (named ``task``),
+    ``task_index`` the one column; the pandas metadata makes ``pd.read_parquet`` restore the index."""
+    table = pa.table({"task_index": pa.array(range(len(tasks)), pa.int64()), "task": pa.array(tasks, pa.string())})
+    cols = [
+        {"name": "task_index", "field_name": "task_index", "pandas_type": "int64", "numpy_type": "int64", "metadata": None},
+        {"name": "task", "field_name": "task", "pandas_type": "unicode", "numpy_type": "object", "metadata": None},
+    ]
+    pandas_meta = {
+        "index_columns": ["task"],
+        "column_indexes": [
+            {"name": None, "field_name": None, "pandas_type": "unicode", "numpy_type": "object", "metadata": None}
+        ],
+        "columns": cols,
+        "creator": {"library": "pyarrow", "version": pa.__version__},
+        "pandas_version": "2.3.3",
+    }
+    return table.replace_schema_metadata({b"pandas": json.dumps(pandas_meta).encode()})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -11,15 +12,21 @@ STAT_NAMES = ("min", "max", "mean", "std", "count")
 
 
 def array_stats(x: NDArray[Any]) -> dict[str, Any]:
-    """Per-dimension stats of a (N, D) numeric feature: min, max, mean, std (D,) and count (1,)."""
+    """Per-dimension stats of a (N, D) numeric or bool feature: min, max, mean, std (D,) and count (1,).
+
+    NaN entries (an object or hand not valid on a frame) are left out of their dimension's stats; a dimension
+    that is NaN on every frame has NaN stats. ``count`` is N, the frames.
+    """
     x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
-    return {
-        "min": x.min(axis=0).tolist(),
-        "max": x.max(axis=0).tolist(),
-        "mean": x.mean(axis=0).tolist(),
-        "std": x.std(axis=0).tolist(),
-        "count": [len(x)],
-    }
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN dimensions give NaN, which is what they are
+        return {
+            "min": np.nanmin(x, axis=0).tolist(),
+            "max": np.nanmax(x, axis=0).tolist(),
+            "mean": np.nanmean(x, axis=0).tolist(),
+            "std": np.nanstd(x, axis=0).tolist(),
+            "count": [len(x)],
+        }
 
 
 def image_stats(frames: NDArray[np.uint8], max_frames: int = 64) -> dict[str, Any]:
@@ -41,12 +48,17 @@ def merge_stats(parts: list[dict[str, Any]]) -> dict[str, Any]:
     counts = np.array([p["count"][0] for p in parts], dtype=np.float64)
     means = np.array([p["mean"] for p in parts], dtype=np.float64)
     stds = np.array([p["std"] for p in parts], dtype=np.float64)
-    w = (counts / counts.sum()).reshape((-1,) + (1,) * (means.ndim - 1))
-    mean = (w * means).sum(axis=0)
-    var = (w * (stds**2 + (means - mean) ** 2)).sum(axis=0)
+    shape = (-1,) + (1,) * (means.ndim - 1)
+    w = np.where(np.isnan(means), 0.0, counts.reshape(shape))  # an episode whose dimension is all NaN adds nothing
+    with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        w = w / w.sum(axis=0)
+        mean = np.nansum(w * means, axis=0) / np.where(np.isnan(w).all(axis=0), np.nan, 1.0)
+        var = np.nansum(w * (stds**2 + (means - mean) ** 2), axis=0) / np.where(np.isnan(w).all(axis=0), np.nan, 1.0)
+        lo, hi = np.nanmin([p["min"] for p in parts], axis=0), np.nanmax([p["max"] for p in parts], axis=0)
     return {
-        "min": np.min([p["min"] for p in parts], axis=0).tolist(),
-        "max": np.max([p["max"] for p in parts], axis=0).tolist(),
+        "min": lo.tolist(),
+        "max": hi.tolist(),
         "mean": mean.tolist(),
         "std": np.sqrt(var).tolist(),
         "count": [int(counts.sum())],

@@ -22,7 +22,9 @@ from rwsdk.errors import FileFormatError, MissingDependencyError, ValidationErro
 PIX_FMT = "yuv420p"
 # codec name recorded in info.json -> (ffmpeg encoder, encoder options)
 CODECS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "h264": ("libx264", ("-crf", "10")),
+    # no B-frames: with them each segment starts with a decode delay (negative dts, an edit list) that the stream
+    # copy join does not carry over, and frames after a join decode 0.65 ms early, past LeRobot's 1e-4 s tolerance
+    "h264": ("libx264", ("-crf", "10", "-bf", "0")),
     # LeRobot's VideoEncoderConfig defaults for libsvtav1: crf 30, preset 12, GOP 2 (fast random access)
     "av1": ("libsvtav1", ("-crf", "30", "-preset", "12", "-g", "2")),
 }

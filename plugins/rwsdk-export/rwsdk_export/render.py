@@ -33,6 +33,7 @@ def replay_with_frames(
     height: int = 96,
     mode: str = "auto",
     randomize: Any = None,
+    after_frame: Any = None,
 ) -> tuple[Any, dict[str, NDArray[np.uint8]]]:
     """Replay in the MuJoCo simulator plugin and grab each camera on every frame.
 
@@ -41,7 +42,8 @@ def replay_with_frames(
         has more than its demo; the simulator plays the demo through ``metadata["source_time"]``). Set
         ``MUJOCO_GL`` (egl / osmesa) before mujoco is first imported on a machine without a display. ``randomize``
         (a seed, a dict of options or a ``rwsdk_mujoco.randomize.VisualRandomization``) grabs the frames from a
-        randomized visual copy of the scene.
+        randomized visual copy of the scene. ``after_frame(k)``, if given, runs after each frame's images are grabbed
+        (a :class:`rwsdk_export.replay_state.ReplayRecorder` records the simulated state and the camera poses).
     """
     import mujoco
 
@@ -66,6 +68,8 @@ def replay_with_frames(
         for cam in cameras:
             state["r"].update_scene(sc.data if state["view"] is None else state["view"].data, camera=cam, scene_option=opt)
             grabbed[cam].append(state["r"].render().copy())
+        if after_frame is not None:
+            after_frame(k)
 
     try:
         report = simulator.replay(embodiment, trajectory, demo, mode=mode, on_frame=on_frame)

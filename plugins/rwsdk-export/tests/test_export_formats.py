@@ -93,7 +93,9 @@ def test_lerobot_v3_schema(episodes, tmp_path):
     feats = info["features"]
     assert feats["observation.state"]["names"] == list(episodes[0].trajectory.joint_names)
     assert feats["observation.images.third_person"]["dtype"] == "video"
-    assert info["rwsdk"]["joint_units"] == ["rad"] * 7 + ["m"] * 2
+    assert "rwsdk" not in info  # LeRobot drops fields it does not know: rwsdk's own record is meta/rwsdk.json
+    assert json.loads((out / "meta/rwsdk.json").read_text())["joint_units"] == ["rad"] * 7 + ["m"] * 2
+    assert feats["observation.state"]["info"]["unit_per_name"] == ["rad"] * 7 + ["m"] * 2
     data = pq.read_table(out / info["data_path"].format(chunk_index=0, file_index=0))
     assert data.num_rows == n
     for name, f in feats.items():
@@ -107,8 +109,9 @@ def test_lerobot_v3_schema(episodes, tmp_path):
     assert [e["length"] for e in eps] == [ep.num_frames for ep in episodes]
     assert eps[1]["dataset_from_index"] == eps[0]["dataset_to_index"] == episodes[0].num_frames
     assert eps[0]["stats/observation.state/count"] == [episodes[0].num_frames]
-    tasks = pq.read_table(out / "meta/tasks.parquet").to_pylist()
-    assert tasks == [{"task": episodes[0].task, "task_index": 0}]
+    tasks = pq.read_table(out / "meta/tasks.parquet")
+    assert tasks.to_pylist() == [{"task_index": 0, "task": episodes[0].task}]
+    assert json.loads(tasks.schema.metadata[b"pandas"])["index_columns"] == ["task"]  # the sentence is the index
     stats = json.loads((out / "meta/stats.json").read_text())
     np.testing.assert_allclose(stats["observation.state"]["mean"], state.mean(0), atol=1e-5)
     np.testing.assert_allclose(stats["observation.state"]["std"], state.std(0), atol=1e-5)

@@ -54,7 +54,7 @@ def test_every_exporter_writes_the_kind(embodiment: str, tmp_path) -> None:
         np.testing.assert_array_equal(f["data/demo_0/states"][()], ep.trajectory.q)
     root = rwsdk.get_plugin("exporter", "lerobot").export([ep], tmp_path / "lerobot")
     info = json.loads((root / "meta/info.json").read_text())
-    assert info["rwsdk"]["joint_units"] == units
+    assert json.loads((root / "meta/rwsdk.json").read_text())["joint_units"] == units
     assert info["features"]["observation.state"]["names"] == list(ep.trajectory.joint_names)
     state = np.array(pq.read_table(root / "data/chunk-000/file-000.parquet").column("observation.state").to_pylist())
     assert state.shape == (n, cols)
