@@ -77,7 +77,7 @@ def _check_outputs(out: Path, n_units_done: int) -> None:
     assert summary["episodes_kept"] >= n_units_done  # at least the original of each demo
     info = json.loads((out / "export/lerobot/panda/meta/info.json").read_text())
     assert info["total_episodes"] == len(ids) and info["chunks_size"] == 500  # [export] lerobot options
-    assert sorted(info["rwsdk"]["episode_ids"]) == sorted(ids)
+    assert sorted(json.loads((out / "export/lerobot/panda/meta/rwsdk.json").read_text())["episode_ids"]) == sorted(ids)
     data = pq.read_table(out / "export/lerobot/panda/data/chunk-000/file-000.parquet")
     assert data.num_rows == info["total_frames"]
     assert sorted(set(data.column("episode_index").to_pylist())) == list(range(len(ids)))
