@@ -1,4 +1,5 @@
-"""Helpers shared by the adapters: options, frame rates, rotations read from text."""
+"""Helpers shared by the adapters: options, frame rates and clocks (:func:`rwsdk.core.clock.check_clock`), rotations
+read from text."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import ROTATION_TOL
+from rwsdk.core.clock import MAX_RATE_HZ, check_clock
 from rwsdk.errors import FileFormatError, ValidationError
 
 REPAIR_TOL = 1e-3
@@ -27,8 +29,9 @@ def check_options(reader: str, options: dict[str, Any], allowed: Iterable[str]) 
 
 
 def check_fps(reader: str, fps: Any) -> float:
-    if isinstance(fps, bool) or not (isinstance(fps, numbers.Real) and np.isfinite(fps) and fps > 0):
-        raise ValidationError(f"{reader} reader option fps", "a finite frame rate > 0 [Hz]", repr(fps))
+    """The ``fps`` option [Hz]: a number in (0, :data:`rwsdk.core.clock.MAX_RATE_HZ`], or a ValidationError."""
+    if isinstance(fps, bool) or not (isinstance(fps, numbers.Real) and np.isfinite(fps) and 0 < fps <= MAX_RATE_HZ):
+        raise ValidationError(f"{reader} reader option fps", f"a frame rate in (0, {MAX_RATE_HZ:g}] [Hz]", repr(fps))
     return float(fps)
 
 
@@ -67,6 +70,11 @@ def numbers_in(line: str, path: Path, lineno: int, count: int | None, what: str)
         raise FileFormatError(path, f"line {lineno}: not numbers ({what}): {line.strip()[:80]!r}") from None
 
 
-def index_timestamps(ids: NDArray[np.int64], fps: float) -> NDArray[np.float64]:
-    """Timestamps [s] of frame numbers ``ids`` (sorted, unique) at ``fps``."""
-    return np.asarray(ids, dtype=float) / fps
+def index_timestamps(ids: NDArray[np.int64], fps: float, path: Path) -> tuple[NDArray[np.float64], str]:
+    """Timestamps [s] of frame numbers ``ids`` (sorted, unique) at ``fps``, and the clock line for the provenance.
+
+    Checked by :func:`rwsdk.core.clock.check_clock` with ``exact_steps`` (a subsampled image set has short and long
+    steps, all whole frames); a repeated or unsorted id is a FileFormatError naming ``path``.
+    """
+    t = np.asarray(ids, dtype=float) / fps
+    return t, check_clock(path, t, label=lambda i: f"im_id {int(ids[i])}", exact_steps=True)

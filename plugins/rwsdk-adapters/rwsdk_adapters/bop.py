@@ -97,7 +97,7 @@ class BopSceneReader:
                 k = seen.get(oid, 0)
                 seen[oid] = k + 1
                 tracks.setdefault((oid, k), np.full((T, 4, 4), np.nan))[f] = pose
-        t = index_timestamps(ids, fps)
+        t, clock = index_timestamps(ids, fps, gt_path)
         models = options.get("models_dir")
         objects = tuple(
             ObjectTrack(
@@ -121,6 +121,7 @@ class BopSceneReader:
             "conversions": [
                 "cam_t_m2c mm -> m",
                 f"timestamps im_id / fps with fps={fps:g}",
+                clock,
                 f"{len(repairs)} rotations projected onto SO(3) (deviation up to {max(repairs, default=0):.2g})",
             ]
             + cam_notes,

@@ -96,7 +96,7 @@ class BopResultsReader:
                 best[key] = r
         ids = np.array(sorted({k[0] for k in best}))
         index = {im: i for i, im in enumerate(ids)}
-        t = index_timestamps(ids, fps)
+        t, clock = index_timestamps(ids, fps, path)
         repairs: list[float] = []
         poses: dict[int, np.ndarray] = {}
         for (im, oid), r in best.items():
@@ -124,6 +124,7 @@ class BopResultsReader:
             "conversions": [
                 "t mm -> m",
                 f"timestamps im_id / fps with fps={fps:g}",
+                clock,
                 f"highest-scoring estimate per (image, object) kept; {len(rows) - len(best)} others dropped",
                 f"{len(repairs)} rotations projected onto SO(3) (deviation up to {max(repairs, default=0):.2g})",
             ],

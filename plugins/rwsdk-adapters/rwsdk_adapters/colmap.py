@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from rwsdk.conventions import invert_pose, pose_from_quat_wxyz
+from rwsdk.core.clock import check_clock
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.errors import FileFormatError
 from rwsdk_adapters._common import check_fps, check_options, check_positive, numbers_in
@@ -139,6 +140,7 @@ class ColmapReader:
             "conversions": [
                 "T_world_camera = inverse of COLMAP's world-to-camera (R(q), t)",
                 f"images sorted by name; timestamps i / fps with fps={fps:g}",
+                check_clock(d / "images.txt", t),
                 f"translations x {scale:g}",
             ]
             + notes,

@@ -19,6 +19,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from rwsdk.conventions import make_pose
+from rwsdk.core.clock import check_clock
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.core.object import ObjectTrack
 from rwsdk.errors import FileFormatError, ValidationError
@@ -71,11 +72,13 @@ class FoundationPoseReader:
                 raise FileFormatError(d / bad, "stem_unit='ns' needs integer file stems (nanoseconds)")
             ns = np.array([int(f.stem) for f in files], dtype=np.int64)
             t = (ns - ns[0]).astype(float) * 1e-9
-            timing = "timestamps from the file stems [ns], first frame at 0"
+            timing = "timestamps from the file stems [ns], first frame at 0; " + check_clock(
+                d, t, label=lambda i: files[i].name, hint="stem_unit='ns' reads the stems as nanoseconds"
+            )
         elif unit == "index":
             fps = check_fps(self.name, options.get("fps", 30.0))
             t = np.arange(len(files)) / fps
-            timing = f"timestamps i / fps with fps={fps:g} (files in stem order)"
+            timing = f"timestamps i / fps with fps={fps:g} (files in stem order); " + check_clock(d, t)
         else:
             raise ValidationError("foundationpose reader option stem_unit", "'index' or 'ns'", repr(unit))
         poses = np.empty((len(files), 4, 4))

@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from rwsdk.core.clock import check_clock
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.core.hand import HandTrack
 from rwsdk.errors import FileFormatError
@@ -133,6 +134,7 @@ class HamerWilorReader:
                 "keypoints = pred_keypoints_3d + pred_cam_t_full (camera frame) [m]",
                 "left-hand x already negated in the file" if flipped else "left-hand x negated (raw model output is mirrored)",
                 f"timestamps frame / fps with fps={fps:g}",
+                check_clock(path, t),
                 f"crops of an already-filled (frame, side) dropped (lower score): {doubled}",
             ],
             "frames": T,

@@ -6,9 +6,10 @@ translation [m], unit quaternion *scalar-last*, the camera's pose in the world (
 to world, t then q xyzw) and is usually saved in this format with its timestamps.
 
 Converted: quaternions xyzw -> wxyz (norms within 1e-3 of 1 are renormalised, beyond is an error),
-timestamps kept (strictly increasing required) and shifted so the first is 0 (the original start is
-in the provenance). The world is the SLAM system's (for DROID-SLAM: the first camera's frame,
-arbitrary scale when monocular); ``scale`` multiplies translations.
+timestamps kept (the clock policy :func:`rwsdk.core.clock.check_clock` refuses duplicate, backwards and
+strongly irregular ones, naming the lines) and shifted so the first is 0 (the original start is in the
+provenance). The world is the SLAM system's (for DROID-SLAM: the first camera's frame, arbitrary scale when
+monocular); ``scale`` multiplies translations.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from rwsdk.conventions import pose_from_quat_wxyz, quat_xyzw_to_wxyz
+from rwsdk.core.clock import check_clock
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.errors import FileFormatError
 from rwsdk_adapters._common import check_options, check_positive, numbers_in
@@ -71,11 +73,10 @@ class TumTrajectoryReader:
         bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
         if bad.size:
             raise FileFormatError(path, f"line {linenos[bad[0]]}: not finite")
-        steps = np.flatnonzero(np.diff(a[:, 0]) <= 0)
-        if steps.size:
-            raise FileFormatError(
-                path, f"line {linenos[steps[0] + 1]}: timestamp {float(a[steps[0] + 1, 0])!r} does not increase"
-            )
+        clock = check_clock(
+            path, a[:, 0], label=lambda i: f"line {linenos[i]}",
+            hint="TUM timestamps are seconds, one pose per capture time",
+        )  # fmt: skip
         norms = np.linalg.norm(a[:, 4:8], axis=1)
         off = np.flatnonzero(np.abs(norms - 1.0) > 1e-3)
         if off.size:
@@ -92,6 +93,7 @@ class TumTrajectoryReader:
             "conversions": [
                 "quaternions xyzw -> wxyz" + (" and renormalised" if np.abs(norms - 1).max() > 1e-9 else ""),
                 f"timestamps shifted by -{float(a[0, 0])!r} s (first frame at 0)",
+                clock,
                 f"translations x {scale:g}",
             ],
             "frames": len(a),

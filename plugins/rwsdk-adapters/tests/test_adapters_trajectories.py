@@ -86,7 +86,7 @@ def test_tum_trajectory_converts_xyzw_and_shifts_time(tmp_path):
 def test_tum_rejects_time_going_back(tmp_path):
     p = tmp_path / "traj.txt"
     write_tum(p, [0.0, 0.2, 0.1], random_poses(np.random.default_rng(12), 3))
-    with pytest.raises(FileFormatError, match=r"line 4: timestamp 0\.1 does not increase"):
+    with pytest.raises(FileFormatError, match=r"line 3 and line 4 are backwards \(0\.2 then 0\.1 s\)"):
         TumTrajectoryReader().read(p)
 
 

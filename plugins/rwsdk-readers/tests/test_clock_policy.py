@@ -1,4 +1,4 @@
-"""The readers' shared timestamp policy (rwsdk_readers._common.check_clock) and each reader's use of it,
+"""The readers' shared timestamp policy (rwsdk.core.clock.check_clock) and each reader's use of it,
 on crafted clocks: pairs of near-simultaneous samples, duplicates, jitter, gaps and rates above 1 kHz."""
 
 from __future__ import annotations
@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from rwsdk_readers._common import MAX_RATE_HZ, check_clock
 from rwsdk_readers.aria_mps import AriaMpsReader
 from rwsdk_readers.bvh import BvhReader
 from rwsdk_readers.mediapipe_npy import MediaPipeKeypointsReader
 from rwsdk_readers.smplh import SmplhJointsReader
 
+from rwsdk.core.clock import MAX_RATE_HZ, check_clock
 from rwsdk.errors import FileFormatError, ValidationError
 
 REPO = Path(__file__).resolve().parents[3]
