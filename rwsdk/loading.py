@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
 from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import FileFormatError, PluginLoadError, ReaderNotFoundError, RwsdkError
+from rwsdk.io.input_files import check_input_path
 from rwsdk.plugins.registry import Registry, default_registry
 
 
@@ -18,8 +21,7 @@ def find_reader(path: str | Path, registry: Registry | None = None) -> str:
         ReaderNotFoundError: no reader (or several) recognise it; pass a reader name.
     """
     path = Path(path)
-    if not path.exists():
-        raise FileFormatError(path, "no such file or directory")
+    check_input_path(path)  # a FIFO or device is never sniffed: open() on a FIFO blocks
     reg = registry or default_registry()
     names = reg.names("reader")
     hits = []
@@ -44,8 +46,13 @@ def load_demo(path: str | Path, reader: str | None = None, registry: Registry | 
     """Read ``path`` into an :class:`HOIDemo` with the named reader, or the one that recognises it.
 
     Readers record in ``demo.provenance`` what they read and what they converted.
+
+    Raises:
+        FileFormatError: ``path`` is missing, not a folder or regular file (a FIFO, a device), or the reader fails on
+            it (what a reader raises untyped on hostile input, memory, recursion or overflow included, is named).
     """
     path = Path(path)
+    check_input_path(path)
     reg = registry or default_registry()
     name = reader or find_reader(path, reg)
     plugin = reg.get("reader", name)
@@ -55,8 +62,17 @@ def load_demo(path: str | Path, reader: str | None = None, registry: Registry | 
         demo = plugin.read(path, **options)
     except RwsdkError:
         raise
-    except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, IndexError, TypeError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
         raise FileFormatError(path, f"reader {name!r} failed: {type(exc).__name__}: {exc}") from exc
+    except (MemoryError, RecursionError, OverflowError) as exc:
+        what = (
+            "needs more memory than there is"
+            if isinstance(exc, MemoryError)
+            else "nests too deep"
+            if isinstance(exc, RecursionError)
+            else "overflows"
+        )
+        raise FileFormatError(path, f"reader {name!r} failed: the input {what} ({type(exc).__name__}: {exc})") from None
     prov = dict(demo.provenance)
     prov.setdefault("reader", name)
     prov.setdefault("source", str(path))

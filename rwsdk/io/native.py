@@ -27,6 +27,7 @@ from rwsdk.core.object import ObjectTrack
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.errors import FileFormatError, RwsdkError, SchemaVersionError, ValidationError
 from rwsdk.io.atomic import atomic_write
+from rwsdk.io.input_files import MAX_ARRAY_BYTES, check_array_file, loads_json
 
 SCHEMA_VERSION = 1
 HEADER_KEY = "__rwsdk__"
@@ -145,6 +146,7 @@ def read_header(path: str | Path) -> tuple[dict, Any]:
     path = Path(path)
     if not path.is_file():
         raise FileFormatError(path, "no such file")
+    check_array_file(path, MAX_ARRAY_BYTES)  # regular file, every member's claimed size within the limit
     try:
         npz = np.load(path, allow_pickle=False)
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
@@ -152,7 +154,9 @@ def read_header(path: str | Path) -> tuple[dict, Any]:
     if not hasattr(npz, "files") or HEADER_KEY not in npz.files:
         raise FileFormatError(path, f"not an rwsdk native file (no {HEADER_KEY} header)")
     try:
-        header = json.loads(npz[HEADER_KEY].tobytes().decode())
+        header = loads_json(npz[HEADER_KEY].tobytes().decode(), path, "header JSON")
+    except RwsdkError:
+        raise
     except (ValueError, UnicodeDecodeError, zipfile.BadZipFile, OSError, EOFError, zlib.error) as exc:
         raise FileFormatError(path, f"corrupt header ({exc})") from None
     if not isinstance(header, dict):

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from rwsdk.embodiments.robot_dir import PLACEHOLDER
 from rwsdk.errors import FileFormatError, ValidationError
+from rwsdk.io.atomic import respect_umask
 from rwsdk.templates.hand_scan import scan_hand
 from rwsdk.templates.toml_text import document, literal
 from rwsdk.templates.urdf_scan import Chain, actuated_chain, mesh_uris, parse_urdf, resolve_mesh
@@ -279,6 +280,7 @@ def new_embodiment(
             (tmp / rel_name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / rel_name).write_text(_render(tmpl, values, kind))
         _check_generated(tmp, values, kind)
+        respect_umask(tmp, directory=True)  # mkdtemp made it 0o700
         tmp.rename(dest)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from rwsdk.errors import ValidationError
+from rwsdk.io.atomic import respect_umask
 from rwsdk_export.episode import Episode
 
 
@@ -31,7 +32,9 @@ def check_episodes(episodes: Iterable[Any], who: str) -> list[Episode]:
 def staging_dir(out: Path) -> Path:
     """A fresh temporary directory next to ``out`` (same filesystem, so the final rename is atomic)."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    return Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    respect_umask(tmp, directory=True)  # mkdtemp makes 0o700 whatever the umask (issue 22)
+    return tmp
 
 
 def commit_dir(tmp: Path, out: Path, overwrite: bool) -> Path:

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.errors import FileFormatError
+from rwsdk.io.input_files import regular_file
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 _CHANNELS_LOWER = {c.lower(): c for c in CHANNEL_NAMES}
@@ -102,6 +103,12 @@ class _Tokens:
         return arr
 
 
+MAX_DEPTH = 256
+"""Deepest joint nesting accepted (a human skeleton is about 10 deep; the parser recurses per level)."""
+MAX_BVH_BYTES = 1 * 2**30
+"""Largest BVH file [bytes] read (1 GiB)."""
+
+
 class _Hierarchy:
     def __init__(self, tokens: _Tokens):
         self.t = tokens
@@ -111,8 +118,10 @@ class _Hierarchy:
         self.channels: list[tuple[str, ...]] = []
         self.end_sites: list[tuple[int, NDArray[np.float64]]] = []
 
-    def joint(self, parent: int) -> None:
+    def joint(self, parent: int, depth: int = 0) -> None:
         kw_line = self.t.items[self.t.i - 1][1]
+        if depth > MAX_DEPTH:
+            raise FileFormatError(self.t.path, f"line {kw_line}: the hierarchy nests deeper than {MAX_DEPTH} joints")
         name_parts = []
         while self.t.peek()[0] != "{" and self.t.peek()[1] == kw_line:
             name_parts.append(self.t.next()[0])
@@ -148,7 +157,7 @@ class _Hierarchy:
             if tok == "}":
                 return
             if tok == "JOINT":
-                self.joint(index)
+                self.joint(index, depth + 1)
             elif tok == "End":
                 self.t.expect("Site")
                 self.t.expect("{")
@@ -182,6 +191,9 @@ def _motion_header(path: Path, lines: list[str], start: int) -> tuple[int, float
 def parse_bvh(path: str | Path) -> BvhFile:
     """Read and check a whole BVH file. Raises FileFormatError with the line (and column) at fault."""
     path = Path(path)
+    size = regular_file(path)  # a FIFO / device is never opened
+    if size > MAX_BVH_BYTES:
+        raise FileFormatError(path, f"{size} bytes, over the BVH reader's limit of {MAX_BVH_BYTES} bytes")
     try:
         text = path.read_text(encoding="utf-8", errors="strict")
     except (OSError, UnicodeDecodeError) as exc:

@@ -5,7 +5,6 @@ Kept apart from the reader so that both the array checks and the NaN rules read 
 
 from __future__ import annotations
 
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,8 +13,13 @@ from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_KEYPOINT_NAMES, NUM_HAND_KEYPOINTS
 from rwsdk.errors import FileFormatError
+from rwsdk.io.input_files import ARRAY_ERRORS, check_array_file
 
 NATIVE_HEADER_ENTRY = "__rwsdk__.npy"  # rwsdk native files are .npz too: never claim them
+MAX_KEYPOINT_BYTES = 2 * 2**30
+"""Largest array [bytes] a keypoint file may claim (2 GiB: 1.4 M frames of (21, 3) float64); refused before loading."""
+MAX_TIMESTAMP_S = 1e11
+"""Largest |timestamp| [s] accepted (3000 years: epoch seconds fit, 1e300 does not)."""
 _AXES = "xyz"
 
 
@@ -62,13 +66,24 @@ def _keypoint_array(path: Path, arr: np.ndarray, what: str) -> NDArray[np.float6
 
 
 def load_keypoint_file(path: Path) -> KeypointFile:
-    """Read a .npy array or a .npz with ``keypoints`` and optional ``timestamps``, ``side``, ``valid``."""
+    """Read a .npy array or a .npz with ``keypoints`` and optional ``timestamps``, ``side``, ``valid``.
+
+    A file whose array headers claim more than :data:`MAX_KEYPOINT_BYTES` (or more than they hold) is refused
+    before anything is allocated; a damaged member is a :class:`FileFormatError`.
+    """
+    check_array_file(path, MAX_KEYPOINT_BYTES)
     try:
         data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise FileFormatError(path, f"cannot read as .npy / .npz without pickles: {exc}") from None
-    if isinstance(data, np.ndarray):
-        return KeypointFile(_keypoint_array(path, data, "array"))
+        if isinstance(data, np.ndarray):
+            return KeypointFile(_keypoint_array(path, data, "array"))
+        return _from_npz(path, data)
+    except FileFormatError:
+        raise
+    except ARRAY_ERRORS as exc:
+        raise FileFormatError(path, f"cannot read as .npy / .npz without pickles: {type(exc).__name__}: {exc}") from None
+
+
+def _from_npz(path: Path, data: np.lib.npyio.NpzFile) -> KeypointFile:
     with data:
         if "keypoints" not in data.files:
             raise FileFormatError(path, f"no 'keypoints' array in the .npz (found {sorted(data.files)})")
@@ -85,6 +100,12 @@ def load_keypoint_file(path: Path) -> KeypointFile:
             bad = np.flatnonzero(~np.isfinite(ts))
             if bad.size:
                 raise FileFormatError(path, f"timestamps: not finite at frame {int(bad[0])}")
+            big = np.flatnonzero(np.abs(ts) > MAX_TIMESTAMP_S)
+            if big.size:
+                i = int(big[0])
+                raise FileFormatError(
+                    path, f"timestamps: {float(ts[i])!r} s at frame {i}, beyond the limit of {MAX_TIMESTAMP_S:g} s"
+                )
             steps = np.flatnonzero(np.diff(ts) <= 0)
             if steps.size:
                 i = int(steps[0]) + 1

@@ -10,7 +10,6 @@ counted so the reader can say so.
 from __future__ import annotations
 
 import csv
-import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -21,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.errors import FileFormatError
+from rwsdk.io import input_files
 
 QUAT_NORM_TOL: Final = 1e-3
 """Max | |q| - 1 | accepted (and renormalised); beyond it a quaternion is refused."""
@@ -48,17 +48,9 @@ class QuatStats:
 
 
 def read_json(path: Path) -> object:
-    """A whole JSON file; FileFormatError for a missing file or invalid JSON (with its line)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileFormatError(path, "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(path, f"cannot be read: {exc}") from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise FileFormatError(path, f"line {exc.lineno}: invalid JSON ({exc.msg})") from None
+    """A whole JSON file; FileFormatError for a missing or non-regular file (a FIFO, /dev/zero: never read), one
+    over :data:`MAX_JSON_BYTES`, invalid JSON (with its line) or nesting deeper than rwsdk's JSON limit."""
+    return input_files.read_json(path, MAX_JSON_BYTES)
 
 
 def _finite(path: Path, line: int, what: str, values: object, n: int) -> list[float]:
@@ -92,9 +84,12 @@ def _timestamp(path: Path, line: int, value: object) -> int:
     if isinstance(value, bool) or not isinstance(value, int | str):
         raise FileFormatError(path, f"line {line}: timestamp must be an integer number of nanoseconds, got {value!r}")
     try:
-        return int(value)
+        ns = int(value)
     except ValueError:
         raise FileFormatError(path, f"line {line}: timestamp must be an integer number of nanoseconds, got {value!r}") from None
+    if not 0 <= ns < 2**63:
+        raise FileFormatError(path, f"line {line}: timestamp {value!r} ns is outside 0 .. 2**63 - 1 (int64 nanoseconds)")
+    return ns
 
 
 @dataclass
@@ -121,6 +116,7 @@ class HandStream:
 def read_umetrack_jsonl(path: Path, num_joints: int) -> HandStream:
     """Parse UmeTrack hand poses; blank lines are skipped, a hand absent on a line is absent."""
     stream = HandStream([], [], {h: HandSamples() for h in HAND_IDS}, QuatStats())
+    input_files.regular_file(path)  # a FIFO / device is never opened
     try:
         fh = path.open(encoding="utf-8")
     except FileNotFoundError:
@@ -130,9 +126,9 @@ def read_umetrack_jsonl(path: Path, num_joints: int) -> HandStream:
             if not text.strip():
                 continue
             try:
-                rec = json.loads(text)
-            except json.JSONDecodeError as exc:
-                raise FileFormatError(path, f"line {line_no}: invalid JSON ({exc.msg}), truncated line?") from None
+                rec = input_files.loads_json(text, path, line=line_no)
+            except FileFormatError as exc:
+                raise FileFormatError(path, f"{exc.detail}, truncated line?") from None
             if not isinstance(rec, dict) or "timestamp_ns" not in rec or not isinstance(rec.get("hand_poses"), dict):
                 raise FileFormatError(path, f"line {line_no}: expected an object with 'timestamp_ns' and 'hand_poses'")
             row = len(stream.timestamps_ns)
@@ -162,6 +158,7 @@ def read_umetrack_jsonl(path: Path, num_joints: int) -> HandStream:
 
 def _csv_rows(path: Path, columns: tuple[str, ...]) -> list[tuple[int, list[str]]]:
     """Data rows with their 1-based line numbers, after an exact header check."""
+    input_files.regular_file(path)  # a FIFO / device is never opened
     try:
         fh = path.open(encoding="utf-8", newline="")
     except FileNotFoundError:
@@ -182,6 +179,9 @@ def _csv_rows(path: Path, columns: tuple[str, ...]) -> list[tuple[int, list[str]
             rows.append((reader.line_num, row))
     return rows
 
+
+MAX_JSON_BYTES = 256 * 2**20
+"""Largest JSON file [bytes] (metadata, hand profile) the HOT3D reader loads (256 MiB)."""
 
 UID_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
 """An object uid (HOT3D's are decimal numbers; a uid names a mesh file, so it is never a path)."""
