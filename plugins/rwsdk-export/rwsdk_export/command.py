@@ -29,6 +29,12 @@ def print_summary(s: dict[str, Any]) -> None:
         ("episodes retimed (velocity limits)", s.get("episodes_retimed", 0)),
     ]
     rows += [(f"exported {k}", v) for k, v in s["exported"].items()]
+    if s.get("gl"):
+        rows.append(("OpenGL backend", s["gl"]))
+    if s.get("staging_cleaned"):
+        rows.append(("staging of an interrupted run removed", len(s["staging_cleaned"])))
+    if s.get("stale_lock"):
+        rows.append(("stale lock taken over (pid)", s["stale_lock"].get("pid")))
     w = max(len(r[0]) for r in rows)
     for k, v in rows:
         print(f"{k.ljust(w)}  {v}")
@@ -51,6 +57,10 @@ class RunCommand:
         p.add_argument("--backend", choices=("local", "ray"), default="local", help="local process pool (default) or Ray tasks")
         p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray; default: start a local Ray)")
         p.add_argument("--retry-failed", action="store_true", help="run again the units the manifest records as failed")
+        p.add_argument("--gl", choices=("egl", "osmesa", "glfw"), default=None,
+                       help="OpenGL backend for [render] (default: the first that works here: GLFW with a display, EGL, OSMesa)")  # fmt: skip
+        p.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
+                       help="wait this long for another run on the same output folder to finish (default: refuse at once)")  # fmt: skip
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
         p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
@@ -65,6 +75,8 @@ class RunCommand:
             raise ValidationError("--workers", ">= 1", str(args.workers))
         if args.address is not None and args.backend != "ray":
             raise ValidationError("--address", "only with --backend ray", args.address)
+        if args.wait < 0:
+            raise ValidationError("--wait", "seconds >= 0", str(args.wait))
         cfg = load_config(args.pipeline)
         summary = run_pipeline(
             cfg,
@@ -73,6 +85,8 @@ class RunCommand:
             retry_failed=args.retry_failed,
             backend=args.backend,
             address=args.address,
+            gl=args.gl,
+            wait=args.wait,
         )
         if args.json:
             json.dump(summary, sys.stdout, indent=2)

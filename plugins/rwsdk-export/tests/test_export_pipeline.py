@@ -81,7 +81,7 @@ def _check_outputs(out: Path, n_units_done: int) -> None:
     data = pq.read_table(out / "export/lerobot/panda/data/chunk-000/file-000.parquet")
     assert data.num_rows == info["total_frames"]
     assert sorted(set(data.column("episode_index").to_pylist())) == list(range(len(ids)))
-    with h5py.File(out / "export/hdf5.hdf5", "r") as f:
+    with h5py.File(out / "export/hdf5/panda.hdf5", "r") as f:
         assert sorted(f["data"][k].attrs["episode_id"] for k in f["data"]) == sorted(ids)
     sides = {
         json.loads(d.read_text())["unit"]: [e["augmentation"] for e in json.loads(d.read_text())["episodes"]]

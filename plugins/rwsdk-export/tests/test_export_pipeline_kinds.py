@@ -55,9 +55,10 @@ def test_run_takes_hands_humanoids_and_composites(tmp_path: Path) -> None:
     index = json.loads((out / "npz/index.json").read_text())
     kept = {e["embodiment"] for e in index["episodes"]}
     assert {"g1", "allegro-right", "ur5e-inspire-right"} <= kept
-    with h5py.File(out / "hdf5.hdf5", "r") as f:
+    assert sorted(p.name for p in (out / "hdf5").iterdir()) == sorted(f"{e}.hdf5" for e in kept)  # one per embodiment
+    with h5py.File(out / "hdf5/g1.hdf5", "r") as f:
         env = json.loads(f["data"].attrs["env_args"])
-        assert env["embodiments"]["g1"]["joint_units"][-7:] == ["m"] * 3 + ["1"] * 4
+        assert env["embodiments"]["g1"]["joint_units"][-7:] == ["m"] * 3 + ["1"] * 4 and env["env_name"] == "rwsdk/g1"
     for emb in ("g1", "allegro-right", "ur5e-inspire-right"):
         info = json.loads((out / "lerobot" / emb / "meta/info.json").read_text())
         assert info["total_episodes"] >= 1 and info["fps"] == pytest.approx(30.0, rel=1e-3)

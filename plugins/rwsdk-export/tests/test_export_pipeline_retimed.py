@@ -76,7 +76,7 @@ def test_run_retimes_replays_and_exports(folder):
     with np.load(out / "export/npz" / f"{e['episode_id']}.npz", allow_pickle=False) as z:
         assert z["q"].shape[0] == m
         np.testing.assert_array_equal(z["source_time"], src)
-    with h5py.File(out / "export/hdf5.hdf5", "r") as f:
+    with h5py.File(out / "export/hdf5/panda.hdf5", "r") as f:
         g = f["data/demo_0"]
         assert bool(g.attrs["retimed"]) and g["obs/third_person_image"].shape[0] == m
     ds = out / "export/lerobot/panda"

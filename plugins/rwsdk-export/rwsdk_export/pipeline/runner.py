@@ -18,17 +18,38 @@ from typing import Any
 
 from rwsdk_export.pipeline import manifest
 from rwsdk_export.pipeline.config import PipelineConfig
-from rwsdk_export.pipeline.work import run_unit, unit_id
+from rwsdk_export.pipeline.work import recording_name, run_unit, unit_id
 
 
 def plan(cfg: PipelineConfig) -> list[tuple[Path, str]]:
-    """(demo path, embodiment) per unit, sorted; FileFormatError when the folder has no matching file."""
-    from rwsdk.errors import FileFormatError
+    """(demo path, embodiment) per unit, sorted.
 
-    files = sorted(p for p in cfg.folder.glob(cfg.pattern) if p.is_file())
-    if not files:
-        raise FileFormatError(cfg.folder, f"no demo matches {cfg.pattern!r}")
-    return [(p, e) for p in files for e in cfg.embodiments]
+    An input is a file or a folder recording (a HOT3D capture folder, ``pattern = "P0003_*"``) matching the
+    pattern; hidden entries and the output folder are left out. Raises FileFormatError when nothing matches and
+    ValidationError when two inputs would share a unit id (:func:`rwsdk_export.pipeline.work.recording_name`).
+    """
+    from rwsdk.errors import FileFormatError, ValidationError
+
+    out = cfg.out.resolve()
+    inputs = sorted(
+        p
+        for p in cfg.folder.glob(cfg.pattern)
+        if (p.is_file() or p.is_dir())
+        and not any(part.startswith(".") for part in p.relative_to(cfg.folder).parts)
+        and not (p.resolve() == out or out in p.resolve().parents or p.resolve() in out.parents)
+    )
+    if not inputs:
+        raise FileFormatError(cfg.folder, f"no demo file or recording folder matches {cfg.pattern!r}")
+    names: dict[str, list[str]] = {}
+    for p in inputs:
+        names.setdefault(recording_name(p, cfg.folder), []).append(str(p.relative_to(cfg.folder)))
+    clash = {k: v for k, v in names.items() if len(v) > 1}
+    if clash:
+        raise ValidationError(
+            f"{cfg.source}: input", "inputs whose paths without their suffix differ (each gets one unit id)",
+            "; ".join(f"{' and '.join(v)} -> {k!r}" for k, v in clash.items()),
+        )  # fmt: skip
+    return [(p, e) for p in inputs for e in cfg.embodiments]
 
 
 def run_pipeline(
@@ -38,12 +59,40 @@ def run_pipeline(
     retry_failed: bool = False,
     backend: str = "local",
     address: str | None = None,
+    gl: str | None = None,
+    wait: float = 0.0,
 ) -> dict[str, Any]:
     """Run every unit not yet finished, then export; returns the summary (also written to ``out/summary.json``).
 
     ``backend``: ``"local"`` (a process pool of ``workers``; inline for 1) or ``"ray"`` (Ray tasks; ``address``
-    joins a running cluster, None starts a local instance with ``workers`` CPUs).
+    joins a running cluster, None starts a local instance with ``workers`` CPUs). ``gl``: the OpenGL backend of a
+    run with ``[render]`` (``egl``, ``osmesa``, ``glfw``; None: :func:`rwsdk_export.pipeline.gl.choose_gl` picks one
+    that works here). The run holds ``out/run.lock`` (:class:`rwsdk_export.pipeline.lock.RunLock`): a second run on
+    the same folder waits ``wait`` seconds, then raises RunInProgressError. Staging left by a killed run (unit
+    folders, export folders and files) is removed first.
     """
+    from rwsdk_export.pipeline.gl import choose_gl
+    from rwsdk_export.pipeline.lock import RunLock
+
+    units = plan(cfg)
+    chosen = choose_gl(gl) if (cfg.render or gl is not None) else None
+    with RunLock(cfg.out, wait=wait) as lock:
+        summary = _run_locked(cfg, units, workers, progress, retry_failed, backend, address)
+    summary["gl"] = chosen
+    summary["stale_lock"] = lock.stale
+    (cfg.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _run_locked(
+    cfg: PipelineConfig,
+    units: list[tuple[Path, str]],
+    workers: int | None,
+    progress: bool,
+    retry_failed: bool,
+    backend: str,
+    address: str | None,
+) -> dict[str, Any]:
     from tqdm import tqdm
 
     from rwsdk.errors import ValidationError
@@ -55,13 +104,14 @@ def run_pipeline(
 
     work = cfg.out / "work"
     log = cfg.out / "manifest.jsonl"
-    units = plan(cfg)
     _clean_staging(work)
+    cleaned = clean_export_staging(cfg.out / "export")
     done = (
         {p.name for p in work.glob("*") if not p.name.startswith(".") and (p / "unit.json").is_file()} if work.exists() else set()
     )
     failed = {r["unit"] for r in manifest.read(log) if r.get("status") == "failed"} - done
-    todo = [(p, e) for p, e in units if unit_id(p, e) not in done and (retry_failed or unit_id(p, e) not in failed)]
+    ids = {(p, e): unit_id(p, e, cfg.folder) for p, e in units}
+    todo = [(p, e) for p, e in units if ids[p, e] not in done and (retry_failed or ids[p, e] not in failed)]
     skipped = len(units) - len(todo)
     n = workers or cfg.workers
     shared = cfg.to_dict()
@@ -90,7 +140,9 @@ def run_pipeline(
     finally:
         bar.close()
     exported = export_all(cfg)
-    return summarize(cfg, units, records, skipped, exported)
+    summary = summarize(cfg, units, records, skipped, exported)
+    summary["staging_cleaned"] = cleaned
+    return summary
 
 
 def _clean_staging(work: Path) -> None:
@@ -100,6 +152,22 @@ def _clean_staging(work: Path) -> None:
     for p in work.glob(".*") if work.exists() else ():
         if p.is_dir():
             shutil.rmtree(p, ignore_errors=True)
+
+
+def clean_export_staging(export: Path) -> list[str]:
+    """Remove what an interrupted export left under ``export/`` (hidden entries there and one level down: the npz
+    and LeRobot staging folders ``.npz.*``, ``lerobot/.panda.*``, the HDF5 temp files ``.*.hdf5.tmp*``, an old copy
+    ``.*.old``); only called under the run lock, so no other run is writing them. Returns the removed paths."""
+    import shutil
+
+    gone = []
+    for p in sorted([*export.glob(".*"), *export.glob("*/.*")]) if export.is_dir() else ():
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            p.unlink(missing_ok=True)
+        gone.append(str(p.relative_to(export)))
+    return gone
 
 
 def load_episodes(cfg: PipelineConfig) -> list[Any]:
@@ -120,6 +188,10 @@ def load_episodes(cfg: PipelineConfig) -> list[Any]:
             if Path(f"{base}.frames.npz").exists():
                 with np.load(f"{base}.frames.npz") as z:
                     frames = {k: z[k] for k in z.files}
+            state = {}
+            if Path(f"{base}.state.npz").exists():  # the replay's simulated state (rwsdk_export.replay_state)
+                with np.load(f"{base}.state.npz") as z:
+                    state = {k: z[k] for k in z.files}
             eps.append(
                 Episode(
                     e["episode_id"],
@@ -128,13 +200,18 @@ def load_episodes(cfg: PipelineConfig) -> list[Any]:
                     e["report"],
                     frames,
                     metadata={"unit": unit["unit"], "augmentation": e["augmentation"], "demo_file": unit["demo"]},
+                    replay_state=state,
                 )
             )
     return eps
 
 
 def export_all(cfg: PipelineConfig) -> dict[str, int]:
-    """Export every kept episode in each format (LeRobot: one dataset per embodiment); episodes per format."""
+    """Export every kept episode in each format; episodes per format.
+
+    LeRobot: one dataset per embodiment (``export/lerobot/<embodiment>``); HDF5: one file per embodiment
+    (``export/hdf5/<embodiment>.hdf5``: robomimic batches one action width); npz: one folder (``export/npz``).
+    """
     from rwsdk.plugins.registry import get_plugin
 
     eps = load_episodes(cfg)
@@ -146,11 +223,12 @@ def export_all(cfg: PipelineConfig) -> dict[str, int]:
     for fmt in cfg.formats:
         exp = get_plugin("exporter", fmt)
         opts = cfg.export_options.get(fmt, {})
-        if fmt == "lerobot":
+        if fmt in ("lerobot", "hdf5"):
             for emb in dict.fromkeys(ep.trajectory.embodiment for ep in eps):
-                exp.export([ep for ep in eps if ep.trajectory.embodiment == emb], out / fmt / emb, overwrite=True, **opts)
+                dest = out / fmt / (f"{emb}.hdf5" if fmt == "hdf5" else emb)
+                exp.export([ep for ep in eps if ep.trajectory.embodiment == emb], dest, overwrite=True, **opts)
         else:
-            exp.export(eps, out / (f"{fmt}.hdf5" if fmt == "hdf5" else fmt), overwrite=True, **opts)
+            exp.export(eps, out / fmt, overwrite=True, **opts)
         counts[fmt] = len(eps)
     return counts
 

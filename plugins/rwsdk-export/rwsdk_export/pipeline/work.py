@@ -27,8 +27,26 @@ from pathlib import Path
 from typing import Any
 
 
-def unit_id(demo_path: Path, embodiment: str) -> str:
-    return f"{demo_path.stem}__{embodiment}"
+def recording_name(demo_path: Path, folder: Path) -> str:
+    """A filesystem-safe name of one input, unique within the input folder and stable across runs.
+
+    The path relative to ``folder``, its file suffix dropped (a folder recording keeps its whole name), each part
+    percent-encoded (``urllib.parse.quote``: only letters, digits and ``_.-~`` stay) and the parts joined by ``+``
+    (which the encoding escapes), so ``a/demo.npz`` -> ``a+demo`` and ``b/demo.npz`` -> ``b+demo``; a file at the
+    top of the folder keeps its stem (``pp0.npz`` -> ``pp0``). Inputs differing only in their suffix
+    (``demo.npz``, ``demo.h5``) get one name: :func:`rwsdk_export.pipeline.runner.plan` refuses them.
+    """
+    from urllib.parse import quote
+
+    rel = Path(demo_path).relative_to(folder)
+    last = rel.name if Path(demo_path).is_dir() else rel.stem
+    return "+".join(quote(part, safe="") for part in (*rel.parts[:-1], last))
+
+
+def unit_id(demo_path: Path, embodiment: str, folder: Path | None = None) -> str:
+    """``<recording_name>__<embodiment>``; without ``folder`` the file's stem is the name."""
+    name = Path(demo_path).stem if folder is None else recording_name(Path(demo_path), Path(folder))
+    return f"{name}__{embodiment}"
 
 
 class _Stage:
@@ -44,7 +62,7 @@ def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str
     """
     stage = _Stage()
     path = Path(demo_path)
-    uid = unit_id(path, embodiment)
+    uid = unit_id(path, embodiment, cfg.get("folder"))
     try:
         counts, episodes, tmp = _process(cfg, path, embodiment, Path(work_dir), uid, stage)
     except Exception as exc:  # recorded with its stage and reason; the run goes on
@@ -116,6 +134,11 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
         hand = {"hand": acting_hand(d)} if d.hands else {}  # a body-only demo (BVH) has no acting hand
         traj = retarget(d, emb, **hand, **retime)
         stage.name = "replay"
+        from rwsdk_export.replay_state import ReplayRecorder
+
+        r = cfg.get("render") or {}
+        cams, size = tuple(r.get("cameras", ())), (r.get("width", 0), r.get("height", 0))
+        recorder = ReplayRecorder(sim, len(traj.joint_names), cams, *size)  # the simulated state for observation.state
         visual = None
         if cfg.get("render"):
             from rwsdk_augment import render_randomization
@@ -128,10 +151,10 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
                 visual = episode_randomization(r["randomize"], f"{uid}__{tag}")
             rep, frames = replay_with_frames(
                 sim, emb, traj, d, cameras=tuple(r["cameras"]), width=r["width"], height=r["height"], mode=cfg["mode"],
-                randomize=visual,
+                randomize=visual, after_frame=recorder,
             )  # fmt: skip
         else:
-            rep, frames = sim.replay(emb, traj, d, mode=cfg["mode"]), {}
+            rep, frames = sim.replay(emb, traj, d, mode=cfg["mode"], on_frame=recorder), {}
         report = rep.to_dict()
         if not report["success"]:
             counts["replay_failed"] += 1
@@ -141,6 +164,10 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
         eid = f"{uid}__{tag}"
         save(d, tmp / f"{eid}.demo.npz")
         save(traj, tmp / f"{eid}.traj.npz")
+        if recorder.arrays():
+            import numpy as np
+
+            np.savez_compressed(tmp / f"{eid}.state.npz", **recorder.arrays())
         if frames:
             import numpy as np
 
