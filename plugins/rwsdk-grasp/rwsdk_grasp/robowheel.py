@@ -10,9 +10,12 @@
 - object-aware refinements of the gripper poses (:mod:`rwsdk_grasp.align`), each off by default and each
   needing the object state: ``align_closing=True`` turns the gripper so it closes across the object's
   narrowest width (needs a mesh; ``align_ramp`` [s], ``align_max_deg`` tune it); ``approach_straight=True``
-  reaches each grasp through a pre-grasp point 8 cm back along the approach axis and leaves the same way.
-  What each did is in ``metadata`` (``closing_alignment``, ``approach``); docs/embodiments/arms.md has the
-  replay numbers (they help pinch demos a lot and are not the default because they cost speed-2 demos).
+  reaches each grasp through a pre-grasp point 8 cm back along the approach axis and leaves the same way
+  (docs/embodiments/arms.md has the replay numbers: they help pinch demos a lot and are not the default because
+  they cost speed-2 demos); ``grasp_site=True`` puts the TCP on the object's local thin part where the hand
+  touches it and closes across that part's thickness (:mod:`rwsdk_grasp.grasp_site`; needs a mesh; ``site_*``
+  options tune it; replaces ``align_closing``). What each did is in ``metadata`` (``closing_alignment``,
+  ``approach``, ``grasp_site``).
 
 Options are routed by name: the ``gripper_pose`` options and the options of the chosen
 grasp-state estimator (see their docs); an option neither knows is an error.
@@ -26,7 +29,7 @@ import numpy as np
 
 from rwsdk.core import GraspAction, HOIDemo
 from rwsdk.errors import ValidationError
-from rwsdk_grasp import grasp_object, grasp_pinch, gripper_pose
+from rwsdk_grasp import grasp_object, grasp_pinch, grasp_site, gripper_pose
 from rwsdk_grasp._inputs import check_options, hand_of, nearest_object, usable
 from rwsdk_grasp.align import align_closing, approach_straight
 from rwsdk_grasp.features import palm_centre
@@ -35,7 +38,7 @@ from rwsdk_grasp.grasp_pinch import GraspStatePinch
 from rwsdk_grasp.gripper_pose import GripperPoseEstimator
 
 STATE_OPTIONS = {"object": grasp_object.OPTIONS, "pinch": grasp_pinch.OPTIONS}
-ALIGN_OPTIONS = ("align_closing", "align_ramp", "align_max_deg", "approach_straight")
+ALIGN_OPTIONS = ("align_closing", "align_ramp", "align_max_deg", "approach_straight", "grasp_site", *grasp_site.OPTIONS)
 
 
 class RobowheelGrasp:
@@ -48,7 +51,7 @@ class RobowheelGrasp:
         allowed = {"state", *ALIGN_OPTIONS, *gripper_pose.OPTIONS, *grasp_object.OPTIONS, *grasp_pinch.OPTIONS}
         check_options(self.name, options, allowed)
         align = {k: options.pop(k) for k in ALIGN_OPTIONS if k in options}
-        for flag in ("align_closing", "approach_straight"):
+        for flag in ("align_closing", "approach_straight", "grasp_site"):
             if not isinstance(align.get(flag, False), bool):
                 raise ValidationError(f"robowheel_grasp.{flag}", "True or False", repr(align[flag]))
         hand = hand_of(demo, side, self.name)
@@ -71,6 +74,15 @@ class RobowheelGrasp:
         poses = GripperPoseEstimator().estimate(demo, side, **pose_opts)
         grasp = (GraspStateObject() if state == "object" else GraspStatePinch()).estimate(demo, side, **state_opts)
         ee_poses, metadata = poses.poses, {}
+        site_opts = {k: align[k] for k in grasp_site.OPTIONS if k in align}
+        if align.get("grasp_site", False):
+            if align.get("align_closing", False):
+                raise ValidationError(
+                    "robowheel_grasp.grasp_site / align_closing", "one of them (the grasp site sets the closing axis)", "both"
+                )
+            ee_poses, metadata["grasp_site"] = self._site(demo, side, ee_poses, grasp, state, options.get("object"), site_opts)
+        elif site_opts:
+            raise ValidationError("robowheel_grasp." + " / ".join(site_opts), "grasp_site=True with them", "grasp_site off")
         if align.get("align_closing", False):
             ee_poses, metadata["closing_alignment"] = self._align(
                 demo, ee_poses, grasp.segments, state, options.get("object"), align
@@ -96,6 +108,19 @@ class RobowheelGrasp:
             frame=demo.frame,
             metadata=metadata,
         )
+
+    @staticmethod
+    def _site(
+        demo: HOIDemo, side: str, poses: np.ndarray, grasp: Any, state: str, name: str | None, opts: dict[str, Any]
+    ) -> tuple[np.ndarray, Any]:  # fmt: skip
+        """:func:`rwsdk_grasp.grasp_site.grasp_site` where it applies; else the poses and the reason it does not."""
+        if state != "object" or name is None:
+            return poses, "not applied: the grasp state did not come from an object"
+        if demo.object(name).mesh is None:
+            return poses, f"not applied: object {name!r} has no mesh"
+        kw = {k.removeprefix("site_"): v for k, v in opts.items()}
+        out, done = grasp_site.grasp_site(demo, side, poses, grasp.closure, grasp.segments, name, **kw)
+        return out, [s.as_dict() for s in done]
 
     @staticmethod
     def _align(
