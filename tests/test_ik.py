@@ -201,22 +201,26 @@ def test_bad_inputs_raise_typed_errors(models: dict[str, RobotModel]) -> None:
     assert available_backends()["placo"].formats == ("urdf", "mjcf")
 
 
-def test_box_qp_matches_a_reference_qp_solver() -> None:
+@pytest.mark.parametrize("method", ["box_qp", "primal_active_set"])
+def test_box_qp_matches_a_reference_qp_solver(method: str) -> None:
+    """box_qp (primal-dual active set, primal fallback) and its fallback alone against daqp."""
     qpsolvers = pytest.importorskip("qpsolvers")
-    from rwsdk.ik.box_qp import box_qp
-    from rwsdk.ik.builtin_kernels import workspace
+    from rwsdk.ik import box_qp as module
+    from rwsdk.ik.lm_core import step_workspace
+
+    box_qp = getattr(module, method)
 
     rng = np.random.default_rng(17)
     active = 0
     for _ in range(200):
-        n = int(rng.integers(2, 8))
+        n = int(rng.integers(2, 40))  # up to a humanoid's 6 + 29 coordinates
         M = rng.normal(size=(n, n))
         H = M @ M.T + 1e-3 * np.eye(n)
         g = rng.normal(size=n) * 3
         q = rng.uniform(-1, 1, size=n)
         lo, hi = q - rng.uniform(0, 0.5, size=n), q + rng.uniform(0, 0.5, size=n)
         dq = np.empty(n)
-        box_qp(H, g, q, lo, hi, dq, workspace(n, 1))
+        assert box_qp(H, g, q, lo, hi, dq, step_workspace(n))
         ref = qpsolvers.solve_qp(H, -g, lb=lo - q, ub=hi - q, solver="daqp")
         np.testing.assert_allclose(dq, ref, atol=1e-7)
         assert np.all(q + dq >= lo - 1e-12) and np.all(q + dq <= hi + 1e-12)

@@ -9,6 +9,24 @@ Re-pinned: panda (issue 16 item 2), because the HOT3D reader now yields one fram
 not the files' 68 camera timestamps in pairs 90 us apart); and panda again (issue 16 item 4), because the arms now
 smooth the gripper targets before IK (rwsdk.core.smoothing, a 0.4 s SE(3) Savitzky-Golay; here it moves them by at
 most 0.2 mm / 3 mrad).
+
+Re-pinned: allegro-right and g1 (issue 19 item 3, one solver core), because their Levenberg-Marquardt steps are now
+the solver core's exact box-constrained step (rwsdk.ik.lm_core.box_step) instead of their own limit rules; panda,
+whose step already was that box QP, is bit-identical. Measured against the previous pins on the machine that wrote
+them:
+- allegro-right: the hand froze joints at a bound whose gradient pointed out and clipped the rest of the step; the
+  exact step moves the converged q by at most 5.0e-5 rad (mean 3.1e-7 rad, inside the solver's flat directions:
+  it stops on a relative cost decrease of 1e-10); fingertip error mean 7.870 mm before and after (equal to 1e-9 m),
+  max 39.38 mm both, jitter equal to 3e-9 rad; 6.52 -> 6.41 iterations per frame; flags identical.
+- g1: the humanoid clamped the joints that the unconstrained step pushed out of the box and re-solved the rest,
+  never releasing one, which is not the box-constrained minimum. With the exact step, 410 of 994 frames move by
+  more than 0.01 rad (median frame 5.5e-4 rad); the largest changes are the nearly unconstrained wrist rolls (up to
+  1.7 rad) and, on about 200 frames, the shoulders (up to 1.07 rad), and floating_base_qz on 6 frames is the same
+  rotation with the quaternion's other sign. The motion is better by every metric the embodiment reports: keypoint
+  error mean 17.98 -> 17.33 mm (max 237.9 -> 231.0 mm), foot sliding 0.052 -> 0.029 mm per contact frame (max
+  2.64 -> 2.49 mm), self-colliding frames 3 -> 0, converged frames 925 -> 933, jitter 134.0 -> 131.2 rad/s^2,
+  5123 -> 4859 iterations; the deepest sole-corner penetration is 0.34 -> 0.63 mm (still under the 1 mm the
+  solver's foot check allows).
 """
 
 from __future__ import annotations

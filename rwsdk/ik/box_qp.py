@@ -1,8 +1,11 @@
-"""numba kernels: the small dense solves of the built-in IK step (no allocation, n <= ~10 joints).
+"""numba kernels: the small dense solves of the solver core's step (no allocation; n up to a humanoid's ~40).
 
-``box_qp`` solves  min 0.5 dq^T H dq - g^T dq  s.t.  lo <= q + dq <= hi  exactly with a primal active-set
-method; ``chol_solve`` is the Cholesky solve it uses on the free joints. Work arrays come from
-:func:`rwsdk.ik.builtin_kernels.workspace` (``ws``).
+``box_qp`` solves  min 0.5 dq^T H dq - g^T dq  s.t.  lo <= q + dq <= hi  exactly: a primal-dual active set
+(all violated bounds fixed at once, wrong-signed multipliers released at once; a few Cholesky solves however
+many bounds are active), and where that does not settle, the primal active-set method from dq = 0 (one
+bound per Cholesky solve, finite); ``chol_solve`` is the Cholesky solve both use on the free joints. Work arrays come from
+:func:`rwsdk.ik.lm_core.step_workspace` (``sw``); the three solvers reach ``box_qp`` through
+:func:`rwsdk.ik.lm_core.box_step`, the damped step they share.
 """
 
 from __future__ import annotations
@@ -43,18 +46,92 @@ def chol_solve(A, b, idx, k, L, x):
 
 
 @njit(cache=True)
-def box_qp(H, g, q, lo, hi, dq, ws):
-    """dq = argmin 0.5 dq^T H dq - g^T dq  s.t.  lo <= q + dq <= hi (primal active set from dq = 0).
+def box_qp(H, g, q, lo, hi, dq, sw):
+    """dq = argmin 0.5 dq^T H dq - g^T dq  s.t.  lo <= q + dq <= hi, exactly (module docstring).
 
-    Steps to the first blocking bound and fixes it; releases a fixed joint whose multiplier has the
-    wrong sign; exact after finitely many steps (H positive definite, q inside the box).
+    H positive definite, q inside the box; a bound may be -inf / +inf. Returns False (dq unusable) when H
+    restricted to the free joints is not positive definite. ``sw``: :func:`rwsdk.ik.lm_core.step_workspace`
+    (its entries 1-8 are used here).
     """
-    f, idx, fixed = ws
-    L, x, rf, p, grad = f[13], f[14], f[15], f[16], f[17]
     n = q.shape[0]
+    settled = _primal_dual(H, g, q, lo, hi, dq, sw, 8)
+    if settled < 0:
+        return False
+    if settled > 0:
+        return True
+    fixed, side = sw[7], sw[8]
+    for i in range(n):  # the last primal-dual iterate projected into the box: a feasible start, its bounds fixed
+        x = min(max(q[i] + dq[i], lo[i]), hi[i])
+        fixed[i] = side[i] != 0 or x == lo[i] or x == hi[i]
+        dq[i] = x - q[i]
+    return primal_active_set(H, g, q, lo, hi, dq, sw, True)
+
+
+@njit(cache=True)
+def _primal_dual(H, g, q, lo, hi, dq, sw, max_passes):
+    """Primal-dual active set (Hintermueller, Ito, Kunisch 2002) from the unconstrained step: 1 when the sets
+    settle within ``max_passes`` (dq is then the KKT point: feasible, every active bound's multiplier of the
+    right sign), 0 when they do not, -1 when a free block is not positive definite."""
+    L, x, rf, idx, side = sw[1], sw[2], sw[3], sw[6], sw[8]
+    n = q.shape[0]
+    tol = 0.0  # multipliers within rounding of 0 keep their bound (else such a bound flips on every pass)
     for i in range(n):
-        dq[i] = 0.0
-        fixed[i] = hi[i] - lo[i] <= 0.0
+        side[i] = 2 if hi[i] - lo[i] <= 0.0 else 0  # 2: no room (dq = lo - q); -1 / 1: at lo / hi; 0: free
+        tol = max(tol, abs(g[i]))
+    tol *= 1e-12
+    for _ in range(max_passes):
+        k = 0
+        for i in range(n):
+            if side[i] == 0:
+                idx[k] = i
+                k += 1
+            else:
+                dq[i] = (hi[i] if side[i] == 1 else lo[i]) - q[i]
+        for a in range(k):
+            i = idx[a]
+            s = g[i]
+            for j in range(n):
+                if side[j] != 0:
+                    s -= H[i, j] * dq[j]
+            rf[a] = s
+        if k > 0:
+            if not chol_solve(H, rf, idx, k, L, x):
+                return -1
+            for a in range(k):
+                dq[idx[a]] = x[a]
+        changed = False
+        for i in range(n):
+            if side[i] == 0:
+                if q[i] + dq[i] < lo[i]:
+                    side[i], changed = -1, True
+                elif q[i] + dq[i] > hi[i]:
+                    side[i], changed = 1, True
+            elif side[i] != 2:
+                grad = -g[i]  # d objective / d dq_i: >= 0 at a lower bound, <= 0 at an upper one
+                for j in range(n):
+                    grad += H[i, j] * dq[j]
+                if (side[i] == -1 and grad < -tol) or (side[i] == 1 and grad > tol):
+                    side[i], changed = 0, True
+        if not changed:
+            return 1
+    return 0
+
+
+@njit(cache=True)
+def primal_active_set(H, g, q, lo, hi, dq, sw, warm=False):
+    """``box_qp`` by the primal active-set method from dq = 0 (``warm``: from the feasible dq given, the
+    coordinates flagged in ``sw[7]`` fixed at their bound): steps to the first blocking bound and fixes it;
+    releases a fixed joint whose multiplier has the wrong sign; exact after finitely many steps."""
+    L, x, rf, p, grad, idx, fixed = sw[1], sw[2], sw[3], sw[4], sw[5], sw[6], sw[7]
+    n = q.shape[0]
+    if not warm:
+        for i in range(n):
+            dq[i] = 0.0
+            fixed[i] = hi[i] - lo[i] <= 0.0
+    tol = 0.0
+    for i in range(n):
+        tol = max(tol, abs(g[i]))
+    tol *= 1e-12
     for _ in range(4 * n + 4):
         k = 0
         for i in range(n):
@@ -70,20 +147,21 @@ def box_qp(H, g, q, lo, hi, dq, ws):
         if k > 0:
             for a in range(k):
                 rf[a] = -grad[idx[a]]
-            chol_solve(H, rf, idx, k, L, x)
+            if not chol_solve(H, rf, idx, k, L, x):
+                return False
             for a in range(k):
                 p[idx[a]] = x[a]
                 pnorm = max(pnorm, abs(x[a]))
         if pnorm < 1e-14:
-            worst, which = 0.0, -1
+            worst, which = tol, -1  # a multiplier within rounding of 0 is not released (it would cycle)
             for i in range(n):
                 if fixed[i] and hi[i] - lo[i] > 0.0:
-                    at_lo = q[i] + dq[i] <= lo[i] + 1e-15
+                    at_lo = q[i] + dq[i] - lo[i] <= hi[i] - q[i] - dq[i]  # the nearer bound
                     viol = -grad[i] if at_lo else grad[i]
                     if viol > worst:
                         worst, which = viol, i
             if which < 0:
-                return
+                return True
             fixed[which] = False
             continue
         alpha, block = 1.0, -1
@@ -102,3 +180,4 @@ def box_qp(H, g, q, lo, hi, dq, ws):
         if block >= 0:
             fixed[block] = True
             dq[block] = (hi[block] if p[block] > 0.0 else lo[block]) - q[block]
+    return True

@@ -2,9 +2,9 @@
 per sequence, with a null-space posture step that never biases the pose.
 
 Per iteration: e = [p* - p; log(R* R^T)] weighted by w = (pos_w^2 x3, rot_w^2 x3); H = J^T W J + lam I,
-g = J^T W e, lam = mu * (e^T W e) + 1e-12 (Sugihara's damping); the step solves H dq = g on the box
-[lo - q, hi - q] exactly (primal active-set box QP, Cholesky on the free joints), so q stays inside
-[lo, hi] by construction. A step is accepted when the weighted cost drops (mu shrinks), else mu grows
+g = J^T W e, lam = mu * (e^T W e) + 1e-12 (Sugihara's damping); the step is the shared
+:func:`rwsdk.ik.lm_core.box_step`: H dq = g solved on the box [lo - q, hi - q] exactly (primal active-set box
+QP, Cholesky on the free joints), so q stays inside [lo, hi] by construction. A step is accepted when the weighted cost drops (mu shrinks), else mu grows
 and the step is retried. After convergence, the posture step  k * lam_n (J^T W J + lam_n I)^-1 z
 (z = pull target - q) moves only along (near) null-space directions; it is kept only when the pose
 still meets the tolerances after re-converging. All work arrays are allocated once per sequence.
@@ -15,19 +15,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rwsdk.ik.box_qp import box_qp, chol_solve
+from rwsdk.ik.box_qp import chol_solve
+from rwsdk.ik.lm_core import box_step, step_workspace
 from rwsdk.kinematics.chain_kernels import fk_jac
 from rwsdk.kinematics.rotation_kernels import pose_error
 
 
 @njit(cache=True)
 def workspace(n, m):
-    """Work arrays for n joints and an m-joint chain (see _lm and rwsdk.ik.box_qp for their use)."""
+    """Work arrays for n joints and an m-joint chain: (f, step work of :func:`rwsdk.ik.lm_core.box_step`)."""
     f = (np.empty((2 * m + 7, 3)), np.empty((3, 3)), np.empty(3), np.empty((6, n)), np.empty(6),
          np.empty((3, 3)), np.empty(3), np.empty((6, n)), np.empty(6),
          np.empty(n), np.empty(n), np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n),
          np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n))  # fmt: skip
-    return f, np.empty(n, dtype=np.int64), np.empty(n, dtype=np.bool_)
+    return f, step_workspace(n)
 
 
 @njit(cache=True)
@@ -79,11 +80,12 @@ def _lm(q, target, lo, hi, w, P, A, types, qidx, tip, max_iters, stop_pos, stop_
                     s += J[r, i] * w[r] * J[r, j]
                 H[i, j] = s
                 H[j, i] = s
-            H[i, i] += lam
-        box_qp(H, g, q, lo, hi, dq, ws)
-        for i in range(n):
-            qc[i] = min(max(q[i] + dq[i], lo[i]), hi[i])
-        c2, pos2, ang2 = _eval(qc, target, P, A, types, qidx, tip, w, Rc, pc, Jc, ec, scratch)
+        ok = box_step(H, g, lam, False, q, lo, hi, dq, ws[1])
+        c2, pos2, ang2 = np.inf, pos, ang
+        if ok:
+            for i in range(n):
+                qc[i] = min(max(q[i] + dq[i], lo[i]), hi[i])
+            c2, pos2, ang2 = _eval(qc, target, P, A, types, qidx, tip, w, Rc, pc, Jc, ec, scratch)
         if c2 < cost:
             for i in range(n):
                 q[i] = qc[i]
@@ -117,7 +119,7 @@ def solve_frame(q, target, lo, hi, w, P, A, types, qidx, tip, max_iters, pos_tol
                 H[i, j] = s
             H[i, i] += lam_n
             z[i] = pull[i] - q[i]
-        idx = ws[1]
+        idx = ws[1][6]
         for i in range(n):
             idx[i] = i
         chol_solve(H, z, idx, n, L, step)

@@ -9,8 +9,8 @@ Cost of one frame (independent joints q, n of them; residual terms k, penetratio
       + w_c sum_c max(0, d_c - |p_a(q) - p_b(q)|)^2 + sum_h w_h max(0, -n_h . (p_h(q) - c_h))^2,
     lower <= q <= upper (hard)
 
-solved by Levenberg-Marquardt steps projected on the joint box (joints at a bound whose gradient
-points outwards are frozen for the step).
+solved by Levenberg-Marquardt (:mod:`rwsdk.embodiments.hand.lm`) whose steps are exact on the joint box
+(the solver core's :func:`rwsdk.ik.lm_core.box_step`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,9 @@
 """Jitted Levenberg-Marquardt over a whole sequence, warm-started frame to frame.
 
-The cost: see :mod:`rwsdk.embodiments.hand.kernels`.
+The cost: see :mod:`rwsdk.embodiments.hand.kernels`. The step is the solver core's
+:func:`rwsdk.ik.lm_core.box_step` (exact on the joint box, Marquardt's scaling ``lam (1 + H_ii)``); the hand's
+own parts are its terms, its damping schedule (up to 12 tries per iteration at x10, then x0.3) and its
+stopping rule (a step below ``tol`` or a relative cost decrease below 1e-10).
 """
 
 from __future__ import annotations
@@ -10,7 +13,7 @@ from numba import njit
 
 from rwsdk.embodiments.hand.kernels import _cost, points_and_jacobians, points_only
 from rwsdk.embodiments.hand.normal_eq import _normal_equations
-from rwsdk.ik.box_qp import chol_solve
+from rwsdk.ik.lm_core import box_step, step_workspace
 
 
 @njit(cache=True)
@@ -44,10 +47,12 @@ def solve_frame(
     hc,
     hn,
     hw,
+    sw,
 ):
-    """One frame from ``q0``: returns (q (n,), cost, iterations, converged)."""
+    """One frame from ``q0``: returns (q (n,), cost, iterations, converged). ``sw``: :func:`step_workspace` (n)."""
     n = q0.shape[0]
     q = np.minimum(np.maximum(q0, lower), upper)
+    step = np.empty(n)
     lam = 1e-6
     pts, jac = points_and_jacobians(q, A, b, parents, placements, axes, ancestors, point_joint, point_local)
     cost = _cost(pts, q, q_prev, q_rest, pa, pb, tgt, w, ca, cb, cd, w_t, w_r, w_c, hi, hc, hn, hw)
@@ -56,23 +61,13 @@ def solve_frame(
     while it < max_iter:
         it += 1
         H, g = _normal_equations(pts, jac, q, q_prev, q_rest, pa, pb, tgt, w, ca, cb, cd, w_t, w_r, w_c, hi, hc, hn, hw)
-        for i in range(n):  # freeze joints pressed against a bound
-            if (q[i] <= lower[i] + 1e-12 and g[i] > 0) or (q[i] >= upper[i] - 1e-12 and g[i] < 0):
-                H[i, :] = 0.0
-                H[:, i] = 0.0
-                H[i, i] = 1.0
-                g[i] = 0.0
+        g = -g  # _normal_equations gives the cost gradient; box_step takes the descent side
         accepted = False
-        step = np.empty(n)
-        idx, L = np.arange(n), np.empty((n, n))
         for _ in range(12):
-            Hd = H.copy()
-            for i in range(n):
-                Hd[i, i] += lam * (1.0 + H[i, i])
-            if not chol_solve(Hd, g, idx, n, L, step):
+            if not box_step(H, g, lam, True, q, lower, upper, step, sw):
                 lam *= 10.0
                 continue
-            q_new = np.minimum(np.maximum(q - step, lower), upper)
+            q_new = np.minimum(np.maximum(q + step, lower), upper)  # inside already; the clip absorbs rounding
             pts_new = points_only(q_new, A, b, parents, placements, axes, point_joint, point_local)
             c_new = _cost(pts_new, q_new, q_prev, q_rest, pa, pb, tgt, w, ca, cb, cd, w_t, w_r, w_c, hi, hc, hn, hw)
             if c_new <= cost:
@@ -143,6 +138,7 @@ def solve_sequence(
     iters = np.zeros(T, dtype=np.int64)
     conv = np.zeros(T, dtype=np.bool_)
     q = q_init.copy()
+    sw = step_workspace(n)
     first = True
     for t in range(T):
         if not valid[t]:
@@ -161,7 +157,7 @@ def solve_sequence(
             q2, c2, it2, ok2 = solve_frame(
                 q0, q_prev, q_rest, lower, upper, A, b, parents, placements, axes, ancestors, point_joint,
                 point_local, pa, pb, targets[t], weights[t], ca, cb, cd, wt, w_r, w_c, max_iter, tol, h_idx,
-                h_c[t], h_n[t], h_w[t],
+                h_c[t], h_n[t], h_w[t], sw,
             )  # fmt: skip
             it += it2
             if attempt == 0 or c2 < c:

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rwsdk.ik.box_qp import chol_solve
+from rwsdk.ik.lm_core import box_step, step_workspace
 from rwsdk.kinematics.rotation_kernels import exp3, jr_inv, log3
 from rwsdk.kinematics.tree_kernels import joint_frames
 
@@ -263,57 +263,6 @@ def cost(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, f
 
 
 @njit(cache=True)
-def _spd_solve(A, b):
-    """x with A x = b for the damped (symmetric positive definite) normal equations; more damping if
-    rounding made A indefinite."""
-    n = b.shape[0]
-    idx, L, x = np.arange(n), np.empty((n, n)), np.empty(n)
-    bump = 1e-9
-    while not chol_solve(A, b, idx, n, L, x):
-        A = A + bump * np.eye(n)
-        bump *= 10.0
-    return x
-
-
-@njit(cache=True)
-def _clamped_step(A, b, q, lo, hi):
-    """Step solving A dq = b with the joints that would leave [lo, hi] clamped to their bound and the
-    rest re-solved (active-set passes until no joint is added)."""
-    nv = b.shape[0]
-    J = nv - 6
-    dq = _spd_solve(A, b)
-    fixed = np.zeros(nv, np.bool_)
-    for _ in range(4):
-        added = False
-        for i in range(J):
-            if not fixed[6 + i]:
-                qa = q[i] + dq[6 + i]
-                if qa < lo[i] - 1e-12 or qa > hi[i] + 1e-12:
-                    fixed[6 + i] = True
-                    added = True
-        if not added:
-            break
-        for i in range(J):
-            if fixed[6 + i]:
-                dq[6 + i] = min(hi[i], max(lo[i], q[i] + dq[6 + i])) - q[i]
-        free = np.flatnonzero(~fixed)
-        fix = np.flatnonzero(fixed)
-        Af = np.empty((free.shape[0], free.shape[0]))
-        bf = np.empty(free.shape[0])
-        for r in range(free.shape[0]):
-            acc = b[free[r]]
-            for c in range(fix.shape[0]):
-                acc -= A[free[r], fix[c]] * dq[fix[c]]
-            bf[r] = acc
-            for c in range(free.shape[0]):
-                Af[r, c] = A[free[r], free[c]]
-        sol = _spd_solve(Af, bf)
-        for r in range(free.shape[0]):
-            dq[free[r]] = sol[r]
-    return dq
-
-
-@njit(cache=True)
 def _objective(e, rs, rp, cz, ground):
     """0.5 |residuals|^2 with the floor barrier (corners below the floor / margin)."""
     c = e @ e + rs @ rs + rp @ rp
@@ -330,7 +279,8 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
 
     Each step solves (J^T J + S^T S + P^T P + lambda I) dx = -(...) with lambda = damping +
     error_damping |e|^2 + mu, adds the floor rows of the corners below the margin (or predicted to go
-    below it: an active set within the step), clamps joints that would leave [lo, hi] and limits the
+    below it: an active set within the step), keeps the joints in [lo, hi] exactly (the solver core's
+    box-constrained step, :func:`rwsdk.ik.lm_core.box_step`; the root is unbounded) and limits the
     step norm to ``max_step``. A step that does not lower the objective is rejected and mu raised
     (x10, from 1e-3); an accepted one lowers mu (/3). Stops when the step is shorter than ``tol``.
     Without the acceptance test a leg stretched past its reach flips its knee between the two edges
@@ -341,6 +291,10 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
     p, R, q = p0.copy(), R0.copy(), q0.copy()
     for i in range(J):  # the start projected into the box: every returned state is within [lo, hi]
         q[i] = min(hi[i], max(lo[i], q[i]))
+    sw = step_workspace(nv)
+    x, lo_x, hi_x = np.zeros(nv), np.full(nv, -np.inf), np.full(nv, np.inf)  # the step's box; the root is free
+    for i in range(J):
+        x[6 + i], lo_x[6 + i], hi_x[6 + i] = q[i], lo[i], hi[i]
     g2 = W[_GROUND] * W[_GROUND]
     s2 = W[_SMOOTH] * W[_SMOOTH]
     p2 = W[_POSTURE] * W[_POSTURE]
@@ -366,10 +320,9 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
             A[6 + i, 6 + i] += s2 + p2
             b[6 + i] -= W[_SMOOTH] * rs[6 + i] + W[_POSTURE] * rp[i]
         lam = W[_DAMP] + W[_EDAMP] * (e @ e + rs @ rs + rp @ rp) + mu
-        for i in range(nv):
-            A[i, i] += lam
         active = cz < 0.0
         dq = np.zeros(nv)
+        ok = True
         for _ in range(4):  # floor active set
             Af, bf = A.copy(), b.copy()
             for c in range(cz.shape[0]):
@@ -380,7 +333,9 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
                         bf[i] -= ci * cz[c]
                         for j in nz:
                             Af[i, j] += ci * cJ[c, j]
-            dq = _clamped_step(Af, bf, q, lo, hi)
+            ok = box_step(Af, bf, lam, False, x, lo_x, hi_x, dq, sw)
+            if not ok:
+                break
             pred = cz + cJ @ dq
             added = False
             for c in range(cz.shape[0]):
@@ -389,6 +344,9 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
                     added = True
             if not added:
                 break
+        if not ok:  # not positive definite after rounding: a rejected step
+            mu = max(10.0 * mu, 1e-3)
+            continue
         norm = np.sqrt(dq @ dq)
         if norm > W[_MAX_STEP]:  # trust region: a near-singular leg must not throw the solve away
             dq *= W[_MAX_STEP] / norm
@@ -405,6 +363,8 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
         f_n = _objective(e_n, rs_n, rp_n, cz_n, W[_GROUND])
         if f_n <= f0:
             p, R, q, e, Jm, cz, cJ, rs, Jsr, rp, f0 = p_n, R_n, q_n, e_n, Jm_n, cz_n, cJ_n, rs_n, Jsr_n, rp_n, f_n
+            for i in range(J):
+                x[6 + i] = q[i]
             mu /= 3.0
         else:
             mu = max(10.0 * mu, 1e-3)
