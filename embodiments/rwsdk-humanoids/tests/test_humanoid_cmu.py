@@ -22,6 +22,11 @@ BOUNDS = {"g1": (0.005, 0.006, 0.025), "talos": (0.004, 0.003, 0.05), "h1": (0.0
 # human's legs cross (the feet are locked where the human's are); H1's: its two hip yaw links, which already
 # nearly touch at the standing posture, so the sphere proxies leave them out.
 SELF_COLLISION_FRAMES = {"g1": 10, "talos": 110, "h1": 180}
+# Regression pins, not derived bounds: the keypoint errors [m] measured on this walk (2026-12-24, commit e84f536:
+# mean / max over frames and points). Nothing physical sets them (the robots' proportions differ from the
+# subject's); a change that makes one more than PIN_SLACK worse fails, then re-measure and say why it changed.
+KEYPOINT_ERROR_PINS = {"g1": (0.01737, 0.2306), "talos": (0.03970, 0.1973), "h1": (0.04259, 0.3798)}
+PIN_SLACK = 1.10
 
 
 def _configs(rid: str, traj: rwsdk.RobotTrajectory) -> np.ndarray:
@@ -45,7 +50,10 @@ def test_trajectory_shape_limits_and_residuals(rid: str) -> None:
     assert np.isfinite(traj.pos_residual).all() and (traj.pos_residual >= 0).all()
     m = traj.metadata["humanoid_metrics"]
     assert m["keypoint_error_mean_m"] == pytest.approx(traj.pos_residual.mean(), rel=1e-9)
-    assert m["keypoint_error_mean_m"] < BOUNDS[rid][2] and m["keypoint_error_max_m"] < 0.6
+    assert m["keypoint_error_mean_m"] < BOUNDS[rid][2]
+    pin_mean, pin_max = KEYPOINT_ERROR_PINS[rid]
+    assert m["keypoint_error_mean_m"] <= PIN_SLACK * pin_mean, (m["keypoint_error_mean_m"], "regression pin", pin_mean)
+    assert m["keypoint_error_max_m"] <= PIN_SLACK * pin_max, (m["keypoint_error_max_m"], "regression pin", pin_max)
     assert np.median(traj.pos_residual) < BOUNDS[rid][2]
 
 

@@ -68,10 +68,12 @@ def test_cmu_walk_body_as_g1_fingers_at_posture() -> None:
         cols = _hand_columns(emb, side)
         assert (traj.q[:, cols] == home[cols]).all()  # no hand track: exactly the standing posture
         assert traj.metadata["hands"][side]["source"] == "standing_posture"
-    # the g1 bounds of test_humanoid_cmu.py (sliding, penetration, keypoint error); measured 20.5 mm mean
+    # the g1 bounds of test_humanoid_cmu.py (sliding, penetration, keypoint error)
     m = traj.metadata["humanoid_metrics"]
     assert m["foot_sliding_max_m"] < 0.005 and m["max_ground_penetration_m"] < 0.006
-    assert m["keypoint_error_mean_m"] < 0.03 and m["keypoint_error_max_m"] < 0.6
+    # regression pins (measured 2026-12-24: 17.9 mm mean, 227 mm max; 10 % slack, see test_humanoid_cmu.py)
+    assert m["keypoint_error_mean_m"] < 0.03
+    assert m["keypoint_error_mean_m"] <= 1.10 * 0.01789 and m["keypoint_error_max_m"] <= 1.10 * 0.2272, m
     # re-counted on the final joints (measured 54 of 994 frames: the open Dex3 hands near the hips)
     assert m["self_collision_frames"] == int(traj.self_collision.sum()) < 80
     assert traj.self_collision.tolist() == emb._self_collisions(configurations(emb.model, traj.q)).tolist()
