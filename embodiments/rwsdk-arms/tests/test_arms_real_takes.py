@@ -11,6 +11,7 @@ another IK branch at the anchor (``anchor_branch``): the one reached from home f
 from __future__ import annotations
 
 import functools
+import json
 import warnings
 from pathlib import Path
 
@@ -162,3 +163,16 @@ def test_filter_keeps_gaps_and_constant_twists() -> None:
     S = smooth_poses(P, valid, t, PoseFilter())
     assert np.isnan(S[~valid]).all()
     np.testing.assert_allclose(S[valid], twist[valid], atol=1e-12)  # linear motion and a constant twist pass exactly
+
+
+def test_benchmark_script_prints_the_table_and_says_whether_the_target_is_met(tmp_path, capsys) -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("arm_real_takes", REPO / "benchmarks" / "arm_real_takes.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = tmp_path / "rows.json"
+    assert bench.main(["--arms", "sawyer", "so100", "--takes", "hot3d", "--json-out", str(out)]) == 0  # so100: not held
+    rows = {r["arm"]: r for r in json.loads(out.read_text())}
+    assert rows["sawyer"]["meets_target"] and rows["sawyer"]["within_2mm_20mrad"] == 1.0
+    assert not rows["so100"]["meets_target"] and "hot3d  so100" in capsys.readouterr().out
