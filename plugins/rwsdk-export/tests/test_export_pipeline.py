@@ -126,11 +126,14 @@ def test_kill9_and_resume(folder):
     if (folder / "out/summary.json").exists():
         pytest.skip("the killed run had already finished: nothing left to resume")
     args = _parser().parse_args(["run", str(toml), "--no-progress"])
-    args.func(args)
+    with pytest.warns(UserWarning, match="stale lock"):
+        args.func(args)
     for p, t in first.items():
         assert p.stat().st_mtime_ns == t, f"{p.parent.name} was recomputed"
     assert not [p for p in work.iterdir() if p.name.startswith(".")]
-    assert json.loads((folder / "out/summary.json").read_text())["ran_now"] >= 1  # the resumed run did the rest
+    summary = json.loads((folder / "out/summary.json").read_text())
+    assert summary["ran_now"] >= 1  # the resumed run did the rest
+    assert summary["stale_lock"]["pid"] == proc.pid  # the killed run's lock file, detected and taken over
     _check_outputs(folder / "out", 3)
 
 
