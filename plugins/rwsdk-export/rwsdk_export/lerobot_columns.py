@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import matrix_to_quat_wxyz
-from rwsdk.errors import ValidationError
 from rwsdk_export.episode import Episode, episode_arrays
 from rwsdk_export.lerobot_video import PIX_FMT
 
@@ -44,21 +43,18 @@ class Layout:
 
 
 def dataset_layout(eps: list[Episode]) -> Layout:
-    """The features the episodes share; mixed replay states are a ValidationError (one schema per dataset)."""
-    with_state = [bool(ep.replay_state.get("q") is not None) for ep in eps]
-    if any(with_state) and not all(with_state):
-        i = with_state.index(not with_state[0])
-        raise ValidationError(
-            f"lerobot.export.episodes[{i}]({eps[i].episode_id}).replay_state",
-            "the simulated state on every episode or on none (one observation.state per dataset)",
-            "present" if with_state[i] else "absent",
-        )
+    """The features the episodes share. ``observation.state`` is the simulated q only when every episode has it
+    (one meaning per dataset); otherwise the planned q, and ``left_out`` (``meta/rwsdk.json``) says why."""
+    with_state = [ep.replay_state.get("q") is not None for ep in eps]
     left_out: dict[str, str] = {}
     replay = all(with_state)
-    if replay and any(np.isnan(ep.replay_state["q"]).any() for ep in eps):
-        replay, left_out["observation.state"] = False, "the replay did not simulate every joint column: planned q"
-    if not replay and "observation.state" not in left_out:
-        left_out["observation.state"] = "no replay state recorded: observation.state is the planned q"
+    if not replay:
+        missing = [ep.episode_id for ep, w in zip(eps, with_state) if not w]
+        left_out["observation.state"] = (
+            f"the planned q: {len(missing)} of {len(eps)} episodes have no recorded replay state (e.g. {missing[0]!r})"
+        )
+    elif any(np.isnan(ep.replay_state["q"]).any() for ep in eps):
+        replay, left_out["observation.state"] = False, "the planned q: the replay did not simulate every joint column"
     if replay:
         vel = "replay"
     elif all(ep.trajectory.qd is not None for ep in eps):
