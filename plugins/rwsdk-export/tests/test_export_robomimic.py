@@ -99,3 +99,23 @@ def test_mixed_file_through_embodiment_masks(robomimic_python, episodes, tmp_pat
         got = load(robomimic_python, path, tmp_path / f"m{emb}.npz", filter_by_attribute=emb, frame_stack=3)
         assert got["actions"].shape[-1] == (10 if emb == "panda" else 8)
         check_samples(got, demos, stack=3, seq=1)
+
+
+def test_rwsdk_run_export_of_a_real_capture(robomimic_python, tmp_path):
+    """`rwsdk run` on the HOT3D capture folder of tests/data (real hands and objects, Apache-2.0): robomimic's
+    defaults load export/hdf5/panda.hdf5 and every sample matches the unit's saved trajectory."""
+    import shutil
+
+    from rwsdk_export.pipeline import load_config, run_pipeline
+    from rwsdk_export.pipeline.runner import load_episodes
+
+    shutil.copytree(HERE.parents[2] / "tests/data/hot3d", tmp_path / "demos")
+    (tmp_path / "p.toml").write_text(
+        '[input]\nfolder = "demos"\npattern = "P0003_*"\n[retarget]\nembodiments = ["panda"]\n'
+        '[replay]\nkeep_failed = true\n[export]\nformats = ["hdf5"]\nout = "out"\n'
+    )
+    cfg = load_config(tmp_path / "p.toml")
+    assert run_pipeline(cfg, progress=False)["done"] == 1
+    eps = load_episodes(cfg)
+    got = load(robomimic_python, tmp_path / "out/export/hdf5/panda.hdf5", tmp_path / "hot3d.npz")
+    check_samples(got, {f"demo_{i}": ep for i, ep in enumerate(eps)}, stack=1, seq=1)
