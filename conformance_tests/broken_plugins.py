@@ -148,8 +148,9 @@ EMBODIMENTS = {
         "    def model(self):  # its MJCF gives wrist_3 a joint ref (MuJoCo's zero moves by it; Pinocchio ignores it)\n"
         "        src = self.spec.model\n"
         "        path, _ = resolve(src)\n"
-        "        xml = path.read_text().replace('<compiler angle=\"radian\"/>', f'<compiler angle=\"radian\" meshdir=\"{path.parent}\"/>')\n"
-        "        xml = xml.replace('name=\"wrist_3_joint\"', 'name=\"wrist_3_joint\" ref=\"0.01\"', 1)\n"
+        '        meshdir = f\'<compiler angle="radian" meshdir="{path.parent}"/>\'\n'
+        "        xml = path.read_text().replace('<compiler angle=\"radian\"/>', meshdir)\n"
+        '        xml = xml.replace(\'name="wrist_3_joint"\', \'name="wrist_3_joint" ref="0.01"\', 1)\n'
         "        out = Path(__file__).parent / 'rwtest_ur5e_ref.xml'\n"
         "        out.write_text(xml)\n"
         "        local = dataclasses.replace(src, wheel='', path=out.name, root=out.parent)\n"
@@ -341,8 +342,7 @@ class Base(MujocoSimulator):
 SIMULATORS = {
     "good_sim": ("class Plugin(Base):\n    name = 'good_sim'\n", None),
     "sim_state_noop": (
-        "class Plugin(Base):\n    name = 'sim_state_noop'\n"
-        "    def set_state(self, state):\n        pass  # restores nothing\n",
+        "class Plugin(Base):\n    name = 'sim_state_noop'\n    def set_state(self, state):\n        pass  # restores nothing\n",
         "simulator.state_restore",
     ),
     "sim_nondeterministic": (

@@ -146,5 +146,5 @@ def sniff_foreign(ctx: Context) -> str:
         if r:
             claimed.append(p.name)
     if claimed:
-        raise CheckFailed(f"sniff() claims foreign input as its format: {claimed} (random bytes, an empty folder, a missing path)")
+        raise CheckFailed(f"sniff() claims foreign input as its format: {claimed} (random bytes, empty folder, missing path)")
     return "3 foreign inputs: False, no exception"

@@ -11,7 +11,6 @@ from rwsdk.core.object import ObjectTrack
 
 from hands_testlib import embodiment, sample_demo
 
-
 RADIUS = 0.03  # [m] the ball of _demo_with_ball
 
 
@@ -43,7 +42,8 @@ def _tip_gaps(emb, traj, demo) -> np.ndarray:
 def _contact_targets(emb, demo, threshold: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
     """Analytic contact targets: where a human fingertip is within ``threshold`` of the ball's surface, the robot
     tip sphere's centre belongs on the ball's normal through the human tip, its radius out: c + (R + radius) n.
-    Returns the mask (T, F) and the targets (T, F, 3) [m] in the demo frame (distance unsigned, as the solver's closest-surface query)."""
+    Returns the mask (T, F) and the targets (T, F, 3) [m] in the demo frame (the distance is unsigned, as in the
+    solver's closest-surface query)."""
     sd = emb.side_spec
     human = demo.hands[0].keypoints[:, [sd.points[i].keypoint for i in emb.tip_indices]]
     d = human - demo.objects[0].poses[:, None, :3, 3]

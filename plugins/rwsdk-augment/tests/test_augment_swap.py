@@ -9,7 +9,6 @@ import rwsdk
 from rwsdk.errors import ValidationError
 from rwsdk.retargeting import expand_embodiments
 
-
 EXPECTED_REPLAY_FAILURES = {
     "xarm7": "object dropped during a hold segment (moved > 0.03 m from the TCP)",
 }
