@@ -58,9 +58,9 @@ class RunCommand:
         p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray; default: start a local Ray)")
         p.add_argument("--retry-failed", action="store_true", help="run again the units the manifest records as failed")
         p.add_argument("--gl", choices=("egl", "osmesa", "glfw"), default=None,
-                       help="OpenGL backend for [render] (default: the first that works here: GLFW with a display, EGL, OSMesa)")  # fmt: skip
+                       help="OpenGL backend for [render] (default: first working of GLFW if a display, EGL, OSMesa)")  # fmt: skip
         p.add_argument("--wait", type=float, default=0.0, metavar="SECONDS",
-                       help="wait this long for another run on the same output folder to finish (default: refuse at once)")  # fmt: skip
+                       help="wait this long for another run on this output folder (default: refuse at once)")  # fmt: skip
         p.add_argument("--no-progress", action="store_true", help="no progress bar")
         p.add_argument("--json", action="store_true", help="print the summary as JSON")
 

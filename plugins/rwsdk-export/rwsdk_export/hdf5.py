@@ -13,7 +13,6 @@ from rwsdk.errors import MissingDependencyError, ValidationError
 from rwsdk_export._common import check_episodes
 from rwsdk_export.episode import UNITS, episode_arrays, joint_units
 
-
 ROBOMIMIC_GYM_TYPE = 2  # robomimic.envs.env_base.EnvType.GYM_TYPE
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -102,7 +103,7 @@ def test_same_named_demos_in_two_folders_are_two_units(tmp_path):
 def test_inputs_that_differ_only_in_suffix_are_refused(tmp_path):
     _demos(tmp_path, {"demo.npz": 0})
     shutil.copy(tmp_path / "demos/demo.npz", tmp_path / "demos/demo.hoi")
-    with pytest.raises(ValidationError, match="demo.hoi and demo.npz -> 'demo'"):
+    with pytest.raises(ValidationError, match=re.escape("demo.hoi and demo.npz -> 'demo'")):
         _run(_config(tmp_path, "demo.*"))
 
 
@@ -121,7 +122,9 @@ def test_second_run_on_one_output_folder_refuses_then_waits(tmp_path):
 
     _demos(tmp_path, {"pp0.npz": 0})
     cfg = _config(tmp_path)
-    holder = subprocess.Popen([sys.executable, "-c", HOLD, str(tmp_path / "out")], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(tmp_path / "out")], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    )
     try:
         assert holder.stdout.readline().strip() == "locked"
         with pytest.raises(RunInProgressError, match=f"pid {holder.pid} "):
@@ -180,8 +183,11 @@ def test_staging_of_interrupted_exports_is_removed(tmp_path):
     (lerobot_tmp / "meta").mkdir()
     (export / "hdf5" / f".panda.hdf5.tmp{os.getpid()}").write_bytes(b"half")  # the HDF5 exporter's temp file
     (export / ".hdf5.hdf5.tmp123").write_bytes(b"half")  # the same from the one-file layout of earlier versions
+
     def visible() -> set[Path]:
-        return {p.relative_to(export) for p in export.rglob("*") if not any(x.startswith(".") for x in p.relative_to(export).parts)}
+        return {
+            p.relative_to(export) for p in export.rglob("*") if not any(x.startswith(".") for x in p.relative_to(export).parts)
+        }
 
     before = visible()
     summary = _run(cfg)
