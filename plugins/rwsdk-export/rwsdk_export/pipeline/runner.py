@@ -78,9 +78,9 @@ def run_pipeline(
     chosen = choose_gl(gl) if (cfg.render or gl is not None) else None
     with RunLock(cfg.out, wait=wait) as lock:
         summary = _run_locked(cfg, units, workers, progress, retry_failed, backend, address)
-    summary["gl"] = chosen
-    summary["stale_lock"] = lock.stale
-    (cfg.out / "summary.json").write_text(json.dumps(summary, indent=2))
+        summary["gl"] = chosen
+        summary["stale_lock"] = lock.stale
+        (cfg.out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
 
 
