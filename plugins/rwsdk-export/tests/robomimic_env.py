@@ -28,9 +28,8 @@ MARKER = "rwsdk-env.json"
 
 
 def _cache_root() -> Path:
-    from rwsdk_mediapipe.isolated_env import default_cache_dir
-
-    return default_cache_dir()
+    """``$XDG_CACHE_HOME/rwsdk/envs`` (default ``~/.cache/rwsdk/envs``), where the MediaPipe environment lives too."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rwsdk" / "envs"
 
 
 def env_dir() -> Path:
