@@ -1,5 +1,6 @@
 """Embodiment kinematics checks: the model file loads in Pinocchio (and MuJoCo) and agrees with the plugin's model,
-joint order, limits, deterministic FK and Jacobians that match finite differences on SE(3)."""
+joint order; and, written once over the kinematics protocol (:mod:`rwsdk.conformance.frames`, a RobotModel's TCP or
+a hand's / humanoid's frames alike), limits, deterministic FK and Jacobians that match finite differences."""
 
 from __future__ import annotations
 
@@ -51,7 +52,7 @@ def _one_coordinate(full: Any, name: str, continuous: bool) -> bool:
 
 
 def _continuous(m: Any) -> np.ndarray:
-    """(n,) bool: the model's continuous (unbounded revolute) joints; none when the model does not say."""
+    """(n,) bool: the continuous (unbounded revolute) joints of a model or frame kinematics; none when it does not say."""
     c = getattr(m, "continuous", None)
     return np.zeros(len(m.joint_names), bool) if c is None else np.asarray(c, bool)
 
@@ -135,73 +136,104 @@ def mujoco_agreement(ctx: Context) -> tuple[str, dict]:
     return f"MuJoCo {mujoco.__version__}: {mj.njnt} joints, FK max err {worst:.2g}", {"max_err": worst}
 
 
+def _configs(fk: Any, rng: np.random.Generator, n: int, margin: float = 0.05) -> np.ndarray:
+    """(n, n_joints) uniform inside the limits shrunk by ``margin`` (continuous joints: one turn); no collision test."""
+    return random_configurations(fk, rng, n, margin=margin, collision_free=False)
+
+
 @check("embodiment.neutral_within_limits", "embodiment", requires=("kinematics|frame_kinematics",))
 def neutral_within_limits(ctx: Context) -> str:
-    """lower < upper, finite (continuous joints: exactly -inf / +inf); neutral and home pose within the limits."""
-    if "kinematics" not in ctx.declaration.capabilities:
-        return frames.neutral_within_limits(ctx)
-    m = ctx.model()
-    lo, hi = np.asarray(m.lower, float), np.asarray(m.upper, float)
-    cont = _continuous(m)
+    """lower < upper, finite (continuous joints: exactly -inf / +inf); neutral and home pose within the limits; the
+    trajectory columns start with the kinematic joints."""
+    fk = ctx.frames()
+    lo, hi = np.asarray(fk.lower, float), np.asarray(fk.upper, float)
+    cont = _continuous(fk)
     finite = np.isfinite(lo) & np.isfinite(hi) & (lo < hi)
-    bad = [m.joint_names[i] for i in np.flatnonzero(~finite & ~cont)]
+    bad = [fk.joint_names[i] for i in np.flatnonzero(~finite & ~cont)]
     if bad:
         raise CheckFailed(f"joints {bad} have no finite range lower < upper")
-    fake = [m.joint_names[i] for i in np.flatnonzero(cont & ~(np.isneginf(lo) & np.isposinf(hi)))]
+    fake = [fk.joint_names[i] for i in np.flatnonzero(cont & ~(np.isneginf(lo) & np.isposinf(hi)))]
     if fake:
         raise CheckFailed(f"continuous joints {fake} have limits: a joint without end stops must report -inf / +inf")
-    problems = frames.posture_problems(ctx.plugin, m.joint_names, m.neutral(), lo, hi, "the model's")
+    problems = frames.posture_problems(ctx.plugin, fk.joint_names, fk.neutral(), lo, hi, "the kinematics'")
+    cols = list(getattr(ctx.plugin, "joint_names", fk.joint_names))
+    if cols[: len(fk.joint_names)] != list(fk.joint_names):
+        problems.append(f"trajectory columns {cols} do not start with the kinematic joints {list(fk.joint_names)}")
     if problems:
         raise CheckFailed("; ".join(problems))
-    return f"{m.nq} joints ({int(cont.sum())} continuous), neutral and home inside limits"
+    return f"{len(lo)} joints ({int(cont.sum())} continuous), {len(fk.frame_names)} frames, neutral and home inside limits"
 
 
 @check("embodiment.fk_deterministic", "embodiment", requires=("kinematics|frame_kinematics",))
 def fk_deterministic(ctx: Context) -> str:
-    """fk(q) is bit-identical when repeated (interleaved with other q), fk_batch = fk, poses are proper SE(3)."""
-    if "kinematics" not in ctx.declaration.capabilities:
-        return frames.fk_deterministic(ctx)
-    m = ctx.model()
-    Q = random_configurations(m, ctx.rng(3), 10, collision_free=False)
-    first = np.stack([m.fk(q) for q in Q])
-    again = np.stack([m.fk(q) for q in Q[::-1]])[::-1]
+    """Frame positions (and rotations) are bit-identical when repeated (interleaved with other q), finite, depend on
+    q; rotations are proper; a RobotModel's fk_batch = fk."""
+    fk = ctx.frames()
+    oriented = bool(getattr(fk, "oriented", False))
+    Q = _configs(fk, ctx.rng(3), 10)
+    F = len(fk.frame_names)
+
+    def evaluate(order: np.ndarray) -> np.ndarray:
+        out = []
+        for q in Q[order]:
+            p = np.asarray(fk.frame_positions(q), float)
+            if p.shape != (F, 3):
+                raise CheckFailed(f"frame_positions returns shape {p.shape}, expected ({F}, 3)")
+            if oriented:
+                p = np.concatenate([p, np.asarray(fk.frame_rotations(q), float).reshape(F, 9)], axis=1)
+            out.append(p)
+        return np.stack(out)
+
+    first = evaluate(np.arange(10))
+    again = evaluate(np.arange(10)[::-1])[::-1]
+    if not np.isfinite(first).all():
+        raise CheckFailed("frame_positions returns NaN or inf for in-limit q")
     if not np.array_equal(first, again):
-        raise CheckFailed(f"fk(q) changed between calls by up to {np.abs(first - again).max():.3g}")
-    batch = m.fk_batch(Q)
-    if not np.allclose(batch, first, atol=1e-12, rtol=0):
-        raise CheckFailed(f"fk_batch differs from fk by {np.abs(batch - first).max():.3g}")
-    R = first[:, :3, :3]
-    ortho = np.abs(R @ np.swapaxes(R, 1, 2) - np.eye(3)).max()
-    if (
-        ortho > 1e-9
-        or np.abs(np.linalg.det(R) - 1).max() > 1e-9
-        or not np.array_equal(first[:, 3], np.tile([0, 0, 0, 1.0], (10, 1)))
-    ):
-        raise CheckFailed(f"fk returns improper poses (orthonormality error {ortho:.3g})")
-    return "10 configurations, repeated calls bit-identical"
+        raise CheckFailed(f"frame kinematics changed between calls by up to {np.abs(first - again).max():.3g}")
+    if float(np.ptp(first[:, :, :3], axis=0).max()) == 0.0:
+        raise CheckFailed("frame_positions does not depend on q")
+    if oriented:
+        R = first[:, :, 3:].reshape(-1, 3, 3)
+        ortho = np.abs(R @ np.swapaxes(R, 1, 2) - np.eye(3)).max()
+        if ortho > 1e-9 or np.abs(np.linalg.det(R) - 1).max() > 1e-9:
+            raise CheckFailed(f"frame_rotations are not proper rotations (orthonormality error {ortho:.3g})")
+    if "kinematics" in ctx.declaration.capabilities:  # the RobotModel's own batch API agrees with its fk
+        m = ctx.model()
+        single = np.stack([m.fk(q) for q in Q])
+        batch = m.fk_batch(Q)
+        if not np.allclose(batch, single, atol=1e-12, rtol=0):
+            raise CheckFailed(f"fk_batch differs from fk by {np.abs(batch - single).max():.3g}")
+        if not np.array_equal(single[:, 3], np.tile([0, 0, 0, 1.0], (10, 1))):
+            raise CheckFailed("fk returns improper poses (last row is not [0, 0, 0, 1])")
+    return f"10 configurations x {F} frames{' (oriented)' if oriented else ''}, repeated calls bit-identical"
 
 
 @check("embodiment.jacobian_fd", "embodiment", requires=("kinematics|frame_kinematics",))
 def jacobian_fd(ctx: Context) -> tuple[str, dict]:
-    """jacobian(q) (6, n) [linear; angular, world axes] = central differences of fk, rotation perturbed on SO(3)."""
-    if "kinematics" not in ctx.declaration.capabilities:
-        return frames.jacobian_fd(ctx)
+    """frame_jacobians (F, 3, n) (and, oriented, frame_angular_jacobians, world axes) = central differences of the
+    frame positions (rotations perturbed on SO(3))."""
     from scipy.spatial.transform import Rotation
 
-    m, eps = ctx.model(), 1e-6
+    fk, eps = ctx.frames(), 1e-6
+    oriented = bool(getattr(fk, "oriented", False))
+    n, F = len(fk.joint_names), len(fk.frame_names)
     worst = 0.0
-    for q in random_configurations(m, ctx.rng(4), 10, margin=0.01, collision_free=False):
-        J = np.asarray(m.jacobian(q), float)
-        if J.shape != (6, m.nq):
-            raise CheckFailed(f"jacobian has shape {J.shape}, expected (6, {m.nq})")
-        fd = np.empty((6, m.nq))
-        for i in range(m.nq):
-            dq = np.zeros(m.nq)
+    for q in _configs(fk, ctx.rng(4), 10, margin=0.01):
+        J = np.asarray(fk.frame_jacobians(q), float)
+        if J.shape != (F, 3, n):
+            raise CheckFailed(f"frame_jacobians has shape {J.shape}, expected ({F}, 3, {n})")
+        Ja = np.asarray(fk.frame_angular_jacobians(q), float) if oriented else None
+        if Ja is not None and Ja.shape != (F, 3, n):
+            raise CheckFailed(f"frame_angular_jacobians has shape {Ja.shape}, expected ({F}, 3, {n})")
+        for i in range(n):
+            dq = np.zeros(n)
             dq[i] = eps
-            Tp, Tm = m.fk(q + dq), m.fk(q - dq)
-            fd[:3, i] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
-            fd[3:, i] = Rotation.from_matrix(Tp[:3, :3] @ Tm[:3, :3].T).as_rotvec() / (2 * eps)
-        worst = max(worst, float(np.abs(J - fd).max()))
+            fd = (np.asarray(fk.frame_positions(q + dq)) - np.asarray(fk.frame_positions(q - dq))) / (2 * eps)
+            worst = max(worst, float(np.abs(J[:, :, i] - fd).max()))
+            if Ja is not None:
+                Rp, Rm = np.asarray(fk.frame_rotations(q + dq)), np.asarray(fk.frame_rotations(q - dq))
+                fd_a = Rotation.from_matrix(Rp @ np.swapaxes(Rm, 1, 2)).as_rotvec() / (2 * eps)
+                worst = max(worst, float(np.abs(Ja[:, :, i] - fd_a).max()))
     if worst > JAC_TOL:
-        raise CheckFailed(f"jacobian differs from finite differences by {worst:.3g} (tol {JAC_TOL:g})", max_err=worst)
-    return f"10 configurations, max err {worst:.2g}", {"max_err": worst}
+        raise CheckFailed(f"frame Jacobians differ from finite differences by {worst:.3g} (tol {JAC_TOL:g})", max_err=worst)
+    return f"10 configurations x {F} frames{' (oriented)' if oriented else ''}, max err {worst:.2g}", {"max_err": worst}

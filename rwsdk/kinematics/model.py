@@ -244,6 +244,32 @@ class RobotModel:
         R = self.base_pose[:3, :3]
         return np.vstack([R @ J[:3], R @ J[3:]])
 
+    # --- the FrameKinematics protocol (rwsdk.conformance.frames): one oriented frame, the TCP ---------------
+
+    oriented = True
+    """The protocol's frames have orientations (``frame_rotations``, ``frame_angular_jacobians``)."""
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """The protocol's frames: the TCP (``ee_frame``)."""
+        return (self.ee_frame,)
+
+    def frame_positions(self, q: Any) -> np.ndarray:
+        """(1, 3) [m] TCP position, caller frame (``fk(q)[:3, 3]``)."""
+        return self.fk(q)[None, :3, 3]
+
+    def frame_rotations(self, q: Any) -> np.ndarray:
+        """(1, 3, 3) TCP rotation, caller frame."""
+        return self.fk(q)[None, :3, :3]
+
+    def frame_jacobians(self, q: Any) -> np.ndarray:
+        """(1, 3, n) [m/rad] TCP linear Jacobian (``jacobian(q)[:3]``)."""
+        return self.jacobian(q)[None, :3]
+
+    def frame_angular_jacobians(self, q: Any) -> np.ndarray:
+        """(1, 3, n) [rad/rad] TCP angular Jacobian, world axes (``jacobian(q)[3:]``)."""
+        return self.jacobian(q)[None, 3:]
+
     def self_collision(self, q: Any) -> bool:
         """True when two non-adjacent links' collision meshes intersect at q (False without collision geometry:
         see :attr:`has_collision_geometry`). Pairs in contact at the neutral pose are never checked."""

@@ -56,7 +56,8 @@ class Embodiment(Protocol):
       simulator can load the file and the conformance suite can compare the two.
     - ``ik``: ``retarget_actions(grasp)`` solves a :class:`rwsdk.core.grasp.GraspAction` by IK.
     - ``frame_kinematics``: ``conformance_kinematics()`` returns a
-      :class:`rwsdk.conformance.frames.FrameKinematics` (hands, humanoids: kinematics of named frames).
+      :class:`rwsdk.conformance.frames.FrameRetargeting` (hands, humanoids: kinematics of named frames; a
+      ``kinematics`` embodiment's RobotModel implements the same protocol's kinematics).
     - ``joint_limits``: ``joint_limits()`` returns (lower, upper) (n,) of the first trajectory columns.
     - ``posed_model``: ``posed_model(trajectory)`` returns its model file, root poses, joints and link
       positions by its own FK, for a kinematic replay in a free-root scene.

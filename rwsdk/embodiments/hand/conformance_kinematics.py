@@ -1,4 +1,4 @@
-"""The ``frame_kinematics`` conformance adapter of a hand (:class:`rwsdk.conformance.frames.FrameKinematics`).
+"""The ``frame_kinematics`` conformance adapter of a hand (:class:`rwsdk.conformance.frames.FrameRetargeting`).
 
 Thin: the frames are the spec's points (fingertips and intermediate points, ``<finger>:<keypoint>``), their
 positions and Jacobians come from the solver's own numba kernels (:mod:`rwsdk.embodiments.hand.kernels`) in the palm
@@ -87,7 +87,9 @@ class HandFrameKinematics:
             local[:, p.keypoint] = np.einsum("ji,tj->ti", R, positions[:, i] - W) / s
         return local
 
-    def retarget_frames(self, positions: NDArray[np.float64]) -> RobotTrajectory:
+    def retarget_frames(
+        self, positions: NDArray[np.float64], rotations: None = None, sequence: bool = False
+    ) -> RobotTrajectory:
         """The hand's retargeting (:data:`RETARGET_OPTIONS`) of a demo whose keypoints map onto ``positions`` (T, P, 3)."""
         from rwsdk.core.demo import HOIDemo
         from rwsdk.core.hand import HandTrack

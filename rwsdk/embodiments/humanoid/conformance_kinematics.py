@@ -1,4 +1,4 @@
-"""The ``frame_kinematics`` conformance adapter of a humanoid (:class:`rwsdk.conformance.frames.FrameKinematics`).
+"""The ``frame_kinematics`` conformance adapter of a humanoid (:class:`rwsdk.conformance.frames.FrameRetargeting`).
 
 Thin: the frames are the spec's body-map points (the frames :func:`rwsdk.embodiments.humanoid.model.build_model` adds,
 named by their human keypoint), q = the actuated joints with the floating base held at the home pose with
@@ -98,7 +98,9 @@ class HumanoidFrameKinematics:
         q[:, moving] = np.clip(centre + amp * np.sin(2 * np.pi * 0.6 * t + phase), self.lower[moving], self.upper[moving])
         return q
 
-    def retarget_frames(self, positions: NDArray[np.float64]) -> RobotTrajectory:
+    def retarget_frames(
+        self, positions: NDArray[np.float64], rotations: None = None, sequence: bool = False
+    ) -> RobotTrajectory:
         """:meth:`HumanoidEmbodiment.retarget_keypoints` of ``positions`` (T, K, 3) as human keypoints at 30 fps."""
         positions = np.asarray(positions, float)
         return self.emb.retarget_keypoints(positions, np.arange(len(positions)) / FPS)
