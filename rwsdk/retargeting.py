@@ -9,11 +9,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from rwsdk.actions import DEFAULT_GRASP_ESTIMATOR, CanonicalActions, canonical_actions, penetration_stage
 from rwsdk.canonical import canonicalize
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
-from rwsdk.errors import RwsdkError, ValidationError
+from rwsdk.errors import KinematicsError, RwsdkError, ValidationError
 from rwsdk.io.atomic import atomic_write
 from rwsdk.io.native import save
 from rwsdk.metrics import trajectory_report
@@ -147,6 +149,40 @@ def write_json(path: Path, doc: Any) -> None:
         fh.write("\n")
 
 
+MAX_COORDINATE_M = 1e3
+"""Largest |coordinate| [m] of a demo's keypoints / poses that is retargeted (1e300 overflowed into NaN targets)."""
+
+
+def check_scale(demo: HOIDemo) -> None:
+    """Refuse a demo whose hand keypoints, wrist / object positions or body joints lie beyond :data:`MAX_COORDINATE_M`.
+
+    Raises:
+        ValidationError: naming the track and the value.
+    """
+    arrays = [(f"hand {h.side} keypoints", h.keypoints) for h in demo.hands]
+    arrays += [(f"hand {h.side} wrist_pose", h.wrist_pose[..., :3, 3]) for h in demo.hands if h.wrist_pose is not None]
+    arrays += [(f"object {o.name} poses", o.poses[..., :3, 3]) for o in demo.objects]
+    body = getattr(demo, "body", None)
+    arrays += [("body positions", body.positions)] if body is not None else []
+    for what, arr in arrays:
+        a = np.abs(np.asarray(arr, dtype=float))
+        big = np.nanmax(a) if a.size and not np.isnan(a).all() else 0.0
+        if big > MAX_COORDINATE_M:
+            raise ValidationError(what, f"coordinates within {MAX_COORDINATE_M:g} m", f"{float(big):g} m")
+
+
+def _useless(traj: RobotTrajectory) -> str | None:
+    """Why ``traj`` holds no usable result (no frame converged, or non-finite joints / targets), else None."""
+    for field_name in ("q", "targets", "ee_poses"):
+        arr = getattr(traj, field_name, None)
+        if arr is not None and not np.isfinite(np.asarray(arr, dtype=float)).all():
+            return f"the trajectory's {field_name} hold NaN or inf (demo coordinates that overflow or coincide?)"
+    conv = traj.converged
+    if conv is not None and len(conv) and not np.asarray(conv).any():
+        return f"IK converged on 0 of {len(conv)} frames"
+    return None
+
+
 def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, **options: Any) -> list[RetargetOutcome]:
     """Retarget to each embodiment in turn; each result is written to ``out/<name>/`` when done.
 
@@ -155,6 +191,7 @@ def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, 
     are made once per estimator input (embodiments whose spec defaults give the same grasp options share them);
     ``retime`` goes to the embodiments that declare the ``retime`` capability.
     """
+    check_scale(demo)
     canon = to_canonical(demo)
     resolve = options.pop("resolve_penetration", False)
     if resolve:
@@ -171,6 +208,9 @@ def retarget_many(demo: HOIDemo, names: Sequence[str], out: Path | None = None, 
                 made[key] = actions_for(canon, emb, options.get("hand", "right"), **stage)
             extra = {"retime": retime} if retime and has_capability(emb, "retime") else {}
             traj = retarget(made[key], emb, **options, **extra)
+            useless = _useless(traj)
+            if useless:  # nothing a robot could play: recorded as the embodiment's error, never written as a result
+                raise KinematicsError(useless)
             outcome = RetargetOutcome(name, report_for(emb, traj), traj)
         except RwsdkError as exc:
             outcome = RetargetOutcome(name, {"embodiment": name, "error": f"{type(exc).__name__}: {exc}"}, None, str(exc))

@@ -139,3 +139,81 @@ def test_native_and_generated_files_respect_the_umask(tmp_path: Path) -> None:
         assert stat.S_IMODE((tmp_path / "b.bin").stat().st_mode) == 0o600
     finally:
         os.umask(old)
+
+
+# --- commands that did nothing useful exit non-zero with one line ---------------------------------
+
+
+def _panda_trajectory(tmp_path: Path, name: str, **fields) -> Path:
+    from rwsdk.core.trajectory import RobotTrajectory
+    from rwsdk.io.native import save
+    from rwsdk.retargeting import get_embodiment
+
+    emb = get_embodiment("panda")
+    lo, hi = emb.joint_limits()
+    names = emb.joint_names
+    n = fields.pop("n", 10)
+    q = np.tile(np.r_[(lo + hi) / 2, np.full(len(names) - len(lo), 0.02)], (n, 1))
+    base = {"timestamps": np.arange(n) / 30.0, "q": q, "gripper": np.zeros(n)}
+    base.update(fields)
+    path = tmp_path / f"{name}.npz"
+    save(RobotTrajectory("panda", tuple(names), **base), path)
+    return path
+
+
+def _render(path: Path, out: Path) -> subprocess.CompletedProcess:
+    args = [sys.executable, "-m", "rwsdk", "render", str(path), "--out", str(out), "--gl", "osmesa", "--no-progress"]
+    return subprocess.run(args, capture_output=True, text=True, timeout=300)
+
+
+def test_render_refuses_trajectories_no_robot_could_play(tmp_path: Path) -> None:
+    pytest.importorskip("rwsdk_arms")
+    n = 10
+    cases = {
+        "q_huge": ({"q": np.full((n, 9), 1e300)}, "trajectory.q[panda_joint1]"),
+        "q_100rad": ({"q": np.full((n, 9), 100.0)}, "within ["),
+        "gripper_5": ({"gripper": np.full(n, 5.0)}, "trajectory.gripper"),
+        "sparse_time": ({"timestamps": np.arange(n) * 1e6}, "at most 3600 s"),
+        "no_frame": ({"n": 0, "timestamps": np.zeros(0), "q": np.zeros((0, 9)), "gripper": np.zeros(0)}, "0 frames"),
+    }
+    for name, (fields, match) in cases.items():
+        p = _render(_panda_trajectory(tmp_path, name, **fields), tmp_path / f"{name}.mp4")
+        err = p.stderr.strip().splitlines()
+        assert p.returncode == 1 and len(err) == 1 and match in err[0], (name, p.returncode, err)
+        assert not (tmp_path / f"{name}.mp4").exists()
+    (tmp_path / "folder.mp4").mkdir()
+    p = _render(_panda_trajectory(tmp_path, "ok"), tmp_path / "folder.mp4")
+    want = f"rwsdk render: error: --out: expected a video file path (not an existing folder), got {tmp_path / 'folder.mp4'}"
+    assert p.returncode == 1 and p.stderr.strip().splitlines() == [f"{want} is a folder"]
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--speed", "1e9"], "--speed"),
+        (["--speed", "1e-9"], "--speed"),
+        (["--mode", "bogus"], "no episode was replayed"),
+    ],
+)
+def test_replay_that_replays_nothing_exits_non_zero(capsys, args: list[str], match: str) -> None:
+    pytest.importorskip("rwsdk_mujoco")
+    one_line_error(capsys, ["replay", "--generate", "1", "--embodiment", "panda", *args], match)
+
+
+def test_retarget_of_overflowing_or_degenerate_keypoints_exits_non_zero(tmp_path: Path, capsys) -> None:
+    pytest.importorskip("rwsdk_arms")
+    from dataclasses import replace
+
+    from rwsdk.io.native import save
+    from rwsdk.synthetic import generate_pick_and_place
+
+    demo = generate_pick_and_place(seed=0)
+    hand = demo.hands[0]
+    save(demo.replace(hands=(replace(hand, keypoints=hand.keypoints * 1e300),)), tmp_path / "big.npz")
+    one_line_error(capsys, ["retarget", str(tmp_path / "big.npz"), "--embodiment", "panda"], "within 1000 m")
+    save(demo.replace(hands=(replace(hand, keypoints=np.zeros_like(hand.keypoints)),)), tmp_path / "zero.npz")
+    out = tmp_path / "out"
+    code = rwsdk_main(["retarget", str(tmp_path / "zero.npz"), "--embodiment", "panda", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1 and len(err) == 1 and "NaN or inf" in err[0], err
+    assert not (out / "panda" / "trajectory.npz").exists()  # nothing non-finite is written as a result

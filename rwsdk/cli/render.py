@@ -35,6 +35,50 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_render)
 
 
+MAX_RENDER_SECONDS = 3600.0
+"""Longest trajectory [s] rendered (timestamps 1e6 s apart gave a 261-byte MP4 with no video stream)."""
+LIMIT_TOL = 1e-3
+"""How far [rad or m] a joint may sit outside the embodiment's limits (rounding) before the trajectory is refused."""
+
+
+def check_renderable(traj: Any, emb: Any) -> None:
+    """Refuse a trajectory no robot could play (issue 22): no frame, non-finite or out-of-limit joints, a gripper
+    command outside [0, 1], or longer than :data:`MAX_RENDER_SECONDS`. A render of it would report success.
+
+    Raises:
+        ValidationError: naming the field, the first frame and the value.
+    """
+    import numpy as np
+
+    from rwsdk.errors import ValidationError
+    from rwsdk.plugins import has_capability
+
+    if traj.num_frames < 1:
+        raise ValidationError("trajectory", "at least one frame", "0 frames")
+    q = np.asarray(traj.q, dtype=float)
+    bad = np.argwhere(~np.isfinite(q))
+    if bad.size:
+        raise ValidationError("trajectory.q", "finite joint values", f"{float(q[tuple(bad[0])])!r}", int(bad[0][0]))
+    if has_capability(emb, "joint_limits"):
+        lo, hi = (np.asarray(a, dtype=float) for a in emb.joint_limits())
+        n = lo.shape[0] if lo.ndim == 1 and lo.shape == hi.shape else 0
+        if 0 < n <= q.shape[1]:  # the limits cover the first n columns (an arm's gripper columns follow them)
+            out = np.argwhere((q[:, :n] < lo - LIMIT_TOL) | (q[:, :n] > hi + LIMIT_TOL))
+            if out.size:
+                t, j = (int(i) for i in out[0])
+                name = traj.joint_names[j] if j < len(traj.joint_names) else str(j)
+                raise ValidationError(f"trajectory.q[{name}]", f"within [{lo[j]:.4g}, {hi[j]:.4g}]", f"{float(q[t, j])!r}", t)
+    if traj.gripper is not None:
+        g = np.asarray(traj.gripper, dtype=float)
+        out = np.flatnonzero(~((g >= 0.0) & (g <= 1.0)))
+        if out.size:
+            raise ValidationError("trajectory.gripper", "a command in [0, 1] (0 open)", f"{float(g[out[0]])!r}", int(out[0]))
+    ts = np.asarray(traj.timestamps, dtype=float)
+    if ts.size and float(ts[-1] - ts[0]) > MAX_RENDER_SECONDS:
+        span = float(ts[-1] - ts[0])
+        raise ValidationError("trajectory.timestamps", f"a span of at most {MAX_RENDER_SECONDS:g} s to render", f"{span:g} s")
+
+
 def _set_gl(backend: str) -> None:
     from rwsdk.errors import ValidationError
 
@@ -60,6 +104,8 @@ def cmd_render(args: argparse.Namespace) -> int:
 
     if args.out.suffix.lower() != ".mp4":
         raise ValidationError("--out", "a path ending in .mp4", str(args.out))
+    if args.out.is_dir():
+        raise ValidationError("--out", "a video file path (not an existing folder)", f"{args.out} is a folder")
     if args.randomize is not None and args.randomize < 0:
         raise ValidationError("--randomize", "a seed >= 0", str(args.randomize))
     _set_gl(args.gl)
@@ -72,6 +118,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     if not has_capability(sim, "render"):
         raise ValidationError(f"--simulator {args.simulator}", "a simulator plugin declaring the 'render' capability", "none")
     emb = get_embodiment(traj.embodiment)
+    check_renderable(traj, emb)
     opts = dict(width=args.width, height=args.height, mode=args.mode, progress=not args.no_progress)
     if args.randomize is not None:
         opts["randomize"] = args.randomize

@@ -61,6 +61,10 @@ def register(sub: Any) -> None:
     p.set_defaults(func=cmd_replay)
 
 
+SPEED_RANGE = (0.1, 10.0)
+"""``--speed`` of the generated demos: 4.1 s / speed long at 30 fps (10: 12 frames; 0.1: 41 s)."""
+
+
 def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
     """(task, episode id, canonical demo) per demo."""
     from rwsdk.canonical import canonicalize
@@ -70,6 +74,8 @@ def _demos(args: argparse.Namespace) -> list[tuple[str, str, Any]]:
 
     if args.generate < 0:
         raise ValidationError("--generate", "a count >= 0", str(args.generate))
+    if args.generate and not SPEED_RANGE[0] <= args.speed <= SPEED_RANGE[1]:  # 1e9: one frame; 1e-9: 890 GiB of frames
+        raise ValidationError("--speed", f"a time scale in [{SPEED_RANGE[0]}, {SPEED_RANGE[1]}]", repr(args.speed))
     out = []
     for path in args.paths:
         demo = load_demo(path, reader=args.reader)
@@ -170,4 +176,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
         print_table(doc)
         if args.out is not None:
             print(f"wrote {args.out}")
+    if not doc["episodes"]:  # nothing was replayed: every embodiment failed on every demo
+        errors = sorted({c["error"] for c in doc["table"] if c.get("error")})
+        print(f"rwsdk replay: error: no episode was replayed ({'; '.join(errors)[:500]})", file=sys.stderr)
+        return 1
     return 0

@@ -109,11 +109,12 @@ def _randomize(path: Path, value: int | dict[str, Any] | None) -> int | dict[str
 
 def load_config(path: str | Path) -> PipelineConfig:
     """Parse and validate ``path``; FileFormatError naming the key for anything wrong."""
+    from rwsdk.io.input_files import read_text
     from rwsdk.retargeting import expand_embodiments
 
     path = Path(path).resolve()
-    try:
-        doc = tomllib.loads(path.read_text())
+    try:  # a regular UTF-8 file of at most 16 MiB (a FIFO would block, a binary file was a UnicodeDecodeError)
+        doc = tomllib.loads(read_text(path, 16 * 2**20))
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise FileFormatError(path, f"not a readable TOML file: {exc}") from exc
     unknown = sorted(set(doc) - set(SECTIONS))
