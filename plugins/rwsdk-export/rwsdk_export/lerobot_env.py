@@ -302,7 +302,11 @@ class LeRobotLoad:
 
 
 def load_with_lerobot(
-    root: str | os.PathLike, backend: str | None = None, env: LeRobotEnvironment | None = None, timeout: float = LOAD_TIMEOUT_S
+    root: str | os.PathLike,
+    backend: str | None = None,
+    env: LeRobotEnvironment | None = None,
+    timeout: float = LOAD_TIMEOUT_S,
+    stride: int = 1,
 ) -> LeRobotLoad:
     """Open ``root`` with ``LeRobotDataset`` in the isolated environment and read every item (every video frame).
 
@@ -310,6 +314,7 @@ def load_with_lerobot(
         root: a dataset folder written by the ``lerobot`` exporter.
         backend: LeRobot's ``video_backend`` (``"pyav"``, ``"torchcodec"``); None: LeRobot's default.
         env: the environment (default :func:`ensure_environment`, built on first use).
+        stride: read every ``stride``-th item only (1: every item, so every frame is decoded).
 
     Raises:
         EstimatorEnvironmentError: the worker failed (LeRobot refused the dataset: its traceback's last lines).
@@ -321,7 +326,7 @@ def load_with_lerobot(
     env = env or ensure_environment()
     with tempfile.TemporaryDirectory(prefix="rwsdk-lerobot-") as tmp:
         out = Path(tmp) / "out"
-        cmd = [str(env.python), "-I", str(WORKER), str(Path(root).resolve()), str(out), backend or "default"]
+        cmd = [str(env.python), "-I", str(WORKER), str(Path(root).resolve()), str(out), backend or "default", str(int(stride))]
         environ = dict(os.environ, HF_HUB_OFFLINE="1", HF_HOME=str(Path(tmp) / "hf"), HF_DATASETS_CACHE=str(Path(tmp) / "hf"))
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL, env=environ)
@@ -337,3 +342,25 @@ def load_with_lerobot(
         with np.load(out / "items.npz") as z:
             items = {k: z[k] for k in z.files}
     return LeRobotLoad(report, items)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m rwsdk_export.lerobot_env DATASET [--backend pyav|torchcodec]``: load with LeRobot, print a summary;
+    exit 1 when an item fails to load or LeRobot warns about unknown fields."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="python -m rwsdk_export.lerobot_env", description=main.__doc__)
+    p.add_argument("dataset", type=Path)
+    p.add_argument("--backend", default=None, help="LeRobot's video_backend (default: LeRobot's choice)")
+    a = p.parse_args(argv)
+    rep = load_with_lerobot(a.dataset, a.backend).report
+    unknown = [w for w in rep["warnings"] if "Unknown fields" in w]
+    keys = ("lerobot", "video_backend", "fps", "total_episodes", "total_frames", "len", "tasks")
+    print(json.dumps({k: rep[k] for k in keys} | {"failed_items": len(rep["errors"]), "unknown_fields": unknown}, indent=1))
+    for e in rep["errors"][:5]:
+        print(f"item {e['index']}: {e['error'].splitlines()[0]}", file=sys.stderr)
+    return 1 if rep["errors"] or unknown else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,8 +1,8 @@
 """Runs inside the isolated LeRobot environment (:mod:`rwsdk_export.lerobot_env`): load a dataset with LeRobot 0.6.1.
 
-``python lerobot_worker.py ROOT OUT [BACKEND]`` opens ``LeRobotDataset(repo_id, root=ROOT)`` (LeRobot's own reader,
+``python lerobot_worker.py ROOT OUT [BACKEND [STRIDE]]`` opens ``LeRobotDataset(repo_id, root=ROOT)`` (LeRobot's own reader,
 its own video decoders, its 1e-4 s timestamp tolerance), reads every item (which decodes every frame of every
-episode) and writes to the folder OUT:
+episode; every STRIDE-th item with STRIDE > 1) and writes to the folder OUT:
 
 - ``report.json``: LeRobot's view of the metadata (fps and its type, totals, features, tasks, the task index LeRobot
   finds for each sentence, episode boundaries, stats), the video backend, the warnings LeRobot logged, and the
@@ -46,7 +46,7 @@ def _plain(x):
     return x
 
 
-def main(root: str, out: str, backend: str | None = None) -> int:
+def main(root: str, out: str, backend: str | None = None, stride: int = 1) -> int:
     import numpy as np
 
     collect = _Collect()
@@ -82,7 +82,7 @@ def main(root: str, out: str, backend: str | None = None) -> int:
         "errors": [],
     }
     items: dict[str, list] = {}
-    for i in range(len(ds)):
+    for i in range(0, len(ds), stride):
         try:
             item = ds[i]
         except Exception as exc:  # every failing frame is reported, not only the first
@@ -104,4 +104,5 @@ def main(root: str, out: str, backend: str | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1], sys.argv[2], sys.argv[3] if len(sys.argv) > 3 and sys.argv[3] != "default" else None))
+    backend = sys.argv[3] if len(sys.argv) > 3 and sys.argv[3] != "default" else None
+    sys.exit(main(sys.argv[1], sys.argv[2], backend, int(sys.argv[4]) if len(sys.argv) > 4 else 1))
