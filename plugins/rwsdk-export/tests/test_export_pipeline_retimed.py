@@ -82,6 +82,14 @@ def test_run_retimes_replays_and_exports(folder):
     ds = out / "export/lerobot/panda"
     rows = pq.read_table(ds / "meta/episodes/chunk-000/file-000.parquet").to_pylist()
     assert rows[0]["length"] == m and rows[0]["rwsdk/retimed"] is True and rows[0]["rwsdk/source_frames"] == demo_frames
+    # observation.state is the simulated replay's q (recorded by the run), the planned trajectory is the action
+    assert json.loads((ds / "meta/rwsdk.json").read_text())["state_source"] == "replay"
+    with np.load(out / "work/fast__panda" / f"{e['episode_id']}.state.npz") as z:
+        sim_q, cam = z["q"], z["camera/third_person/pose"]
+    data = pq.read_table(ds / "data/chunk-000/file-000.parquet")
+    np.testing.assert_allclose(np.array(data.column("observation.state").to_pylist()), sim_q, atol=1e-5)
+    np.testing.assert_allclose(np.array(data.column("action").to_pylist())[:-1, :-1], traj.q[1:], atol=1e-5)
+    assert cam.shape == (m, 4, 4) and "observation.camera.third_person.extrinsics" in data.column_names
 
 
 def test_run_without_retime_keeps_the_demo_frames(folder):
