@@ -4,7 +4,8 @@ Layout (LeRobot v3.0 documentation, "LeRobotDataset v3.0")::
 
     meta/info.json                                   schema, fps, totals, path templates, features
     meta/stats.json                                  per-feature min / max / mean / std / count
-    meta/tasks.parquet                               columns task (str), task_index (int64)
+    meta/tasks.parquet                               index task (the sentence, as pandas writes it), column task_index
+    meta/rwsdk.json                                  rwsdk's record: episode ids, joint units, frames, state source
     meta/episodes/chunk-000/file-000.parquet         one row per episode: length, tasks, data / video pointers, stats/*
     data/chunk-000/file-000.parquet                  frames of several episodes, concatenated
     videos/observation.images.<cam>/chunk-000/file-000.mp4   the episodes' frames, concatenated in the same order
@@ -65,10 +66,15 @@ def _check_uniform(eps: list[Episode]) -> None:
 class LeRobotExporter:
     """``export(episodes, out, ...)`` writes a LeRobot v3.0 dataset; file rollover by size as LeRobot's writer.
 
-    All episodes must come from one embodiment (fixed feature shapes). ``observation.state`` is q, ``action``
-    the next-frame joint targets plus the gripper command, ``observation.ee_pose`` the TCP pose and
-    ``observation.environment_state`` the first object's pose (when finite on every frame of every episode).
-    Joint names are the feature ``names``; units are in ``info.json["rwsdk"]``.
+    All episodes must come from one embodiment (fixed feature shapes); the columns are
+    :mod:`rwsdk_export.lerobot_columns`'s: ``observation.state`` the simulated replay's q where every episode
+    recorded it (:attr:`rwsdk_export.Episode.replay_state`, else the planned q), ``observation.velocity``, ``action``
+    the planned next-frame joint targets plus the gripper command, ``observation.ee_pose`` the planned TCP pose,
+    ``observation.base_pose``, ``observation.environment_state`` every object's pose (with a ``.valid`` mask),
+    ``observation.human.<side>_hand.keypoints`` the source hands, ``observation.camera.<cam>.intrinsics`` /
+    ``.extrinsics``, ``next.reward`` / ``next.success`` / ``next.done``. Joint names are the feature ``names``;
+    units and frames are in each feature's ``info`` and in ``meta/rwsdk.json`` (ids, joint units, what was left
+    out and why), places LeRobot keeps (it drops unknown ``info.json`` fields).
 
     Retimed episodes (a trajectory with ``metadata["source_time"]``, more frames than its demo) keep the dataset's
     one frame rate: ``source_timestamp`` [s since the demo's first frame] is the demo time each frame plays
