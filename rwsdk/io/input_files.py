@@ -16,6 +16,7 @@ import json
 import math
 import os
 import stat
+import tokenize
 import zipfile
 import zlib
 from pathlib import Path
@@ -33,9 +34,11 @@ MAX_JSON_DEPTH = 200
 """Deepest nesting of JSON arrays / objects a reader accepts (Python's parser recurses per level)."""
 
 ZIP_MAGIC = b"PK\x03\x04"
-ARRAY_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, SyntaxError, NotImplementedError,
-                RecursionError, MemoryError, KeyError)  # fmt: skip
-"""What numpy / zipfile raise on a damaged or hostile file (converted to FileFormatError by the readers)."""
+ARRAY_ERRORS = (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, SyntaxError, tokenize.TokenError,
+                NotImplementedError, RuntimeError, MemoryError, KeyError)  # fmt: skip
+"""What numpy / zipfile raise on a damaged or hostile file (converted to FileFormatError by the readers): numpy's
+header parser raises SyntaxError / TokenError, zipfile RuntimeError for an encrypted member and
+NotImplementedError for an unknown compression; RecursionError is a RuntimeError."""
 
 
 def regular_file(path: str | Path) -> int:
