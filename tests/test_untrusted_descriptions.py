@@ -292,3 +292,18 @@ def test_hot3d_object_uid_that_is_a_path_is_refused(tmp_path: Path) -> None:
     csv.write_text("\n".join([lines[0]] + [ln.replace(uid, "../../../x/evil", 1) for ln in lines[1:]]) + "\n")
     with pytest.raises(FileFormatError, match="not a HOT3D uid"):
         rwsdk.load_demo(rec, reader="hot3d")
+
+
+def test_hand_template_on_a_joint_cycle_is_a_typed_error(ws: Path) -> None:
+    """Found by tests/fuzz_corpus.py (seed 1): a joint cycle leaves no leaf link, and fingertip detection indexed
+    an empty list (IndexError)."""
+    joints = "".join(
+        f'<joint name="j{i}" type="revolute"><parent link="l{a}"/><child link="l{b}"/><axis xyz="0 0 1"/>'
+        f'<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for i, (a, b) in enumerate([(3, 1), (1, 2), (2, 3)])
+    )
+    urdf = ws / "ws" / "fuzzpkg" / "urdf" / "cycle.urdf"
+    links = "".join(f'<link name="l{i}"/>' for i in range(4))
+    urdf.write_text(f'<robot name="c">{links}{joints}</robot>')
+    with pytest.raises(FileFormatError, match="no leaf link"):
+        new_embodiment("fuzzbot", urdf, ws / "out", kind="hand")

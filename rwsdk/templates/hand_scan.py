@@ -55,6 +55,8 @@ def _mimics(robot: ET.Element, path: Path) -> list[tuple[str, str, float, float]
 
 
 def _detect(leaves: list[str], path: Path) -> dict[str, str]:
+    if not leaves:  # found by the fuzz corpus: an IndexError before
+        raise FileFormatError(path, "no leaf link below an actuated joint: no fingertip to detect (not a hand?)")
     if len(leaves) > len(FINGERS):
         raise ValidationError(
             "rwsdk new embodiment --fingertips", f"at most {len(FINGERS)} fingertip links ({path.name} has leaves {leaves})",
