@@ -33,6 +33,10 @@ def print_summary(s: dict[str, Any]) -> None:
         rows.append(("OpenGL backend", s["gl"]))
     if s.get("staging_cleaned"):
         rows.append(("staging of an interrupted run removed", len(s["staging_cleaned"])))
+    if s.get("ray"):
+        rows.append(("ray tasks (units per task)", f"{s['ray']['tasks']} ({s['ray'].get('batch')})"))
+        rows.append(("ray nodes (units each)", ", ".join(f"{k}: {v}" for k, v in s["ray"]["nodes"].items())))
+        rows.append(("retried (node or worker lost)", len(s.get("retried", []))))
     if s.get("stale_lock"):
         rows.append(("stale lock taken over (pid)", s["stale_lock"].get("pid")))
     w = max(len(r[0]) for r in rows)
@@ -42,6 +46,8 @@ def print_summary(s: dict[str, Any]) -> None:
         print(f"failures at {stage}: {n}")
     for f in s["failures"]:
         print(f"  {f['unit']} [{f['stage']}] {f['error']}")
+    for r in s.get("ray", {}).get("retried", []):
+        print(f"retried {r['unit']} (attempt {r['attempt']}): {r['error']}")
 
 
 class RunCommand:

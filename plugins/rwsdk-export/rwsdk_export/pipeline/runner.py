@@ -117,6 +117,7 @@ def _run_locked(
     shared = cfg.to_dict()
     bar = tqdm(total=len(todo), desc="rwsdk run", unit="unit", disable=not progress)
     records = []
+    ray_info = None
 
     def finish(rec: dict[str, Any]) -> None:
         manifest.append(log, rec)
@@ -128,7 +129,7 @@ def _run_locked(
         if backend == "ray":
             from rwsdk_export.pipeline.ray_backend import run_ray
 
-            run_ray(todo, shared, work, finish, n, address)
+            ray_info = run_ray(todo, shared, work, finish, n, address, cfg.folder, ids)
         elif n == 1:
             for p, e in todo:
                 finish(run_unit(shared, str(p), e, str(work)))
@@ -142,6 +143,9 @@ def _run_locked(
     exported = export_all(cfg)
     summary = summarize(cfg, units, records, skipped, exported)
     summary["staging_cleaned"] = cleaned
+    if ray_info is not None:  # units per node, tasks, batch size, the units re-submitted after a lost node
+        summary["ray"] = ray_info
+        summary["retried"] = sorted({r["unit"] for r in ray_info["retried"]})
     return summary
 
 

@@ -55,26 +55,31 @@ class _Stage:
     name = "read"
 
 
-def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str) -> dict[str, Any]:
+def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str, source: str | None = None) -> dict[str, Any]:
     """Process one unit; returns the manifest record (``status`` ``done`` or ``failed`` with stage and error).
 
-    Any exception is caught and recorded: a bad demo must not stop the run.
+    Any exception is caught and recorded: a bad demo must not stop the run. ``source``: the input's path as the
+    run's driver knows it, when ``demo_path`` is a copy shipped to a Ray worker
+    (:mod:`rwsdk_export.pipeline.ray_backend`): the record, ``unit.json``, the demo's provenance and error messages
+    name it instead of the copy.
     """
     stage = _Stage()
     path = Path(demo_path)
     uid = unit_id(path, embodiment, cfg.get("folder"))
+    shown = source or str(path)
     try:
-        counts, episodes, tmp = _process(cfg, path, embodiment, Path(work_dir), uid, stage)
+        counts, episodes, tmp = _process(cfg, path, embodiment, Path(work_dir), uid, stage, shown)
     except Exception as exc:  # recorded with its stage and reason; the run goes on
+        msg = str(exc).replace(str(path), shown)
         return {
             "unit": uid,
-            "demo": str(path),
+            "demo": shown,
             "embodiment": embodiment,
             "status": "failed",
             "stage": stage.name,
             "error_type": type(exc).__name__,
-            "error": str(exc).splitlines()[0] if str(exc) else type(exc).__name__,
-            "traceback": traceback.format_exc(limit=3),
+            "error": msg.splitlines()[0] if msg else type(exc).__name__,
+            "traceback": traceback.format_exc(limit=3).replace(str(path), shown),
         }
     final = Path(work_dir) / uid
     try:
@@ -83,10 +88,12 @@ def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str
         if not (final / "unit.json").is_file():
             raise
         shutil.rmtree(tmp, ignore_errors=True)
-    return {"unit": uid, "demo": str(path), "embodiment": embodiment, "status": "done", "episodes": episodes, "counts": counts}
+    return {"unit": uid, "demo": shown, "embodiment": embodiment, "status": "done", "episodes": episodes, "counts": counts}
 
 
-def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: str, stage: _Stage) -> tuple[dict, list, Path]:
+def _process(
+    cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: str, stage: _Stage, shown: str
+) -> tuple[dict, list, Path]:
     from rwsdk_augment import AugmentationRejected, acting_hand
 
     from rwsdk.actions import penetration_stage
@@ -99,6 +106,9 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
 
     stage.name = "read"
     demo = load_demo(path, reader=cfg["reader"])
+    if shown != str(path):  # a shipped copy: the provenance names the driver's input
+        prov = {k: v.replace(str(path), shown) if isinstance(v, str) else v for k, v in demo.provenance.items()}
+        demo = demo.replace(provenance=prov)
     stage.name = "canonicalize"
     demo = demo if demo.frame == "canonical" else canonicalize(demo)[0]
     if cfg.get("resolve_penetration", False):
@@ -179,7 +189,7 @@ def _process(cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: 
         counts["retimed"] += int(bool(timing and timing.get("retimed")))
     (tmp / "unit.json").write_text(
         json.dumps(
-            {"unit": uid, "demo": str(path), "embodiment": embodiment, "episodes": episodes, "counts": counts},
+            {"unit": uid, "demo": shown, "embodiment": embodiment, "episodes": episodes, "counts": counts},
             indent=2,
             default=str,
         )
