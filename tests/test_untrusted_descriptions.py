@@ -307,3 +307,17 @@ def test_hand_template_on_a_joint_cycle_is_a_typed_error(ws: Path) -> None:
     urdf.write_text(f'<robot name="c">{links}{joints}</robot>')
     with pytest.raises(FileFormatError, match="no leaf link"):
         new_embodiment("fuzzbot", urdf, ws / "out", kind="hand")
+
+
+def test_the_core_loader_does_not_resolve_package_uris_outside_the_robot(ws: Path) -> None:
+    pytest.importorskip("pinocchio")
+    from rwsdk.kinematics import RobotModel
+
+    urdf = ws / "ws" / "fuzzpkg" / "urdf" / "r.urdf"
+    uris = ["package://outside/secret.stl"] + (["package://etc/hostname"] if Path("/etc/hostname").is_file() else [])
+    for uri in uris:
+        urdf.write_text(robot(mesh=uri).replace("<visual>", "<collision>").replace("</visual>", "</collision>"))
+        with pytest.raises(FileFormatError, match="outside the robot's packages"):
+            RobotModel.from_file(urdf, ee_frame="l2")
+    urdf.write_text(robot(mesh="package://fuzzpkg/meshes/base.stl"))
+    assert RobotModel.from_file(urdf, ee_frame="l2").nq == 2  # the URDF's own package still resolves

@@ -2,7 +2,10 @@
 
 Only imported when a :class:`~rwsdk.kinematics.model.RobotModel` is built, so ``import rwsdk`` stays
 light. Mesh URIs ``package://NAME/...`` resolve against ``package_dirs`` and every ancestor
-directory of the model file (so files inside a wheel's ``share`` tree resolve without setup).
+directory of the model file (so files inside a wheel's ``share`` tree resolve without setup), but the file found
+must lie in ``DIR/NAME`` of a package dir or in the model's own package, the nearest ancestor named ``NAME``
+(:func:`check_package_uris`; the trust model of docs/add_your_robot.md). A ``.xacro`` expands confined
+(:mod:`rwsdk.kinematics.xacro_confined`).
 """
 
 from __future__ import annotations
@@ -108,6 +111,35 @@ def check_mesh_uris(urdf_xml: str, path: Path) -> None:
                 raise FileFormatError(path, f"mesh {uri!r} climbs out of its package; refusing to read it")
 
 
+def check_package_uris(urdf_xml: str, path: Path, dirs: tuple[str, ...], package_dirs: tuple[str, ...]) -> None:
+    """Refuse a ``package://PKG/REST`` mesh that the search ``dirs`` (Pinocchio's order) would find outside the
+    robot's packages: ``DIR/PKG`` for a given package dir, or the model file's own package (the nearest of its
+    ancestors named ``PKG``), real paths. ``package://etc/hostname`` would otherwise be read from ``/etc``.
+
+    Raises:
+        FileFormatError: naming the URI and where it resolves.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(urdf_xml)
+    except ET.ParseError:
+        return  # reported by the parser
+    own = path.resolve().parents
+    for mesh in root.iter("mesh"):
+        uri = mesh.get("filename", "")
+        if not uri.startswith("package://"):
+            continue
+        pkg, _, rest = uri[len("package://") :].partition("/")
+        hit = next((Path(d) / pkg / rest for d in dirs if (Path(d) / pkg / rest).is_file()), None)
+        if hit is None:
+            continue  # missing: Pinocchio warns and collisions are off
+        allowed = [Path(d) / pkg for d in package_dirs] + [a for a in own if a.name == pkg][:1]
+        real = hit.resolve()
+        if not any(real.is_relative_to(a.resolve()) for a in allowed):
+            raise FileFormatError(path, f"mesh {uri!r} resolves to {real}, outside the robot's packages; refusing to read it")
+
+
 def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ()) -> LoadedModel:
     """Parse a robot model file with Pinocchio (kinematics) and its collision geometry.
 
@@ -128,6 +160,7 @@ def load_model(path: str | os.PathLike[str], package_dirs: tuple[str, ...] = ())
         else:
             urdf_xml = expand_xacro(path, package_dirs) if fmt == "xacro" else path.read_text()
             check_mesh_uris(urdf_xml, path)
+            check_package_uris(urdf_xml, path, dirs, tuple(str(d) for d in package_dirs))
             model = pin.buildModelFromXML(urdf_xml)
     except FileFormatError:
         raise
