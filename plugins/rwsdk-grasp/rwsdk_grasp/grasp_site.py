@@ -145,7 +145,7 @@ def _approach_path(
 
 def grasp_site(
     demo: HOIDemo, side: str, poses: NDArray[np.float64], closure: NDArray[np.float64], segments: tuple[Segment, ...],
-    object_name: str, *, contact: float = 0.012, patch: float = 0.03, depth: float = 0.02, standoff: float = 0.10,
+    object_name: str, *, contact: float = 0.012, patch: float = 0.03, depth: float = 0.01, standoff: float = 0.10,
     approach_s: float = 1.0, blend_s: float = 1.0,
 ) -> tuple[NDArray[np.float64], list[GraspSite]]:  # fmt: skip
     """Gripper poses ``poses`` (T, 4, 4) (z approach, y closing) moved onto a grasp site of the object's mesh in every

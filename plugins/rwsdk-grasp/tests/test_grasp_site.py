@@ -86,8 +86,8 @@ def test_site_is_inside_the_handle_plate_and_closes_across_it(canon, estimator):
     human_y = np.linalg.solve(obj.poses[k], plain)[:3, 1]
     hlo, hhi = extent(mesh, site, human_y / np.linalg.norm(human_y), 0.05)
     assert hhi - hlo > 0.06
-    # the TCP sits site_depth = 2 cm behind the surface where the approach line enters the mesh
-    assert ray_back(mesh, site, -z) == pytest.approx(0.02, abs=0.004)
+    # the TCP sits site_depth = 1 cm behind the surface where the approach line enters the mesh
+    assert ray_back(mesh, site, -z) == pytest.approx(0.01, abs=0.003)
     # the human's TCP was outside the mesh (1-2 cm beside the handle)
     _, dist, _ = trimesh.proximity.closest_point(mesh, np.linalg.solve(obj.poses[k], plain)[None, :3, 3])
     assert float(dist[0]) > 0.008 and rec["human_tcp_to_surface_m"] > 0.008

@@ -19,6 +19,11 @@ from rwsdk.errors import FileFormatError, MissingDependencyError, ValidationErro
 
 DEFAULT_DENSITY = 500.0  # [kg/m^3] wood / cardboard-like; 5 x 5 x 8 cm box -> 0.1 kg
 DEFAULT_FRICTION = (1.0, 0.02, 0.0001)  # sliding [-], torsional [m], rolling [m]; condim 6 (soft finger pads)
+# Object contacts as stiff as the composed fingers' (rwsdk_mujoco.gripper_mjcf): with MuJoCo's default solref 0.02 s
+# (mixed with the fingers' 0.004 s) an 80 N grip sank the pads 3-4.5 mm into the TACO roller's 3.6 mm handle wall
+# and the roller slid in the jaws (iiwa7: 33 slip frames, 2 with these; docs/simulation.md, "Real captures").
+OBJECT_SOLREF = (0.004, 1.0)  # [s], damping ratio
+OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)  # impedance 0.95 -> 0.99 over 1 mm of penetration
 
 
 @dataclass(frozen=True)
@@ -133,5 +138,6 @@ def add_object(spec: Any, geom: ObjectGeometry, pose: np.ndarray, density: float
         body.add_geom(
             name=mesh_name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name, density=density,
             friction=DEFAULT_FRICTION, rgba=[0.85, 0.35, 0.2, 1.0], contype=1, conaffinity=1, condim=6,
+            solref=list(OBJECT_SOLREF), solimp=list(OBJECT_SOLIMP),
         )  # fmt: skip
     return body

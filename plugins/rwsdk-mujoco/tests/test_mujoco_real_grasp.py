@@ -70,3 +70,27 @@ def test_taco_replay_on_panda_is_judged_by_whether_the_roller_followed_the_hand(
     assert not rep.success
     assert hold["reason"].startswith("not lifted while held") and hold["sim_lift"] < 0.5 * hold["human_lift"]
     assert rep.object_pos_error < rep.tolerances["pos_tol"]  # what the final-pose check alone would have accepted
+
+
+@pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
+@pytest.mark.parametrize("arm", ["ur5e", "iiwa7"])
+def test_taco_replay_with_the_mesh_grasp_site_follows_the_human(arm):
+    """With robowheel_grasp's grasp_site the gripper closes across the roller's handle where the hand holds it, and
+    the roller, a free body from its mesh (no weld), follows the human's: lifted by at least half the human's 0.186 m
+    while held, within 3 cm and 0.3 rad of it at the end of the hold, no drop, set down within 3 cm. Measured
+    2026-12-24: ur5e lift 0.205 m, end of hold 1.4 cm / 0.11 rad; iiwa7 0.199 m, 1.7 cm / 0.14 rad (3 of 7 arms
+    pass: benchmarks/replay_real.py, docs/simulation.md "Real captures")."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # robowheel_grasp's palm-normal flip note on this take
+        demo = rwsdk.canonicalize(rwsdk.load_demo(TACO))[0]
+        emb = rwsdk.get_embodiment(arm)
+        traj = rwsdk.retarget(demo, emb, retime=True, estimator_options={"grasp_site": True})
+    (site,) = traj.metadata["grasp"]["grasp_site"]  # what the estimator chose is in the trajectory's metadata
+    assert site["reason"] == "" and site["local_width_m"] < 0.03  # across the 2.3-2.7 cm handle, not its 10 cm width
+    rep = get_plugin("simulator", "mujoco").replay(emb, traj, demo, mode="physics", hold_rot_tol=0.3)
+    assert rep.mode == "physics" and rep.object == "roller" and len(rep.holds) == 1
+    hold = rep.holds[0]
+    assert hold["reason"] == "", hold
+    assert hold["sim_lift"] >= 0.5 * hold["human_lift"] and hold["human_lift"] > 0.15
+    assert hold["pos_error"] <= 0.03 and hold["rot_error"] <= 0.3
+    assert not rep.dropped and rep.success, rep.reason
