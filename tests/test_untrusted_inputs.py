@@ -175,6 +175,7 @@ def test_render_refuses_trajectories_no_robot_could_play(tmp_path: Path) -> None
         "gripper_5": ({"gripper": np.full(n, 5.0)}, "trajectory.gripper"),
         "sparse_time": ({"timestamps": np.arange(n) * 1e6}, "at most 3600 s"),
         "no_frame": ({"n": 0, "timestamps": np.zeros(0), "q": np.zeros((0, 9)), "gripper": np.zeros(0)}, "0 frames"),
+        "base_pose_x": ({"metadata": {"base_pose": "x"}}, "base_pose']: expected a finite (4, 4) pose, got 'x'"),
     }
     for name, (fields, match) in cases.items():
         p = _render(_panda_trajectory(tmp_path, name, **fields), tmp_path / f"{name}.mp4")

@@ -95,7 +95,10 @@ def placed_model(embodiment: Any, trajectory: Any, cache: dict[Any, Any] | None 
     base = (getattr(trajectory, "metadata", None) or {}).get("base_pose")
     if base is None:
         return model
-    base = np.asarray(base, float)
+    try:
+        base = np.asarray(base, float)
+    except (TypeError, ValueError):  # base_pose = "x": not numbers at all
+        raise ValidationError("trajectory.metadata['base_pose']", "a finite (4, 4) pose", repr(base)[:80]) from None
     if base.shape != (4, 4) or not np.isfinite(base).all():
         raise ValidationError("trajectory.metadata['base_pose']", "a finite (4, 4) pose", repr(np.shape(base)))
     if np.allclose(base, model.base_pose, atol=1e-12):
