@@ -6,6 +6,7 @@ A command plugin (entry point ``run`` in group ``rwsdk.commands``): the core CLI
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -84,16 +85,19 @@ class RunCommand:
         if args.wait < 0:
             raise ValidationError("--wait", "seconds >= 0", str(args.wait))
         cfg = load_config(args.pipeline)
-        summary = run_pipeline(
-            cfg,
-            workers=args.workers,
-            progress=not args.no_progress,
-            retry_failed=args.retry_failed,
-            backend=args.backend,
-            address=args.address,
-            gl=args.gl,
-            wait=args.wait,
-        )
+        # with --json stdout is the summary alone: what libraries print meanwhile (Ray's "(raylet) node ... dead"
+        # lines, from a thread) goes to stderr
+        with contextlib.redirect_stdout(sys.stderr) if args.json else contextlib.nullcontext():
+            summary = run_pipeline(
+                cfg,
+                workers=args.workers,
+                progress=not args.no_progress,
+                retry_failed=args.retry_failed,
+                backend=args.backend,
+                address=args.address,
+                gl=args.gl,
+                wait=args.wait,
+            )
         if args.json:
             json.dump(summary, sys.stdout, indent=2)
             sys.stdout.write("\n")
