@@ -11,9 +11,10 @@ smooth the gripper targets before IK (rwsdk.core.smoothing, a 0.4 s SE(3) Savitz
 most 0.2 mm / 3 mrad).
 
 Re-pinned: allegro-right and g1 (issue 19 item 3, one solver core), because their Levenberg-Marquardt steps are now
-the solver core's exact box-constrained step (rwsdk.ik.lm_core.box_step) instead of their own limit rules; panda,
-whose step already was that box QP, is bit-identical. Measured against the previous pins on the machine that wrote
-them:
+the solver core's exact box-constrained step (rwsdk.ik.lm_core.box_step) instead of their own limit rules. panda,
+whose step already was that box QP, is not re-pinned: it agrees to 5.8e-11 rad (mean 3.9e-12), because the box QP
+now keeps a bound whose multiplier is within rounding of zero (1e-12 |g|) instead of releasing it, the same
+minimum to rounding. Measured against the previous pins on the machine that wrote them:
 - allegro-right: the hand froze joints at a bound whose gradient pointed out and clipped the rest of the step; the
   exact step moves the converged q by at most 5.0e-5 rad (mean 3.1e-7 rad, inside the solver's flat directions:
   it stops on a relative cost decrease of 1e-10); fingertip error mean 7.870 mm before and after (equal to 1e-9 m),

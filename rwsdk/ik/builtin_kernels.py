@@ -3,11 +3,12 @@ per sequence, with a null-space posture step that never biases the pose.
 
 Per iteration: e = [p* - p; log(R* R^T)] weighted by w = (pos_w^2 x3, rot_w^2 x3); H = J^T W J + lam I,
 g = J^T W e, lam = mu * (e^T W e) + 1e-12 (Sugihara's damping); the step is the shared
-:func:`rwsdk.ik.lm_core.box_step`: H dq = g solved on the box [lo - q, hi - q] exactly (primal active-set box
-QP, Cholesky on the free joints), so q stays inside [lo, hi] by construction. A step is accepted when the weighted cost drops (mu shrinks), else mu grows
-and the step is retried. After convergence, the posture step  k * lam_n (J^T W J + lam_n I)^-1 z
-(z = pull target - q) moves only along (near) null-space directions; it is kept only when the pose
-still meets the tolerances after re-converging. All work arrays are allocated once per sequence.
+:func:`rwsdk.ik.lm_core.box_step`: H dq = g solved on the box [lo - q, hi - q] exactly (rwsdk.ik.box_qp), so
+q stays inside [lo, hi] by construction. A step is accepted when the weighted cost drops (mu shrinks), else mu
+grows and the step is retried (a damped H that is not positive definite counts as rejected). After
+convergence, the posture step  k * lam_n (J^T W J + lam_n I)^-1 z (z = pull target - q) moves only along
+(near) null-space directions; it is kept only when the pose still meets the tolerances after re-converging.
+All work arrays are allocated once per sequence.
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ def _lm(q, target, lo, hi, w, P, A, types, qidx, tip, max_iters, stop_pos, stop_
                     s += J[r, i] * w[r] * J[r, j]
                 H[i, j] = s
                 H[j, i] = s
-        ok = box_step(H, g, lam, False, q, lo, hi, dq, ws[1])
+        ok = box_step(H, g, lam, False, q, lo, hi, dq, ws[1], True)  # H is rebuilt every iteration
         c2, pos2, ang2 = np.inf, pos, ang
         if ok:
             for i in range(n):

@@ -64,7 +64,7 @@ def solve_frame(
         g = -g  # _normal_equations gives the cost gradient; box_step takes the descent side
         accepted = False
         for _ in range(12):
-            if not box_step(H, g, lam, True, q, lower, upper, step, sw):
+            if not box_step(H, g, lam, True, q, lower, upper, step, sw, False):  # H is reused by the retries
                 lam *= 10.0
                 continue
             q_new = np.minimum(np.maximum(q + step, lower), upper)  # inside already; the clip absorbs rounding

@@ -333,7 +333,7 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
                         bf[i] -= ci * cz[c]
                         for j in nz:
                             Af[i, j] += ci * cJ[c, j]
-            ok = box_step(Af, bf, lam, False, x, lo_x, hi_x, dq, sw)
+            ok = box_step(Af, bf, lam, False, x, lo_x, hi_x, dq, sw, True)  # Af is a fresh copy per pass
             if not ok:
                 break
             pred = cz + cJ @ dq
