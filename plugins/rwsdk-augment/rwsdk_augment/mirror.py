@@ -59,7 +59,11 @@ class HandMirror:
     # body track it drops is what a humanoid follows (rwsdk run skips it for the other kinds, saying so)
     embodiment_kinds = frozenset({"arm"})
 
-    def augment(self, demo: HOIDemo, screw_threshold: float = 0.5, **options: Any) -> list[HOIDemo]:
+    def augment(self, demo: Any, screw_threshold: float = 0.5, **options: Any) -> list[HOIDemo]:
+        from rwsdk.actions import CanonicalActions
+
+        if isinstance(demo, CanonicalActions):  # the mirror needs no grasp: the demo's tracks and segments only
+            demo = demo.demo
         if demo.frame != "canonical":
             raise ValidationError(
                 "hand_mirror.demo.frame", "'canonical' (mirror plane x = 0 of the canonical frame)", repr(demo.frame)

@@ -1,4 +1,4 @@
-"""The ``object_swap`` augmenter: the demo's object replaced by its K most similar library meshes.
+"""The ``object_swap`` augmenter: the held object replaced by its K most similar library meshes.
 
 Each substitute is aligned to the source by principal axes and scaled per axis to the source's AABB
 (:func:`rwsdk_augment.shape_match.bind_to_source`), so the source's poses and the hand trajectory replay on it
@@ -12,6 +12,8 @@ from typing import Any
 
 from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import ValidationError
+from rwsdk_augment.check import AugmentationRejected
+from rwsdk_augment.holds import Holds, find_holds
 from rwsdk_augment.mesh_library import LibraryEntry, load_library
 from rwsdk_augment.shape_match import Similarity, bind_to_source, canonical_points, similarity
 
@@ -32,36 +34,50 @@ def rank_library(
     return sorted(scored, key=lambda es: (es[1].S, es[0].name))
 
 
-def _object_index(demo: HOIDemo, name: str | None) -> int:
-    if not demo.objects:
-        raise ValidationError("object_swap.demo.objects", "at least one object track", "none")
+def _swapped(demo: Any, name: str | None, augmenter: str) -> tuple[HOIDemo, int, Holds | None]:
+    """(canonical demo, index of the object to swap, the holds when they chose it).
+
+    ``name`` None: the held object, the one the grasp segments name (:func:`rwsdk_augment.holds.find_holds`)."""
+    from rwsdk.actions import CanonicalActions
+
+    base = demo.demo if isinstance(demo, CanonicalActions) else demo
+    if not isinstance(base, HOIDemo):
+        raise ValidationError(f"{augmenter}(demo)", "an rwsdk.HOIDemo or rwsdk.CanonicalActions", type(demo).__name__)
+    if base.frame != "canonical":
+        raise ValidationError(f"{augmenter}.demo.frame", "'canonical'", repr(base.frame))
+    if not base.objects:
+        raise AugmentationRejected(augmenter, "the demo has no object track")
+    holds = None
     if name is None:
-        held = [s.object for s in demo.segments if s.label == "hold" and s.object]
-        name = held[0] if held else demo.objects[0].name
-    for i, o in enumerate(demo.objects):
+        holds = find_holds(demo, augmenter)
+        name = holds.object
+    for i, o in enumerate(base.objects):
         if o.name == name:
-            return i
-    raise ValidationError("object_swap.object", f"one of {[o.name for o in demo.objects]}", repr(name))
+            return base, i, holds
+    raise ValidationError(f"{augmenter}.object", f"one of {[o.name for o in base.objects]}", repr(name))
 
 
 class ObjectSwap:
     """``augment(demo, k=3, library=None, weights=(1, 0.5, 0.2), object=None, embodiment="panda", replay_check=True)``.
 
-    Returns ``[demo']`` (at most ``k``): the demo with the object (the held one when ``object`` is None) carrying a
+    ``demo``: a canonical :class:`rwsdk.HOIDemo` or :class:`rwsdk.CanonicalActions`. Returns ``[demo']`` (at most
+    ``k``): the demo with the object (``object`` None: the held one, named by the grasp segments of the canonical
+    actions, :mod:`rwsdk_augment.holds`; those segments become the output's where the demo had none) carrying a
     substitute mesh (an embedded ``trimesh.Trimesh`` in the source object's frame, ``scale`` 1) and the
     substitute's tags; ``provenance["augmentation"]`` records the source, substitute, rank, S and its terms.
     ``library`` defaults to :func:`rwsdk_augment.mesh_library.load_library()`. With ``replay_check``, only the
     substitutes whose retargeted trajectory replays successfully on ``embodiment`` are returned.
 
     Raises:
-        ValidationError: demo not canonical, no such object, the object has no mesh, empty library, bad k.
+        AugmentationRejected: no object held (``object`` None), or the object to swap has no mesh.
+        ValidationError: demo not canonical, no such object, empty library, bad k.
     """
 
     name = "object_swap"
 
     def augment(
         self,
-        demo: HOIDemo,
+        demo: Any,
         k: int = 3,
         library: list[LibraryEntry] | None = None,
         weights: tuple[float, float, float] = (1.0, 0.5, 0.2),
@@ -75,14 +91,14 @@ class ObjectSwap:
             raise ValidationError(
                 "object_swap.options", "k, library, weights, object, embodiment, replay_check, seed", str(sorted(options))
             )
-        if demo.frame != "canonical":
-            raise ValidationError("object_swap.demo.frame", "'canonical'", repr(demo.frame))
         if not isinstance(k, int) or k < 1:
             raise ValidationError("object_swap.k", "an integer >= 1", repr(k))
-        i = _object_index(demo, object)
+        demo, i, holds = _swapped(demo, object, self.name)
         src = demo.objects[i]
         if src.mesh is None:
-            raise ValidationError(f"object_swap.demo.objects[{src.name}].mesh", "a mesh (path or trimesh)", "None")
+            raise AugmentationRejected(
+                self.name, f"objects[{src.name}].mesh is None: no shape to match substitutes to (held object {src.name!r})"
+            )
         src_mesh = src.load_mesh()
         lib = load_library() if library is None else list(library)
         ranked = rank_library(src_mesh, src.tags, lib, weights, seed)[:k]
@@ -94,11 +110,12 @@ class ObjectSwap:
             record = {
                 "name": self.name, "object": src.name, "source_tags": list(src.tags), "substitute": entry.name,
                 "substitute_source": entry.source, "rank": rank, "S": sim.S, "chamfer": sim.chamfer,
-                "iou_aabb": sim.iou, "jaccard": sim.jaccard, "weights": list(weights),
+                "iou_aabb": sim.iou, "jaccard": sim.jaccard, "weights": list(weights), **(holds.record() if holds else {}),
             }  # fmt: skip
             prov["augmentation"] = [*prov.get("augmentation", []), record]
             objects = tuple(obj if j == i else o for j, o in enumerate(demo.objects))
-            out.append(demo.replace(objects=objects, provenance=prov))
+            swapped = demo.replace(objects=objects, provenance=prov)
+            out.append(holds.labelled_demo(swapped) if holds else swapped)
         if not replay_check:
             return out
         from rwsdk_augment.check import keep_replayable

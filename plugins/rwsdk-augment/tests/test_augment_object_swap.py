@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
+from rwsdk_augment import AugmentationRejected
 from rwsdk_augment.mesh_library import LibraryEntry, load_library
 from rwsdk_augment.object_swap import ObjectSwap, rank_library
 from rwsdk_augment.shape_match import canonical_points, chamfer, principal_frame, similarity, surface_samples
@@ -126,7 +127,7 @@ def test_typed_errors(demo, tmp_path):
     with pytest.raises(ValidationError, match="library"):
         load_library(None, primitives=False)
     no_mesh = demo.replace(objects=(dataclasses.replace(demo.objects[0], mesh=None),))
-    with pytest.raises(ValidationError, match=r"objects\[box\]\.mesh"):
+    with pytest.raises(AugmentationRejected, match=r"objects\[box\]\.mesh is None"):  # a skip with its reason
         ObjectSwap().augment(no_mesh, replay_check=False)
     with pytest.raises(ValidationError, match="canonical"):
         ObjectSwap().augment(rwsdk.generate_pick_and_place(seed=0))

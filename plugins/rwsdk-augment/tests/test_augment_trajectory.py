@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from rwsdk_augment import keep_replayable
+from rwsdk_augment import AugmentationRejected, keep_replayable
 from rwsdk_augment.trajectory import TrajectoryAugmenter, object_transform, remap
 
 import rwsdk
@@ -26,6 +26,14 @@ def test_remap_formula():
     a = 5 / 10
     hat_e = T[:3, :3] @ p[10] + T[:3, 3]
     np.testing.assert_allclose(out[5], p[0] + a * (hat_e - p[0]) + p[5] - (p[0] + a * (p[10] - p[0])))
+    # with a release at 15: rigid on [10, 15), then from T_o p_15 back to the kept end p_19
+    out = remap(p, T, 10, 15)
+    np.testing.assert_allclose(out[10:15], p[10:15] @ T[:3, :3].T + T[:3, 3])
+    np.testing.assert_allclose(out[19], p[19])
+    d_l = T[:3, :3] @ p[14] + T[:3, 3] - p[14]  # the displacement where the hand lets go
+    np.testing.assert_allclose(out[15], p[15] + d_l)
+    np.testing.assert_allclose(out[17], p[17] + (1 - 2 / 4) * d_l)
+    np.testing.assert_allclose(out[:10], remap(p, T, 10)[:10])  # the release does not change the approach
 
 
 def test_hold_gets_object_transform(demo):
@@ -48,8 +56,26 @@ def test_bad_options(demo):
         aug.augment(demo, count=0)
     with pytest.raises(ValidationError, match="options"):
         aug.augment(demo, colour="red")
-    with pytest.raises(ValidationError, match="hold"):
-        aug.augment(demo.replace(segments=()))
+    with pytest.raises(ValidationError, match="post_release"):
+        aug.augment(demo, post_release="keep")
+    with pytest.raises(AugmentationRejected, match="no hold of an object"):  # no object: the estimator finds a pinch
+        aug.augment(demo.replace(objects=(), segments=()))
+
+
+def test_unlabelled_demo_takes_the_grasp_estimators_holds(demo):
+    """Without labelled segments the holds come from the canonical actions (the grasp estimator), not from a guess."""
+    bare = demo.replace(segments=())
+    grasp = rwsdk.canonical_actions(bare, hands=("right",)).grasps["right"]
+    hold = next(s for s in grasp.segments if s.label == "hold")
+    labelled = next(s for s in demo.segments if s.label == "hold")
+    assert abs(hold.start - labelled.start) <= 3 and abs(hold.end - labelled.end) <= 3  # the estimator finds the hold
+    out = TrajectoryAugmenter().augment(bare, count=1, seed=2)[0]
+    assert out.segments == grasp.segments
+    rec = out.provenance["augmentation"][-1]
+    assert rec["holds_source"] == "grasp estimator robowheel_grasp" and rec["holds"] == [[hold.start, hold.end]]
+    assert TrajectoryAugmenter().augment(demo, count=1, seed=2)[0].provenance["augmentation"][-1]["holds_source"] == (
+        "demo segments"
+    )
 
 
 def test_augmented_demos_replay(demo):
