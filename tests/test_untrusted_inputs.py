@@ -218,3 +218,21 @@ def test_retarget_of_overflowing_or_degenerate_keypoints_exits_non_zero(tmp_path
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1 and len(err) == 1 and "NaN or inf" in err[0], err
     assert not (out / "panda" / "trajectory.npz").exists()  # nothing non-finite is written as a result
+
+
+def test_native_embedded_mesh_with_a_huge_empty_faces_array(tmp_path: Path, capsys) -> None:
+    """Found by tests/fuzz_corpus.py (seed 2): faces of shape (1e12, 0) hold 0 bytes, pass the size check, and
+    trimesh looped over them for hours; the mesh arrays are now checked first."""
+    import rwsdk
+
+    src = rwsdk.save(rwsdk.generate_pick_and_place(0, duration=1.0), tmp_path / "demo.npz")
+    out = tmp_path / "faces.npz"
+    with zipfile.ZipFile(src) as z, zipfile.ZipFile(out, "w") as dst:
+        for name in z.namelist():
+            data = z.read(name)
+            if name.endswith("mesh_faces.npy"):
+                b = io.BytesIO()
+                np.save(b, np.zeros((10**12, 0), dtype=np.int64))
+                data = b.getvalue()
+            dst.writestr(name, data)
+    one_line_error(capsys, ["inspect", str(out), "--reader", "native"], "mesh_faces: expected (F, 3) integers")

@@ -178,6 +178,17 @@ def _get(npz: Any, key: str, path: Path) -> np.ndarray | None:
         raise FileFormatError(path, f"array {key!r} is corrupt ({exc})") from None
 
 
+def _check_mesh(verts: np.ndarray, faces: np.ndarray, path: Path, what: str) -> None:
+    """An embedded mesh: (V, 3) finite float vertices, (F, 3) integer faces indexing them (checked before trimesh,
+    which loops over a (1e12, 0) faces array for hours)."""
+    if verts.ndim != 2 or verts.shape[1] != 3 or verts.dtype.kind not in "fiu" or not np.isfinite(verts).all():
+        raise FileFormatError(path, f"{what}/mesh_vertices: expected finite (V, 3) numbers, got {verts.dtype} {verts.shape}")
+    if faces.ndim != 2 or faces.shape[1] != 3 or faces.dtype.kind not in "iu":
+        raise FileFormatError(path, f"{what}/mesh_faces: expected (F, 3) integers, got {faces.dtype} {faces.shape}")
+    if faces.size and (faces.min() < 0 or faces.max() >= len(verts)):
+        raise FileFormatError(path, f"{what}/mesh_faces: an index outside the {len(verts)} vertices")
+
+
 def _need(npz: Any, key: str, path: Path) -> np.ndarray:
     arr = _get(npz, key, path)
     if arr is None:
@@ -230,9 +241,9 @@ def _load_demo(header: dict, npz: Any, path: Path) -> HOIDemo:
         if mesh and mesh.get("embedded"):
             import trimesh
 
-            mesh = trimesh.Trimesh(
-                _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path), process=False
-            )
+            verts, faces = _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path)
+            _check_mesh(verts, faces, path, f"object{i}")
+            mesh = trimesh.Trimesh(verts, faces, process=False)
         elif mesh:
             mesh = mesh["path"]
         objects.append(ObjectTrack(name=o["name"], mesh=mesh, scale=o["scale"], tags=tuple(o["tags"]), uid=o["uid"], **kw))
