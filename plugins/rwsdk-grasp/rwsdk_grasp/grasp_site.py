@@ -22,7 +22,11 @@ outside the plate and the fingers would close along its 10 cm width. For each ``
 - *poses*: from the frame the gripper starts closing until it is open again, the gripper is the site carried
   by the object (``T_obj(t) @ S``); before that, a straight approach of ``standoff`` [m] along ``a`` during
   the ``approach`` [s] before closing, blended (smoothstep, position and rotation) from the human's path over
-  the ``blend`` [s] before that; after the release the same path mirrored (leaving along ``-a``).
+  the ``blend`` [s] before that; after the release the same path mirrored (leaving along ``-a``);
+- *closing*: ``close_lead`` [s] (default 0) moves the closing ramp that much earlier (the gripper reaches the
+  site that much earlier), so the fingers have closed on the still object before the human starts lifting it
+  (a linkage gripper takes 0.2-0.5 s to close). On the TACO take 0.3 s changed no arm's outcome but iiwa7's,
+  which it cost (final pose 2.8 -> 3.1 cm), so it is off.
 
 What was chosen is returned per segment (:class:`GraspSite`) and recorded by ``robowheel_grasp`` in the
 canonical actions' metadata (``grasp_site``).
@@ -41,7 +45,7 @@ from rwsdk.errors import ValidationError
 from rwsdk_grasp._inputs import usable
 from rwsdk_grasp.align import _DIRS, _refine, width
 
-OPTIONS = ("site_contact", "site_patch", "site_depth", "site_standoff", "site_approach_s", "site_blend_s")
+OPTIONS = ("site_contact", "site_patch", "site_depth", "site_standoff", "site_approach_s", "site_blend_s", "site_close_lead")
 SURFACE_SAMPLES = 20000  # area-weighted points on the mesh surface (fixed seed) for the local widths
 
 
@@ -146,17 +150,19 @@ def _approach_path(
 def grasp_site(
     demo: HOIDemo, side: str, poses: NDArray[np.float64], closure: NDArray[np.float64], segments: tuple[Segment, ...],
     object_name: str, *, contact: float = 0.012, patch: float = 0.03, depth: float = 0.01, standoff: float = 0.10,
-    approach_s: float = 1.0, blend_s: float = 1.0,
-) -> tuple[NDArray[np.float64], list[GraspSite]]:  # fmt: skip
+    approach_s: float = 1.0, blend_s: float = 1.0, close_lead: float = 0.0,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], list[GraspSite]]:  # fmt: skip
     """Gripper poses ``poses`` (T, 4, 4) (z approach, y closing) moved onto a grasp site of the object's mesh in every
-    ``hold`` segment of ``object_name`` (see the module doc); returns the new poses and what was chosen.
+    ``hold`` segment of ``object_name`` (see the module doc); returns the new poses, the closure (T,) with each
+    closing ramp ``close_lead`` [s] earlier, and what was chosen.
 
     Raises:
         ValidationError: the object is not in the demo or has no mesh, or an option is out of range.
     """
     for name, value, lo, hi in (("site_contact", contact, 1e-4, 0.05), ("site_patch", patch, 5e-3, 0.2),
                                 ("site_depth", depth, 0.0, 0.1), ("site_standoff", standoff, 0.0, 0.3),
-                                ("site_approach_s", approach_s, 1e-3, 5.0), ("site_blend_s", blend_s, 1e-3, 5.0)):  # fmt: skip
+                                ("site_approach_s", approach_s, 1e-3, 5.0), ("site_blend_s", blend_s, 1e-3, 5.0),
+                                ("site_close_lead", close_lead, 0.0, 2.0)):  # fmt: skip
         if not (isinstance(value, (int, float)) and lo <= float(value) <= hi):
             raise ValidationError(f"robowheel_grasp.{name}", f"a number in [{lo}, {hi}]", repr(value))
     obj = demo.object(object_name)
@@ -174,8 +180,9 @@ def grasp_site(
     fps = (n - 1) / (demo.timestamps[-1] - demo.timestamps[0]) if n > 1 else 30.0
     ok = np.isfinite(poses).all(axis=(1, 2)) & np.asarray(obj.valid, bool)
     opts = {"site_contact": contact, "site_patch": patch, "site_depth": depth, "site_standoff": standoff,
-            "site_approach_s": approach_s, "site_blend_s": blend_s}  # fmt: skip
+            "site_approach_s": approach_s, "site_blend_s": blend_s, "site_close_lead": close_lead}  # fmt: skip
     out = poses.copy()
+    closed = np.asarray(closure, float).copy()
     done: list[GraspSite] = []
     for i, seg in enumerate(segments):
         if seg.label != "hold" or seg.object not in (None, object_name):
@@ -212,6 +219,12 @@ def grasp_site(
         kc = seg.start
         while kc > 0 and closure[kc - 1] > 0.0 and ok[kc - 1]:
             kc -= 1  # the frame the closing starts
+        lead = min(round(close_lead * fps), kc)  # close this many frames earlier (the object is still at rest)
+        if lead > 0:
+            ramp = closed[kc : seg.start + 1].copy()
+            closed[kc - lead : kc - lead + len(ramp)] = ramp
+            closed[kc - lead + len(ramp) : seg.start + 1] = np.maximum(closed[kc - lead + len(ramp) : seg.start + 1], 1.0)
+            kc -= lead
         ke = min(seg.end, n - 1)
         while ke < n - 1 and closure[ke] > 0.0 and ok[ke + 1]:
             ke += 1  # the frame the fingers are open again
@@ -220,7 +233,7 @@ def grasp_site(
         _approach_path(out, poses, obj.poses[kc] @ site, kc, -1, fps, standoff, approach_s, blend_s, ok)
         _approach_path(out, poses, obj.poses[ke] @ site, ke, 1, fps, standoff, approach_s, blend_s, ok)
         done.append(GraspSite(i, site, len(touching), w, human_w, float(dist_or_nan(tcp_d)), kc, ke, "", opts))
-    return out, done
+    return out, closed, done
 
 
 def surface_entry(mesh: object, point: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -23,6 +23,7 @@ grasp-state estimator (see their docs); an option neither knows is an error.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -80,7 +81,10 @@ class RobowheelGrasp:
                 raise ValidationError(
                     "robowheel_grasp.grasp_site / align_closing", "one of them (the grasp site sets the closing axis)", "both"
                 )
-            ee_poses, metadata["grasp_site"] = self._site(demo, side, ee_poses, grasp, state, options.get("object"), site_opts)
+            ee_poses, closure, metadata["grasp_site"] = self._site(
+                demo, side, ee_poses, grasp, state, options.get("object"), site_opts
+            )
+            grasp = dataclasses.replace(grasp, closure=closure)
         elif site_opts:
             raise ValidationError("robowheel_grasp." + " / ".join(site_opts), "grasp_site=True with them", "grasp_site off")
         if align.get("align_closing", False):
@@ -112,15 +116,16 @@ class RobowheelGrasp:
     @staticmethod
     def _site(
         demo: HOIDemo, side: str, poses: np.ndarray, grasp: Any, state: str, name: str | None, opts: dict[str, Any]
-    ) -> tuple[np.ndarray, Any]:  # fmt: skip
-        """:func:`rwsdk_grasp.grasp_site.grasp_site` where it applies; else the poses and the reason it does not."""
+    ) -> tuple[np.ndarray, np.ndarray, Any]:  # fmt: skip
+        """:func:`rwsdk_grasp.grasp_site.grasp_site` where it applies (poses, closure, record); else the poses, the
+        closure and the reason it does not."""
         if state != "object" or name is None:
-            return poses, "not applied: the grasp state did not come from an object"
+            return poses, grasp.closure, "not applied: the grasp state did not come from an object"
         if demo.object(name).mesh is None:
-            return poses, f"not applied: object {name!r} has no mesh"
+            return poses, grasp.closure, f"not applied: object {name!r} has no mesh"
         kw = {k.removeprefix("site_"): v for k, v in opts.items()}
-        out, done = grasp_site.grasp_site(demo, side, poses, grasp.closure, grasp.segments, name, **kw)
-        return out, [s.as_dict() for s in done]
+        out, closure, done = grasp_site.grasp_site(demo, side, poses, grasp.closure, grasp.segments, name, **kw)
+        return out, closure, [s.as_dict() for s in done]
 
     @staticmethod
     def _align(
