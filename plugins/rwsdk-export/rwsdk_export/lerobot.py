@@ -143,7 +143,7 @@ class LeRobotExporter:
     ) -> None:
         """The whole dataset under the staging directory ``tmp``."""
         lay = dataset_layout(eps)
-        fps = _frame_rate(eps[0].fps)
+        fps = frame_rate(eps[0].fps)
         units = joint_units(eps[0])
         feats = features(lay, eps[0], video_codec, fps, units)
         tasks = list(dict.fromkeys(ep.task for ep in eps))
@@ -276,10 +276,15 @@ class LeRobotExporter:
             pq.write_table(table.slice(members[0], len(members)), path)
 
 
-def _frame_rate(fps: float) -> int | float:
-    """``fps`` as an int when it is one within 1e-6 relative (LeRobot's ``DatasetInfo.fps`` is an int)."""
+FPS_ROUNDING = 1e-4  # relative: a real capture's mean rate (HOT3D: 29.9995 Hz) plays at the nominal int rate
+
+
+def frame_rate(fps: float) -> int | float:
+    """The dataset's rate: ``fps`` rounded to an int when within :data:`FPS_ROUNDING` of one (LeRobot's
+    ``DatasetInfo.fps`` is an int; frames then play at ``k / fps``, the recorded clock stays in ``source_timestamp``
+    and each episode's largest gap between the two is ``rwsdk/timestamp_deviation_s``), else as it is."""
     r = round(fps)
-    return int(r) if r > 0 and abs(fps - r) <= 1e-6 * fps else fps
+    return int(r) if r > 0 and abs(fps - r) <= FPS_ROUNDING * fps else fps
 
 
 def tasks_table(pa: Any, tasks: list[str]) -> Any:

@@ -191,3 +191,11 @@ def test_planned_state_without_a_replay_state(episodes, tmp_path):
     np.testing.assert_allclose(state, episodes[0].trajectory.q, atol=1e-5)
     vel = np.array(data.column("observation.velocity").to_pylist())[: episodes[0].num_frames]
     np.testing.assert_allclose(vel, np.gradient(episodes[0].trajectory.q, episodes[0].trajectory.timestamps, axis=0), atol=1e-4)
+
+
+def test_frame_rate_is_an_int_when_the_capture_is_nominally_one():
+    from rwsdk_export.lerobot import frame_rate
+
+    assert frame_rate(29.999504844504504) == 30 and isinstance(frame_rate(29.9995), int)  # the HOT3D excerpt's mean
+    assert frame_rate(30.0000001) == 30 and frame_rate(120.0) == 120
+    assert frame_rate(29.97) == 29.97 and frame_rate(12.5) == 12.5  # NTSC and half rates stay as they are
