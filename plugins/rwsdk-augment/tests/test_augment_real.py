@@ -95,6 +95,10 @@ def test_taco_trajectory_remaps_pre_grasp_hold_and_post_release(taco, taco_actio
         kp = d.hands[0].keypoints  # keypoints ride with the wrist
         rel_kp = np.einsum("tji,tkj->tki", src_w[:, :3, :3], taco.hands[0].keypoints - src_w[:, None, :3, 3])
         np.testing.assert_allclose(np.einsum("tji,tkj->tki", w[:, :3, :3], kp - w[:, None, :3, 3]), rel_kp, atol=1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        again = rwsdk.canonical_actions(aug[0].replace(segments=()), hands=("right",)).grasps["right"]
+    assert again.segments == taco_actions.grasps["right"].segments  # the estimator finds the same hold on the output
     rigid = TrajectoryAugmenter().augment(taco_actions, count=1, seed=1, post_release="rigid")[0]
     T = np.array(rigid.provenance["augmentation"][-1]["T_o"])
     np.testing.assert_allclose(rigid.hands[0].wrist_pose[-1], T @ src_w[-1], atol=1e-9)  # the old behaviour
