@@ -3,12 +3,12 @@ per sequence, with a null-space posture step that never biases the pose.
 
 Per iteration: e = [p* - p; log(R* R^T)] weighted by w = (pos_w^2 x3, rot_w^2 x3); H = J^T W J + lam I,
 g = J^T W e, lam = mu * (e^T W e) + 1e-12 (Sugihara's damping); the step is the shared
-:func:`rwsdk.ik.lm_core.box_step`: H dq = g solved on the box [lo - q, hi - q] exactly (rwsdk.ik.box_qp), so
-q stays inside [lo, hi] by construction. A step is accepted when the weighted cost drops (mu shrinks), else mu
-grows and the step is retried (a damped H that is not positive definite counts as rejected). After
-convergence, the posture step  k * lam_n (J^T W J + lam_n I)^-1 z (z = pull target - q) moves only along
-(near) null-space directions; it is kept only when the pose still meets the tolerances after re-converging.
-All work arrays are allocated once per sequence.
+:func:`rwsdk.ik.lm_core.box_step` (its in-place form written out here): H dq = g solved on the box
+[lo - q, hi - q] exactly (rwsdk.ik.box_qp), so q stays inside [lo, hi] by construction. A step is accepted
+when the weighted cost drops (mu shrinks), else mu grows and the step is retried (a damped H that is not
+positive definite counts as rejected). After convergence, the posture step k * lam_n (J^T W J + lam_n I)^-1 z
+(z = pull target - q) moves only along (near) null-space directions; it is kept only when the pose still
+meets the tolerances after re-converging. All work arrays are allocated once per sequence.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from rwsdk.ik.box_qp import chol_solve
-from rwsdk.ik.lm_core import box_step, step_workspace
+from rwsdk.ik.box_qp import box_qp, chol_solve
+from rwsdk.ik.lm_core import step_workspace
 from rwsdk.kinematics.chain_kernels import fk_jac
 from rwsdk.kinematics.rotation_kernels import pose_error
 
@@ -81,7 +81,9 @@ def _lm(q, target, lo, hi, w, P, A, types, qidx, tip, max_iters, stop_pos, stop_
                     s += J[r, i] * w[r] * J[r, j]
                 H[i, j] = s
                 H[j, i] = s
-        ok = box_step(H, g, lam, False, q, lo, hi, dq, ws[1], True)  # H is rebuilt every iteration
+        for i in range(n):  # box_step(H, g, lam, False, q, lo, hi, dq, ws[1], True) written out: the fast path
+            H[i, i] += lam  # (through box_step a 6-DoF arm's whole solve took 8-15 % longer, docs/ik.md)
+        ok = box_qp(H, g, q, lo, hi, dq, ws[1])
         c2, pos2, ang2 = np.inf, pos, ang
         if ok:
             for i in range(n):

@@ -40,7 +40,8 @@ def box_step(H, g, lam, marquardt, x, lo, hi, dq, sw, overwrite):
 
     ``H`` (n, n) symmetric positive semi-definite and ``g`` (n,) are not modified (the damped copy is
     ``sw[0]``) unless ``overwrite``: the damping is then added to H's diagonal in place (for a caller
-    that rebuilds H every iteration; saves the copy, 5 % of a 6-DoF arm's solve). Returns False when the
+    that rebuilds H every iteration). The arm's kernel writes this in-place form out (damping, then
+    :func:`~rwsdk.ik.box_qp.box_qp`): through this call its whole solve took 8-15 % longer (docs/ik.md). Returns False when the
     damped matrix is not positive definite (dq is then unusable: the caller rejects the step and raises
     the damping).
     """
