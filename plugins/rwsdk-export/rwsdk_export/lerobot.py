@@ -157,6 +157,7 @@ class LeRobotExporter:
             st.update({f"observation.images.{c}": image_stats(fr) for c, fr in ep.frames.items()})
             per_ep_stats.append(st)
             t = ep.trajectory.timestamps
+            betas = {h.side: h.mano_betas for h in ep.demo.hands}
             rows.append(
                 {"episode_index": e, "tasks": [ep.task], "length": n, "dataset_from_index": start, "dataset_to_index": start + n}
                 | {f"rwsdk/{k}": v for k, v in ep.retime.items()}
@@ -167,6 +168,7 @@ class LeRobotExporter:
                     "rwsdk/hand_sides": [h.side for h in ep.demo.hands],
                     "rwsdk/timestamp_deviation_s": float(np.abs((t - t[0]) - np.arange(n) / fps).max()),
                 }
+                | {f"rwsdk/{side}_mano_betas": _floats(betas.get(side)) for side in lay.hand_sides}
             )
             start += n
         where = assign_files([t.nbytes for t in tables], data_mb, chunks_size)
@@ -305,3 +307,7 @@ def tasks_table(pa: Any, tasks: list[str]) -> Any:
         "pandas_version": "2.3.3",
     }
     return table.replace_schema_metadata({b"pandas": json.dumps(pandas_meta).encode()})
+
+
+def _floats(x: Any) -> list[float] | None:
+    return None if x is None else np.asarray(x, dtype=np.float64).ravel().tolist()

@@ -36,6 +36,7 @@ class Layout:
     base_pose: bool
     objects: tuple[str, ...]
     hand_sides: tuple[str, ...]
+    mano_widths: dict[str, int]  # side -> MANO pose width P, where every track of that side carries one
     cameras: tuple[str, ...]
     camera_params: bool
     replayed: bool
@@ -66,6 +67,14 @@ def dataset_layout(eps: list[Episode]) -> Layout:
         left_out["observation.base_pose"] = "not every trajectory records metadata['base_pose']"
     objects = tuple(dict.fromkeys(o.name for ep in eps for o in ep.demo.objects))
     sides = tuple(s for s in ("left", "right") if any(h.side == s for ep in eps for h in ep.demo.hands))
+    mano: dict[str, int] = {}
+    for side in sides:
+        tracks = [h for ep in eps for h in ep.demo.hands if h.side == side]
+        widths = {None if h.mano_pose is None else h.mano_pose.shape[1] for h in tracks}
+        if len(widths) == 1 and None not in widths:
+            mano[side] = int(widths.pop())
+        elif any(h.mano_pose is not None for h in tracks):
+            left_out[f"observation.human.{side}_hand.mano_pose"] = f"MANO pose widths differ across episodes: {widths}"
     cams = tuple(eps[0].frames)
     params = bool(cams) and all(f"camera/{c}/pose" in ep.replay_state for ep in eps for c in cams)
     if cams and not params:
@@ -80,6 +89,7 @@ def dataset_layout(eps: list[Episode]) -> Layout:
         base,
         objects,
         sides,
+        mano,
         cams,
         params,
         replayed,
@@ -133,6 +143,13 @@ def features(lay: Layout, ep: Episode, codec: str, fps: float | int, units: list
             source="the source demo's hand track",
         )
         feats[f"observation.human.{side}_hand.valid"] = _vec(1, None, "bool", dtype="bool")
+        if side in lay.mano_widths:
+            feats[f"observation.human.{side}_hand.mano_pose"] = _vec(
+                lay.mano_widths[side],
+                None,
+                "MANO pose parameters as the source gave them; NaN where not valid",
+                source="the source demo's hand track (MANO's model is not shipped; shape in meta/episodes rwsdk/<side>_mano_betas)",
+            )
     for cam, fr in ep.frames.items():
         h, w = fr.shape[1:3]
         feats[f"observation.images.{cam}"] = {
@@ -213,6 +230,11 @@ def episode_columns(ep: Episode, lay: Layout, e: int, start: int, task: int, fps
             ok = ok if h.valid is None else ok & np.asarray(h.valid, bool)
             kp[ok] = h.keypoints[ok].reshape(-1, 3 * KEYPOINTS)
         cols[f"observation.human.{side}_hand.keypoints"], cols[f"observation.human.{side}_hand.valid"] = kp, ok
+        if side in lay.mano_widths:
+            mano = np.full((n, lay.mano_widths[side]), np.nan)
+            if side in hands:
+                mano[ok] = hands[side].mano_pose[ok]
+            cols[f"observation.human.{side}_hand.mano_pose"] = mano
     if lay.camera_params:
         for cam in lay.cameras:
             cols[f"observation.camera.{cam}.intrinsics"] = np.repeat(st[f"camera/{cam}/intrinsics"].reshape(1, 9), n, 0)

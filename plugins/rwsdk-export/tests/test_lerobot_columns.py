@@ -199,3 +199,25 @@ def test_frame_rate_is_an_int_when_the_capture_is_nominally_one():
     assert frame_rate(29.999504844504504) == 30 and isinstance(frame_rate(29.9995), int)  # the HOT3D excerpt's mean
     assert frame_rate(30.0000001) == 30 and frame_rate(120.0) == 120
     assert frame_rate(29.97) == 29.97 and frame_rate(12.5) == 12.5  # NTSC and half rates stay as they are
+
+
+def test_mano_parameters_of_the_source_hand(episodes, tmp_path):
+    import dataclasses
+
+    from rwsdk_export import Episode
+
+    rng = np.random.default_rng(7)
+    ep = episodes[0]
+    hand = ep.demo.hands[0]
+    pose, betas = rng.normal(size=(ep.num_frames, 48)), rng.normal(size=10)
+    demo = ep.demo.replace(hands=[dataclasses.replace(hand, mano_pose=pose, mano_betas=betas)])
+    with_mano = Episode(ep.episode_id, demo, ep.trajectory, ep.report)
+    mirrored = Episode(episodes[2].episode_id, episodes[2].demo, episodes[2].trajectory, episodes[2].report)
+    out = rwsdk.get_plugin("exporter", "lerobot").export([with_mano, mirrored], tmp_path / "ds")
+    data = pq.read_table(out / "data/chunk-000/file-000.parquet")
+    got = np.array(data.column("observation.human.right_hand.mano_pose").to_pylist(), dtype=float)
+    np.testing.assert_allclose(got[: ep.num_frames], pose, atol=1e-6)
+    assert np.isnan(got[ep.num_frames :]).all()  # the mirrored episode has no right hand
+    rows = pq.read_table(out / "meta/episodes/chunk-000/file-000.parquet").to_pylist()
+    np.testing.assert_allclose(rows[0]["rwsdk/right_mano_betas"], betas)
+    assert rows[1]["rwsdk/right_mano_betas"] is None and "observation.human.left_hand.mano_pose" not in data.column_names
