@@ -98,9 +98,11 @@ def _node() -> str:
     try:
         import ray
 
-        return ray.get_runtime_context().get_node_id()[:12]
-    except Exception:  # not inside Ray (called directly)
-        return socket.gethostname()
+        if ray.is_initialized():  # get_runtime_context() alone would start a Ray instance
+            return ray.get_runtime_context().get_node_id()[:12]
+    except ImportError:
+        pass
+    return socket.gethostname()  # called outside Ray
 
 
 def land(work: Path, rec: dict[str, Any], files: dict[str, bytes]) -> bool:
@@ -116,13 +118,17 @@ def land(work: Path, rec: dict[str, Any], files: dict[str, bytes]) -> bool:
         raise ValidationError(f"unit {uid}: returned files", "a unit.json", ", ".join(sorted(files)) or "none")
     work.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{uid}.", dir=work))
-    for name, data in files.items():
-        with open(tmp / name, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-    json.loads((tmp / "unit.json").read_text())  # a truncated result fails here, before it counts as done
-    os.replace(tmp, final)
+    try:
+        for name, data in files.items():
+            with open(tmp / name, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+        json.loads((tmp / "unit.json").read_text())  # a truncated result fails here, before it counts as done
+        os.replace(tmp, final)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     return True
 
 
