@@ -50,6 +50,11 @@ def register(sub: Any) -> None:
         "approach axis (robowheel_grasp align_closing / approach_straight; helps pinch demos)",
     )  # fmt: skip
     p.add_argument(
+        "--grasp-site", action="store_true",
+        help="arms: close across the held object's local thin part where the hand touches its mesh (robowheel_grasp "
+        "grasp_site; for real captures such as the TACO take, docs/estimators/grasp.md)",
+    )  # fmt: skip
+    p.add_argument(
         "--hold-rot-tol", type=float, default=None, metavar="RAD",
         help="also bound the object's rotation against the human's at the end of each hold (e.g. 0.3; default: reported, "
         "not checked)",
@@ -111,7 +116,9 @@ def run_table(args: argparse.Namespace) -> dict[str, Any]:
             try:
                 retime_opt = {"retime": True} if args.retime and has_capability(emb, "retime") else {}
                 grasps = "gripper_actions" in getattr(type(emb), "consumes", frozenset())  # declared (rwsdk.actions)
-                refine = REFINE if args.refine_grasp and grasps else {}  # options of the estimator that makes them
+                refine = dict(REFINE) if args.refine_grasp and grasps else {}  # options of the estimator that makes them
+                if args.grasp_site and grasps:
+                    refine = {k: v for k, v in refine.items() if k != "align_closing"} | {"grasp_site": True}
                 traj = retarget(demo, emb, **retime_opt, estimator_options=refine)
                 tol = {} if args.hold_rot_tol is None else {"hold_rot_tol": args.hold_rot_tol}
                 rep = sim.replay(emb, traj, demo, mode=args.mode, **tol)

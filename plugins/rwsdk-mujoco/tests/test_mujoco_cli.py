@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -88,3 +89,19 @@ def test_replay_generates_pinch_demos_of_another_size_and_refines_the_grasp(tmp_
     bad = _parser().parse_args([*base, "--object-size", "0.5", "0.05", "0.08"])
     with pytest.raises(ValidationError, match="object_size"):
         bad.func(bad)
+
+
+TACO = Path(__file__).parents[2] / "rwsdk-readers" / "tests" / "data" / "hoi_taco" / "taco_20231104_010.npz"
+
+
+@pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
+@pytest.mark.filterwarnings("ignore::UserWarning")  # the take's mirrored-hand note, gripper_pose's palm-normal flip
+def test_replay_grasp_site_lifts_the_taco_roller(tmp_path) -> None:
+    out = tmp_path / "taco.json"
+    base = ["replay", str(TACO), "-e", "ur5e", "--mode", "physics", "--hold-rot-tol", "0.3", "--out", str(out)]
+    args = _parser().parse_args([*base, "--grasp-site"])
+    assert args.func(args) == 0
+    (ep,) = json.loads(out.read_text())["episodes"]
+    (hold,) = ep["holds"]
+    assert ep["success"], ep["reason"]
+    assert hold["sim_lift"] >= 0.5 * hold["human_lift"] > 0.07  # carried, as the human carried it
