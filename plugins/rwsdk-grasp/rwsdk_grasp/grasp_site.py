@@ -51,7 +51,7 @@ SURFACE_SAMPLES = 20000  # area-weighted points on the mesh surface (fixed seed)
 
 @dataclass(frozen=True)
 class GraspSite:
-    """The grasp site of one hold segment (object frame; empty ``site`` and a ``reason`` when none was chosen).
+    """The grasp site of one hold segment (object frame; ``site`` None and a ``reason`` when none was chosen).
 
     Attributes:
         segment: index of the hold segment among the segments given.
@@ -62,6 +62,7 @@ class GraspSite:
         tcp_outside: [m] distance from the human's TCP (hold start) to the mesh surface, for comparison.
         grasp_frame, release_frame: first frame with the fingers closing, first frame open again.
         reason: why no site was chosen ("" when one was).
+        options: the options it was chosen with.
     """
 
     segment: int
@@ -76,7 +77,7 @@ class GraspSite:
     options: dict[str, float] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, object]:
-        site = None if self.site is None else self.site
+        site = self.site
         return {
             "segment": self.segment, "contact_points": self.contact_points, "reason": self.reason,
             "position_in_object_m": None if site is None else site[:3, 3].tolist(),
@@ -232,7 +233,7 @@ def grasp_site(
         out[held] = obj.poses[held] @ site
         _approach_path(out, poses, obj.poses[kc] @ site, kc, -1, fps, standoff, approach_s, blend_s, ok)
         _approach_path(out, poses, obj.poses[ke] @ site, ke, 1, fps, standoff, approach_s, blend_s, ok)
-        done.append(GraspSite(i, site, len(touching), w, human_w, float(dist_or_nan(tcp_d)), kc, ke, "", opts))
+        done.append(GraspSite(i, site, len(touching), w, human_w, _first(tcp_d), kc, ke, "", opts))
     return out, closed, done
 
 
@@ -249,7 +250,7 @@ def surface_entry(mesh: object, point: NDArray[np.float64], a: NDArray[np.float6
     return behind[int(np.argmax((behind - point) @ a))]
 
 
-def dist_or_nan(d: object) -> float:
+def _first(d: object) -> float:
     """First element of a closest-point distance array as a float (NaN when empty)."""
     arr = np.asarray(d, float).ravel()
     return float(arr[0]) if len(arr) else float("nan")
