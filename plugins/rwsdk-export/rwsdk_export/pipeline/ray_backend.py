@@ -40,6 +40,7 @@ from typing import Any
 from rwsdk.errors import MissingDependencyError, ValidationError
 
 ATTEMPTS = 3  # submissions of one unit in all, when its node or worker dies each time
+NO_CPU_S = 60.0  # a run whose cluster has had no CPU for this long records its remaining units as failed
 
 
 def read_input(path: Path) -> bytes | dict[str, bytes]:
@@ -224,7 +225,17 @@ def run_ray(
         while queue or inflight:
             while queue and len(inflight) < 2 * cpus:
                 submit(*queue.popleft())
-            ready, _ = ray.wait(list(inflight), num_returns=1)
+            ready, _ = ray.wait(list(inflight), num_returns=1, timeout=NO_CPU_S)
+            if not ready:
+                if ray.cluster_resources().get("CPU", 0) > 0:
+                    continue
+                for units, _ in inflight.values():  # every node with a CPU is gone: nothing will run them
+                    for u in units:
+                        end(u, _failed(u, ids[u], "ray", RuntimeError(f"no CPU left in the cluster for {NO_CPU_S:g} s")))
+                for units, _ in queue:
+                    for u in units:
+                        end(u, _failed(u, ids[u], "ray", RuntimeError(f"no CPU left in the cluster for {NO_CPU_S:g} s")))
+                break
             units, attempt = inflight.pop(ready[0])
             try:
                 results = ray.get(ready[0])
