@@ -236,3 +236,25 @@ def test_native_embedded_mesh_with_a_huge_empty_faces_array(tmp_path: Path, caps
                 data = b.getvalue()
             dst.writestr(name, data)
     one_line_error(capsys, ["inspect", str(out), "--reader", "native"], "mesh_faces: expected (F, 3) integers")
+
+
+def test_a_fifo_inside_a_recording_folder_never_hangs(tmp_path: Path) -> None:
+    """A folder reader opens the files inside it: an Aria MPS CSV that is a FIFO is refused, sniffed or named."""
+    rec = tmp_path / "aria"
+    shutil.copytree(DATA / "aria_mps", rec)
+    for csv in rec.glob("*.csv"):
+        csv.unlink()
+        os.mkfifo(csv)
+    for reader in (["--reader", "aria_mps"], []):
+        args = [sys.executable, "-m", "rwsdk", "inspect", str(rec), *reader]
+        p = subprocess.run(args, capture_output=True, text=True, timeout=120)  # a hang is a TimeoutExpired failure
+        assert p.returncode not in (0, 3) and len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+@pytest.mark.parametrize("reader", ["hoi_npz", "smplh_joints", "hamer_wilor"])
+def test_npz_readers_refuse_huge_headers_before_allocation(tmp_path: Path, capsys, reader: str) -> None:
+    path = tmp_path / "huge.npz"
+    with zipfile.ZipFile(path, "w") as z:
+        for name in ("fps.npy",) if reader == "hoi_npz" else ("fps.npy", "joints.npy", "frame.npy", "keypoints.npy"):
+            z.writestr(name, huge_npy())
+    one_line_error(capsys, ["inspect", str(path), "--reader", reader], "over th")  # hoi_npz: its own frame limit

@@ -34,6 +34,7 @@ from rwsdk.core.clock import check_clock
 from rwsdk.core.demo import Camera, HOIDemo
 from rwsdk.core.hand import HandTrack
 from rwsdk.errors import FileFormatError
+from rwsdk.io.input_files import check_array_file
 from rwsdk_adapters._common import check_fps, check_options
 
 OPTIONS = ("fps", "license")
@@ -41,6 +42,7 @@ REQUIRED = ("frame", "is_right", "pred_keypoints_3d", "pred_cam_t_full", "left_f
 
 
 def _arrays(path: Path) -> dict[str, np.ndarray]:
+    check_array_file(path)  # every member's claimed size within the limit, before numpy allocates
     try:
         with np.load(path, allow_pickle=False) as z:
             data = {k: np.asarray(z[k]) for k in z.files}

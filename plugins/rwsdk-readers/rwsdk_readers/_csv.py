@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.errors import FileFormatError
+from rwsdk.io.input_files import regular_file
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,6 +78,7 @@ def read_numeric_csv(path: str | Path, required: Sequence[str] = ()) -> NumericT
     header. Raises :class:`FileFormatError` (with line and column) for anything else.
     """
     path = Path(path)
+    regular_file(path)  # a FIFO / device inside a recording folder is never opened
     try:
         with path.open(newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
@@ -115,6 +117,8 @@ def read_numeric_csv(path: str | Path, required: Sequence[str] = ()) -> NumericT
 
 def header_of(path: str | Path, max_bytes: int = 65536) -> tuple[str, ...] | None:
     """Column names of the first line of a text file, or None if it is not readable text (cheap)."""
+    if not Path(path).is_file():  # a FIFO would block the sniff
+        return None
     try:
         with Path(path).open("rb") as fh:
             first = fh.readline(max_bytes)

@@ -34,6 +34,7 @@ from rwsdk.core.hand import HandTrack
 from rwsdk.core.object import ObjectTrack
 from rwsdk.embodiments.hand.wrist import wrist_frames
 from rwsdk.errors import FileFormatError
+from rwsdk.io.input_files import check_array_file
 from rwsdk_readers._common import check_clock, check_options, license_beside
 from rwsdk_readers._hoi_npz_layout import (
     HandArrays,
@@ -81,6 +82,7 @@ class HoiNpzReader:
         heads = archive_headers(path)
         if "fps" not in heads:
             raise FileFormatError(path, f"fps: missing (keys {sorted(heads)})")
+        check_array_file(path)  # every member's claimed size within the limit, before numpy allocates
         try:
             with np.load(path, allow_pickle=False) as z:
                 data = {k: z[k] for k in heads}

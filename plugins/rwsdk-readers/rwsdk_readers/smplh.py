@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from rwsdk.core.body import BodyTrack
 from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import FileFormatError
+from rwsdk.io.input_files import check_array_file
 from rwsdk_readers._common import check_clock
 
 SMPLH_BODY = (
@@ -82,6 +83,7 @@ class SmplhJointsReader:
         path = Path(path)
         if options:
             raise FileFormatError(path, f"the smplh_joints reader takes no options, got {sorted(options)}")
+        check_array_file(path)  # every member's claimed size within the limit, before numpy allocates
         try:
             z = dict(np.load(path, allow_pickle=False))
         except (OSError, ValueError) as exc:
