@@ -134,7 +134,8 @@ def check_package_uris(urdf_xml: str, path: Path, dirs: tuple[str, ...], package
         hit = next((Path(d) / pkg / rest for d in dirs if (Path(d) / pkg / rest).is_file()), None)
         if hit is None:
             continue  # missing: Pinocchio warns and collisions are off
-        allowed = [Path(d) / pkg for d in package_dirs] + [a for a in own if a.name == pkg][:1]
+        given = [Path(d) / pkg for d in package_dirs if (Path(d) / pkg).resolve().is_relative_to(Path(d).resolve())]
+        allowed = given + [a for a in own if a.name == pkg][:1]  # a symlinked DIR/PKG leading out is not one
         real = hit.resolve()
         if not any(real.is_relative_to(a.resolve()) for a in allowed):
             raise FileFormatError(path, f"mesh {uri!r} resolves to {real}, outside the robot's packages; refusing to read it")
