@@ -321,3 +321,17 @@ def test_the_core_loader_does_not_resolve_package_uris_outside_the_robot(ws: Pat
             RobotModel.from_file(urdf, ee_frame="l2")
     urdf.write_text(robot(mesh="package://fuzzpkg/meshes/base.stl"))
     assert RobotModel.from_file(urdf, ee_frame="l2").nq == 2  # the URDF's own package still resolves
+
+
+def test_the_generated_distribution_takes_the_umask(ws: Path) -> None:
+    import stat
+
+    urdf = ws / "ws" / "fuzzpkg" / "urdf" / "r.urdf"
+    urdf.write_text(robot())
+    old = os.umask(0o022)
+    try:
+        dest = new_embodiment("fuzzbot", urdf, ws / "out")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(dest.stat().st_mode) == 0o755  # mkdtemp made it 0o700
+    assert stat.S_IMODE((dest / "pyproject.toml").stat().st_mode) == 0o644
