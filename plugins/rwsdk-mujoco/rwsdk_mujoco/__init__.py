@@ -1,8 +1,8 @@
 """rwsdk-mujoco: MuJoCo simulator plugin (physical replay check, kinematic replay, offscreen rendering)."""
 
-from rwsdk_mujoco.gripper_mjcf import gripper_file
+from rwsdk_mujoco.gripper_mjcf import attach_gripper, gripper_file
 from rwsdk_mujoco.randomize import RandomizedView, VisualRandomization
 from rwsdk_mujoco.report import ReplayReport
 from rwsdk_mujoco.simulator import MujocoSimulator
 
-__all__ = ["MujocoSimulator", "RandomizedView", "ReplayReport", "VisualRandomization", "gripper_file"]
+__all__ = ["MujocoSimulator", "RandomizedView", "ReplayReport", "VisualRandomization", "attach_gripper", "gripper_file"]

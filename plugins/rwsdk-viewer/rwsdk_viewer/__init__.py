@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import logging
+
+logging.getLogger("rwsdk_viewer").addHandler(logging.NullHandler())  # a library: the application picks the handlers
+
 __all__ = ["DemoLayer", "RobotVisual", "Viewer", "open_viewer"]
 
 

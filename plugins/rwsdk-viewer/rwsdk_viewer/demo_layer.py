@@ -57,7 +57,8 @@ def hand_at(track: Any, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class DemoLayer:
     """Draws ``demo`` (an HOIDemo) under the scene node ``/demo`` of viser ``server``."""
 
-    def __init__(self, server: Any, demo: Any) -> None:
+    def __init__(self, server: Any, demo: Any, meshes: list[Any] | None = None) -> None:
+        """``meshes``: each object's :func:`object_mesh`, when the caller read them already (default: read here)."""
         self.demo = demo
         self._hands: list[tuple[Any, Any, Any]] = []
         self._objects: list[tuple[Any, Any]] = []
@@ -73,8 +74,8 @@ class DemoLayer:
             )
             lines = scene.add_line_segments(f"/demo/hand_{h.side}/bones", start_lines, color, thickness=0.005)
             self._hands.append((h, pts, lines))
-        for o in demo.objects:
-            mesh = object_mesh(o)
+        for n, o in enumerate(demo.objects):
+            mesh = object_mesh(o) if meshes is None else meshes[n]
             if mesh is None:
                 handle = scene.add_icosphere(f"/demo/objects/{o.name}", radius=0.02, color=OBJECT_COLOR)
             else:

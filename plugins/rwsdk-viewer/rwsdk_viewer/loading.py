@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+LOG = logging.getLogger("rwsdk_viewer")
 
 
 def _load_path(path: Path, reader: str | None) -> tuple[Any, Any]:
@@ -40,19 +43,52 @@ def open_viewer(path: str | Path, trajectories: Sequence[str | Path] = (), *, re
     if demo is not None and demo.frame != "canonical":
         demo = canonicalize(demo)[0]
     trajs = ([first] if first is not None else []) + [load_trajectory(Path(p)) for p in trajectories]
-    return Viewer(demo, trajs, [posed_model(get_embodiment(t.embodiment), t) for t in trajs], host=host, port=port)
+    embodiments = [get_embodiment(t.embodiment) for t in trajs]
+    visuals = [robot_visual(e, t) for e, t in zip(embodiments, trajs)]
+    return Viewer(demo, trajs, [v.posed for v in visuals], host=host, port=port, visuals=visuals)
 
 
-def posed_model(embodiment: Any, trajectory: Any) -> Any:
-    """``embodiment.posed_model(trajectory)``, warning (UserWarning) about trajectory columns that pose nothing:
-    neither a joint of the model files nor one of the ``metadata["base_columns"]`` the root poses hold (e.g. a
-    gripper the simulator composes onto an arm whose file has no fingers: not drawn)."""
-    import warnings
+def composed_gripper(embodiment: Any, trajectory: Any) -> Any:
+    """(flange frame, GripperVisual) of an arm whose gripper the simulator composes (not in the model file, an
+    MJCF named by ``[gripper].source``), or None (no such gripper, or its file is not installed: logged)."""
+    spec = getattr(embodiment, "spec", None)
+    gripper = getattr(spec, "gripper", None)
+    if gripper is None or gripper.in_model:
+        return None
+    try:
+        from rwsdk_mujoco import gripper_file
+        from rwsdk_viewer.gripper_visual import GripperVisual
+    except ModuleNotFoundError as exc:
+        LOG.warning("%s: the %s is not drawn (%s)", embodiment.name, gripper.name, exc)
+        return None
+    if gripper_file(gripper) is None:
+        LOG.warning("%s: the %s is not drawn (no MJCF file for %r)", embodiment.name, gripper.name, gripper.source)
+        return None
+    names = list(trajectory.joint_names)
+    columns = {j: trajectory.q[:, names.index(j)] for j in gripper.joints if j in names}
+    if len(columns) != len(gripper.joints):
+        LOG.warning("%s: the %s is not drawn (the trajectory has no %s column)", embodiment.name, gripper.name, gripper.joints)
+        return None
+    return embodiment.model.ee_frame, GripperVisual(gripper, columns)
 
+
+def robot_visual(embodiment: Any, trajectory: Any) -> Any:
+    """The :class:`~rwsdk_viewer.robot_visual.RobotVisual` of ``trajectory``: its posed model (:func:`posed_model`),
+    with a composed gripper mounted on the flange (:func:`composed_gripper`)."""
+    from rwsdk_viewer.robot_visual import RobotVisual
+
+    gripper = composed_gripper(embodiment, trajectory)
+    return RobotVisual(posed_model(embodiment, trajectory, drawn=set(gripper[1].joints) if gripper else set()), gripper)
+
+
+def posed_model(embodiment: Any, trajectory: Any, drawn: frozenset[str] | set[str] = frozenset()) -> Any:
+    """``embodiment.posed_model(trajectory)``, logging (logger ``rwsdk_viewer``, WARNING) the trajectory columns
+    that pose nothing: neither a joint of the model files, one of ``drawn`` (a composed gripper's) nor one of the
+    ``metadata["base_columns"]`` the root poses hold."""
     pm = embodiment.posed_model(trajectory)
-    posed = {name for part in pm.parts for name in part.joints} | set(trajectory.metadata.get("base_columns", ()))
+    posed = {name for part in pm.parts for name in part.joints} | set(trajectory.metadata.get("base_columns", ())) | drawn
     missing = [n for n in trajectory.joint_names if n not in posed]
     if missing:
         files = ", ".join(part.source_path.name for part in pm.parts)
-        warnings.warn(f"{embodiment.name}: joints {missing} are not in {files}; not drawn", UserWarning, stacklevel=3)
+        LOG.warning("%s: joints %s are not in %s; not drawn", embodiment.name, missing, files)
     return pm

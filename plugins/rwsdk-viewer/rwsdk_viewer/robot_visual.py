@@ -136,11 +136,16 @@ class _FileVisual:
 class RobotVisual:
     """Visual parts of a posed model (with its attached ones) and their (4, 4) poses at each of its frames."""
 
-    def __init__(self, posed: Any) -> None:
-        """``posed``: a :class:`rwsdk.kinematics.posed.PosedModel` (``embodiment.posed_model(trajectory)``)."""
+    def __init__(self, posed: Any, gripper: tuple[str, Any] | None = None) -> None:
+        """``posed``: a :class:`rwsdk.kinematics.posed.PosedModel` (``embodiment.posed_model(trajectory)``);
+        ``gripper``: (flange frame, :class:`rwsdk_viewer.gripper_visual.GripperVisual`) for a gripper the
+        simulator composes onto the arm (not in the model file), drawn on that frame."""
         self.posed = posed
         self._files = [_FileVisual(p, "" if i == 0 else f"{p.source_path.stem}/") for i, p in enumerate(posed.parts)]
         self.parts: list[VisualPart] = [part for f in self._files for part in f.parts]
+        self.gripper = gripper
+        if gripper is not None:
+            self.parts += gripper[1].parts
 
     @property
     def num_frames(self) -> int:
@@ -154,7 +159,10 @@ class RobotVisual:
     def poses(self, k: int) -> np.ndarray:
         """(P, 4, 4) pose of every part in the caller's frame at trajectory frame ``k``."""
         k = self._check(k)
-        return np.concatenate([f.poses(k) for f in self._files])
+        poses = [f.poses(k) for f in self._files]
+        if self.gripper is not None:
+            poses.append(self.gripper[1].poses(k, self.frame_pose(k, self.gripper[0])))
+        return np.concatenate(poses)
 
     def frame_pose(self, k: int, frame: str) -> np.ndarray:
         """(4, 4) pose of the model frame ``frame`` (a link or body of any of the files) at frame ``k``, for checks

@@ -32,7 +32,7 @@ def _demo_with_gap(gap: int, thumb_lost: int) -> rwsdk.HOIDemo:
 
 
 def test_slider_poses_demo_and_robot() -> None:
-    from rwsdk_viewer.app import Viewer
+    from rwsdk_viewer.app import Viewer, error_color
 
     d = _demo_with_gap(gap=7, thumb_lost=12)
     traj = trajectory("so100")
@@ -45,10 +45,15 @@ def test_slider_poses_demo_and_robot() -> None:
         np.testing.assert_allclose(obj.position, o.poses[30][:3, 3], atol=1e-6)
         np.testing.assert_allclose(np.abs(np.dot(obj.wxyz, matrix_to_quat_wxyz(o.poses[30][:3, :3]))), 1.0, atol=1e-6)
         assert pts.visible and lines.visible
-        _, frames, handles, visual = viewer._robots[0]
-        expected = visual.poses(frames[30])
-        np.testing.assert_allclose([hd.position for hd in handles], expected[:, :3, 3], atol=1e-6)
-        assert float(viewer.time_text.value) == pytest.approx(d.timestamps[30], abs=1e-3)
+        r = viewer._robots[0]
+        expected = r.visual.poses(r.frames[30])
+        np.testing.assert_allclose([hd.position for hd in r.handles], expected[:, :3, 3], atol=1e-6)
+        # time from the start of the capture, not its raw clock
+        assert float(viewer.time_text.value) == pytest.approx(d.timestamps[30] - d.timestamps[0], abs=1e-3)
+        # the TCP marker sits on the trajectory's TCP, coloured by that frame's error
+        k = int(r.frames[30])
+        np.testing.assert_allclose(r.tcp.position, traj.ee_poses[k][:3, 3], atol=1e-6)
+        assert tuple(r.tcp_dot.color) == error_color(float(traj.pos_residual[k]), bool(traj.converged[k]))
         viewer.show(7)
         assert not pts.visible and not lines.visible  # the tracker lost the hand: nothing is drawn
         np.testing.assert_allclose(pts.points, h.keypoints[30], atol=1e-6)  # and its NaN never reach the scene
@@ -93,8 +98,8 @@ def test_bad_inputs(tmp_path) -> None:
 def _robot_parts(viewer, k: int, frame: int):
     """(P, 3) drawn positions of robot ``k``'s parts after ``viewer.show(frame)``, and the expected ones."""
     viewer.show(frame)
-    _, frames, handles, visual = viewer._robots[k]
-    return np.array([h.position for h in handles]), visual.poses(int(frames[frame]))[:, :3, 3]
+    r = viewer._robots[k]
+    return np.array([h.position for h in r.handles]), r.visual.poses(int(r.frames[frame]))[:, :3, 3]
 
 
 def test_a_bvh_alone_opens_framed_on_the_body(tmp_path) -> None:
@@ -124,7 +129,7 @@ def test_open_viewer_draws_every_kind(tmp_path, source: str, embodiment: str) ->
     demo_path, traj_path = write_kind_files(tmp_path, source, embodiment)
     viewer = open_viewer(demo_path, [traj_path], port=free_port())
     try:
-        assert len(viewer._robots) == 1 and len(viewer._robots[0][2]) >= 5
+        assert len(viewer._robots) == 1 and len(viewer._robots[0].handles) >= 5
         assert (viewer.demo_layer._body is not None) == (source == "body")
         last = len(viewer.clock) - 1
         drawn0, expected0 = _robot_parts(viewer, 0, 0)
