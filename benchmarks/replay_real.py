@@ -1,6 +1,6 @@
 """Physical replay of the bundled real captures on the seven arms (issue 16 item 5): the docs/simulation.md table.
 
-    python benchmarks/replay_real.py [--arms panda iiwa7 ...] [--no-site] [--out real.json]
+    python benchmarks/replay_real.py [--arms panda iiwa7 ...] [--no-site] [--site-approach surface] [--out real.json]
 
 For each take (the TACO roller pick, the HOT3D excerpt) and arm: retarget with retiming and robowheel_grasp's
 ``grasp_site=True`` (``--no-site``: the hand-derived grasp), replay in MuJoCo physics mode (no weld) with
@@ -28,10 +28,10 @@ TAKES = {
 ARMS = ("panda", "iiwa7", "so100", "xarm7", "ur5e", "kinova_gen3", "sawyer")
 
 
-def replay_one(demo: rwsdk.HOIDemo, arm: str, site: bool) -> dict:
+def replay_one(demo: rwsdk.HOIDemo, arm: str, site: bool, approach: str = "human") -> dict:
     emb = rwsdk.get_embodiment(arm)
     t0 = time.perf_counter()
-    opts = {"grasp_site": True} if site else {}
+    opts = {"grasp_site": True, "site_approach": approach} if site else {}
     traj = rwsdk.retarget(demo, emb, retime=True, estimator_options=opts)
     rep = get_plugin("simulator", "mujoco").replay(emb, traj, demo, mode="physics", hold_rot_tol=0.3)
     return {
@@ -46,6 +46,7 @@ def main() -> None:
     ap.add_argument("--arms", nargs="+", default=list(ARMS))
     ap.add_argument("--takes", nargs="+", default=list(TAKES), choices=list(TAKES))
     ap.add_argument("--no-site", dest="site", action="store_false", help="the hand-derived grasp (no grasp_site)")
+    ap.add_argument("--site-approach", choices=("human", "surface"), default="human", help="robowheel_grasp site_approach")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args()
     rows = []
@@ -54,7 +55,7 @@ def main() -> None:
             warnings.simplefilter("ignore")  # the TACO take's mirrored-hand note, gripper_pose's palm-normal flip
             demo = rwsdk.canonicalize(rwsdk.load_demo(TAKES[take]))[0]
             for arm in args.arms:
-                r = {"take": take, **replay_one(demo, arm, args.site)}
+                r = {"take": take, **replay_one(demo, arm, args.site, args.site_approach)}
                 rows.append(r)
                 held = "; ".join(
                     f"lift {h['sim_lift']:.3f}/{h['human_lift']:.3f} m, end {h['pos_error']:.3f} m {h['rot_error']:.3f} rad"

@@ -14,7 +14,9 @@ outside the plate and the fingers would close along its 10 cm width. For each ``
   over about 2000 directions and refined as in :mod:`rwsdk_grasp.align`; its sign the one nearest the human's
   closing axis;
 - *approach axis* ``a``: the human gripper's approach axis (z) at the hold's first frame made perpendicular to
-  ``d`` (the gripper comes in from where the hand came in);
+  ``d`` (the gripper comes in from where the hand came in); with ``approach="surface"`` then the inward normal
+  of the face that line enters the mesh through, made perpendicular to ``d`` (the jaws enter square to the
+  surface instead of at the hand's tilt);
 - *site*: ``c`` moved onto the centre of the local chord along ``d`` (mid-way between the two faces the jaws
   touch), then along ``a`` to ``depth`` [m] inside the surface where the approach line through it enters the
   mesh (a ray cast: a pinch at the very edge lets the object swing about the closing axis, a deeper one puts the
@@ -45,7 +47,8 @@ from rwsdk.errors import ValidationError
 from rwsdk_grasp._inputs import usable
 from rwsdk_grasp.align import _DIRS, _refine, width
 
-OPTIONS = ("site_contact", "site_patch", "site_depth", "site_standoff", "site_approach_s", "site_blend_s", "site_close_lead")
+OPTIONS = ("site_contact", "site_patch", "site_depth", "site_standoff", "site_approach_s", "site_blend_s", "site_close_lead",
+           "site_approach")  # fmt: skip
 SURFACE_SAMPLES = 20000  # area-weighted points on the mesh surface (fixed seed) for the local widths
 
 
@@ -74,7 +77,7 @@ class GraspSite:
     grasp_frame: int = -1
     release_frame: int = -1
     reason: str = ""
-    options: dict[str, float] = field(default_factory=dict)
+    options: dict[str, float | str] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, object]:
         site = self.site
@@ -151,7 +154,7 @@ def _approach_path(
 def grasp_site(
     demo: HOIDemo, side: str, poses: NDArray[np.float64], closure: NDArray[np.float64], segments: tuple[Segment, ...],
     object_name: str, *, contact: float = 0.012, patch: float = 0.03, depth: float = 0.01, standoff: float = 0.10,
-    approach_s: float = 1.0, blend_s: float = 1.0, close_lead: float = 0.0,
+    approach_s: float = 1.0, blend_s: float = 1.0, close_lead: float = 0.0, approach: str = "human",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], list[GraspSite]]:  # fmt: skip
     """Gripper poses ``poses`` (T, 4, 4) (z approach, y closing) moved onto a grasp site of the object's mesh in every
     ``hold`` segment of ``object_name`` (see the module doc); returns the new poses, the closure (T,) with each
@@ -166,6 +169,8 @@ def grasp_site(
                                 ("site_close_lead", close_lead, 0.0, 2.0)):  # fmt: skip
         if not (isinstance(value, (int, float)) and lo <= float(value) <= hi):
             raise ValidationError(f"robowheel_grasp.{name}", f"a number in [{lo}, {hi}]", repr(value))
+    if approach not in ("human", "surface"):
+        raise ValidationError("robowheel_grasp.site_approach", "'human' or 'surface'", repr(approach))
     obj = demo.object(object_name)
     if obj is None:
         raise ValidationError("grasp_site.object", f"an object of the demo ({[o.name for o in demo.objects]})", repr(object_name))
@@ -181,7 +186,8 @@ def grasp_site(
     fps = (n - 1) / (demo.timestamps[-1] - demo.timestamps[0]) if n > 1 else 30.0
     ok = np.isfinite(poses).all(axis=(1, 2)) & np.asarray(obj.valid, bool)
     opts = {"site_contact": contact, "site_patch": patch, "site_depth": depth, "site_standoff": standoff,
-            "site_approach_s": approach_s, "site_blend_s": blend_s, "site_close_lead": close_lead}  # fmt: skip
+            "site_approach_s": approach_s, "site_blend_s": blend_s, "site_close_lead": close_lead,
+            "site_approach": approach}  # fmt: skip
     out = poses.copy()
     closed = np.asarray(closure, float).copy()
     done: list[GraspSite] = []
@@ -211,6 +217,8 @@ def grasp_site(
                                   "object's thin direction (no approach across it)", options=opts))  # fmt: skip
             continue
         a /= np.linalg.norm(a)
+        if approach == "surface":
+            a = _surface_approach(mesh, centre, a, d)
         entry = surface_entry(mesh, centre, a)
         _, w, centre = local_chord(surface, entry + depth * a, patch, d)
         site = np.eye(4)
@@ -235,6 +243,23 @@ def grasp_site(
         _approach_path(out, poses, obj.poses[ke] @ site, ke, 1, fps, standoff, approach_s, blend_s, ok)
         done.append(GraspSite(i, site, len(touching), w, human_w, _first(tcp_d), kc, ke, "", opts))
     return out, closed, done
+
+
+def _surface_approach(mesh: object, point: NDArray[np.float64], a: NDArray[np.float64], d: NDArray[np.float64]
+                      ) -> NDArray[np.float64]:  # fmt: skip
+    """The inward normal of the face where the line through ``point`` along ``a`` enters the mesh, made perpendicular
+    to the closing axis ``d``; ``a`` itself where no face lies behind ``point`` or that normal is within 30 deg of
+    ``d``."""
+    hits, _, tri = mesh.ray.intersects_location((point - a)[None], a[None], multiple_hits=True)  # type: ignore[attr-defined]
+    s = (np.asarray(hits, float).reshape(-1, 3) - point) @ a
+    behind = np.flatnonzero(s < 0.0)
+    if len(behind) == 0:
+        return a
+    normal = np.asarray(mesh.face_normals, float)[tri[behind[np.argmax(s[behind])]]]  # type: ignore[attr-defined]
+    inward = -normal if normal @ a < 0 else normal  # pointing along the approach, into the object
+    inward = inward - (inward @ d) * d
+    norm = float(np.linalg.norm(inward))
+    return inward / norm if norm > 0.5 else a
 
 
 def surface_entry(mesh: object, point: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -114,6 +114,25 @@ def test_site_options_are_checked(canon, estimator):
         estimator.estimate(canon, side="right", grasp_site=True, align_closing=True)
     with pytest.raises(ValidationError, match="grasp_site"):
         estimator.estimate(canon, side="right", grasp_site="yes")
+    with pytest.raises(ValidationError, match="site_approach"):
+        estimator.estimate(canon, side="right", grasp_site=True, site_approach="down")
+
+
+def test_surface_approach_enters_square_to_the_face(canon, estimator):
+    """site_approach="surface": the approach axis is the inward normal of the face the approach line enters through
+    (the rim's top here), checked by a ray cast from outside along it: the face it meets is square to it."""
+    (rec,) = estimator.estimate(canon, side="right", grasp_site=True, site_approach="surface").metadata["grasp_site"]
+    (human,) = estimator.estimate(canon, side="right", grasp_site=True).metadata["grasp_site"]
+    mesh = canon.object("roller").load_mesh()
+    z, y = np.asarray(rec["approach_axis_in_object"]), np.asarray(rec["closing_axis_in_object"])
+    site = np.asarray(rec["position_in_object_m"])
+    hits, _, tri = mesh.ray.intersects_location((site - 0.3 * z)[None], z[None], multiple_hits=True)
+    first = int(np.argmin((np.asarray(hits) - site) @ z))
+    normal = mesh.face_normals[tri[first]]
+    normal = normal - (normal @ y) * y
+    assert abs(float(normal @ z)) / np.linalg.norm(normal) > np.cos(np.radians(2.0))  # (the site was re-centred after)
+    assert abs(float(y @ z)) < 1e-9
+    assert np.degrees(np.arccos(np.clip(z @ np.asarray(human["approach_axis_in_object"]), -1, 1))) > 5  # it turned
 
 
 def test_site_needs_a_mesh(canon, estimator):
