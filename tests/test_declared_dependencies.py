@@ -38,6 +38,11 @@ ISOLATED = {
         "plugins/rwsdk-mediapipe/rwsdk_mediapipe/pins.py",
         {"cv2": "opencv-python-headless", "mediapipe": "mediapipe", "numpy": "numpy"},
     ),
+    # The LeRobot check runs in the Python 3.12 environment of rwsdk_export.lerobot_env.PINS (lerobot 0.6.1).
+    "plugins/rwsdk-export/rwsdk_export/lerobot_worker.py": (
+        "plugins/rwsdk-export/rwsdk_export/lerobot_env.py",
+        {"lerobot": "lerobot", "numpy": "numpy"},
+    ),
 }
 
 

@@ -1,7 +1,7 @@
 """The isolated environment LeRobot 0.6.1 runs in, built once and cached, to load an export with LeRobot itself.
 
 ``lerobot==0.6.1`` needs Python >= 3.12, torch < 2.12 and numpy < 2.3, none of which rwsdk's own environment holds
-(Python 3.11, the CPU torch 2.13.0 wheel of this machine, numpy 2.4), so the check runs in a venv of its own and
+(Python 3.11, the CPU torch 2.13.0 wheel of this machine, numpy 2.3.5), so the check runs in a venv of its own and
 talks to this process through files (:mod:`rwsdk_export.lerobot_worker`, which never imports rwsdk).
 
 What: :data:`PINS`, the exact closure pip resolved for ``lerobot[dataset]==0.6.1`` on CPython 3.12 / x86_64 Linux,
