@@ -10,6 +10,7 @@ with all reports, and ``trajectories.png`` (TCP path and gripper state over time
 from __future__ import annotations
 
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -46,6 +47,9 @@ def run_demo(out: Path, as_json: bool = False, embodiments: tuple[str, ...] = ("
         print(f"sample: {doc['sample']} ({demo.num_frames} frames, synthetic pick-and-place from real hand shapes)")
         print_report_table(reports)
         print(f"wrote {out}/ (demo.npz, <arm>/trajectory.npz, report.json, trajectories.png)")
+        if trajs:  # the rwsdk-viewer command that opens this result
+            paths = [out / "demo.npz", *(out / name / "trajectory.npz" for name in trajs)]
+            print("view it: rwsdk view " + " ".join(shlex.quote(str(p)) for p in paths))
     failed = [o for o in outcomes if o.error]
     for o in failed:
         print(f"rwsdk demo: error: {o.name}: {o.error}", file=sys.stderr)

@@ -44,11 +44,26 @@ def test_bad_arguments(tmp_path) -> None:
         missing.func(missing)
 
 
+def test_a_failed_start_is_one_line_and_exit_1(tmp_path) -> None:
+    """An address the machine cannot listen on: one error line, exit 1, nothing printed as if it served (viser alone
+    retried 1000 ports, printed '(viser) Server stopped' and hung)."""
+    _, traj_paths = write_files(tmp_path, ("so100",))
+    argv = [sys.executable, "-m", "rwsdk", "view", str(traj_paths[0]), "--host", "192.0.2.1", "--no-browser",
+            "--log", str(tmp_path / "view.log")]  # fmt: skip
+    done = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1
+    assert done.stdout == "" and "viser" not in done.stderr and "http" not in done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("rwsdk view: error: --host") and "192.0.2.1" in lines[0], done.stderr
+
+
 def test_serves_the_page(tmp_path) -> None:
     demo_path, traj_paths = write_files(tmp_path, ("so100",))
     port = free_port()
-    argv = [sys.executable, "-m", "rwsdk", "view", str(demo_path), *map(str, traj_paths), "--port", str(port), "--no-browser"]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    log = tmp_path / "view.log"
+    argv = [sys.executable, "-m", "rwsdk", "view", str(demo_path), *map(str, traj_paths), "--port", str(port), "--no-browser",
+            "--log", str(log)]  # fmt: skip
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         line = ""
         deadline = time.monotonic() + 90
@@ -58,6 +73,30 @@ def test_serves_the_page(tmp_path) -> None:
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=20) as r:
             page = r.read().decode()
         assert r.status == 200 and "<html" in page.lower()
+        assert line.startswith("viewer at") and "╭" not in line  # our one line; viser's URL box went to the log
     finally:
         proc.terminate()
-        proc.wait(timeout=20)
+        _, err = proc.communicate(timeout=20)
+    assert err == "", f"the terminal got: {err!r}"  # warnings and viser's messages are in the log, not on stderr
+    assert "viser" in log.read_text()
+
+
+def test_demo_prints_the_view_command(tmp_path, capsys) -> None:
+    """``rwsdk demo`` ends with the ``rwsdk view`` line that opens its result; that line parses and its files open."""
+    import shlex
+
+    from rwsdk.demo import run_demo
+
+    assert run_demo(tmp_path / "out", embodiments=("so100",)) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("view it: "))
+    argv = shlex.split(line.removeprefix("view it: "))
+    assert argv[:2] == ["rwsdk", "view"]
+    args = _parser().parse_args(argv[1:])
+    assert args.path == tmp_path / "out" / "demo.npz" and args.trajectories == [tmp_path / "out" / "so100" / "trajectory.npz"]
+    from rwsdk_viewer.loading import open_viewer
+
+    viewer = open_viewer(args.path, args.trajectories, port=free_port())
+    try:
+        assert [r.traj.embodiment for r in viewer._robots] == ["so100"]
+    finally:
+        viewer.stop()
