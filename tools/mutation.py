@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -47,7 +48,11 @@ class Mutation:
     why: str
 
 
-EXPORT_TESTS = ("plugins/rwsdk-export/tests",)
+EXPORT_TESTS = tuple(
+    f"plugins/rwsdk-export/tests/{f}"
+    for f in ("test_export_formats.py", "test_export_readback.py", "test_lerobot_columns.py", "test_export_kinds.py")
+)
+"""The exporter tests that read every format back with its own reader (not the Ray, pipeline or LeRobot-env ones)."""
 
 MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
@@ -200,6 +205,8 @@ def run(mutations: tuple[Mutation, ...], rev: str, timeout: float, baseline: boo
             finally:
                 (tree / m.path).write_text(original)
             status = {0: "survived", 1: "killed", -1: "timed out"}.get(code, f"error (pytest exit {code})")
+            if status == "killed" and not re.search(r"\d+ (failed|error)", last):
+                status = f"error (pytest exit 1 without a failed test: {last[:80]})"
             results.append({**res, "status": status, "detail": last, "seconds": time.perf_counter() - t0})
     finally:
         subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=False)
