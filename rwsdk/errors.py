@@ -252,11 +252,11 @@ class IKCheckError(RwsdkError):
         )
 
 
-# --- estimators -----------------------------------------------------------------------------------
+# --- isolated environments and estimators ---------------------------------------------------------
 
 
-class EstimatorEnvironmentError(RwsdkError):
-    """An estimator's isolated environment cannot be created or used.
+class IsolatedEnvironmentError(RwsdkError):
+    """An isolated environment (:mod:`rwsdk.plugins.isolated_env`) cannot be created or used.
 
     Attributes:
         env_dir: the environment's directory.
@@ -272,9 +272,15 @@ class EstimatorEnvironmentError(RwsdkError):
         self.command = [str(c) for c in command]
         self.returncode = returncode
         self.output_tail = str(output_tail)
-        cmd = f" `{' '.join(self.command)}` exited {returncode}:" if self.command else ""
+        status = f" exited {returncode}" if returncode is not None else ""
+        cmd = f" `{' '.join(self.command)}`{status}:" if self.command else ""
         tail = f" last output: {self.output_tail.strip()}" if self.output_tail.strip() else ""
         super().__init__(f"isolated environment {self.env_dir} ({step}):{cmd} {detail}.{tail}")
+
+
+class EstimatorEnvironmentError(IsolatedEnvironmentError):
+    """An estimator's isolated environment cannot be created or used (the MediaPipe estimator's); catching
+    :class:`IsolatedEnvironmentError` catches it too."""
 
 
 class EstimatorRunError(RwsdkError):

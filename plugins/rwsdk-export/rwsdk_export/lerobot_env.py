@@ -11,35 +11,30 @@ CUDA build: torch 2.11.0 (531 MB) imports only beside its NVIDIA libraries (``li
 5.4 GB on disk, 70 s to build from PyPI (41 s without the NVIDIA wheels, which then fail to import), 3 s to import
 ``lerobot.datasets``.
 
-Where: ``<cache_dir>/lerobot-0.6.1-<key>``, the cache folder of the MediaPipe estimator's environment
+Where: ``<cache_dir>/lerobot-0.6.1-<key>``, built by rwsdk's isolated-environment helper
+(:mod:`rwsdk.plugins.isolated_env`, :func:`spec`) in the folder every rwsdk environment is cached in
 (``$XDG_CACHE_HOME/rwsdk/envs`` or ``~/.cache/rwsdk/envs``); the key hashes the pins, the interpreter and the
 platform. A folder without the marker file ``rwsdk-env.json`` is a half-made build and is rebuilt; a lock file
 keeps two processes from building it at once. Any failing step raises
-:class:`rwsdk.errors.EstimatorEnvironmentError` naming the step, the command, its exit status and its last lines.
+:class:`rwsdk.errors.IsolatedEnvironmentError` naming the step, the command, its exit status and its last lines.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
-import shutil
 import subprocess
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from rwsdk.errors import EstimatorEnvironmentError
+from rwsdk.errors import IsolatedEnvironmentError
+from rwsdk.plugins import isolated_env
+from rwsdk.plugins.isolated_env import EnvSpec, IsolatedEnvironment, PipInstall, default_cache_dir, output_tail
 
 LEROBOT_VERSION = "0.6.1"
-MARKER = "rwsdk-env.json"
-PIP_TIMEOUT_S = 1800
-TAIL_LINES = 15
 PYTHON = (3, 12)
 """The interpreter version the pins were resolved for (lerobot 0.6.1 needs >= 3.12)."""
-PYTHON_CANDIDATES = ("python3.12",)
-"""Names tried on PATH (and in pyenv's versions folder) when no ``base_python`` is given."""
 
 PINS: tuple[str, ...] = (
     "Farama-Notifications==0.0.6",
@@ -126,100 +121,36 @@ PINS: tuple[str, ...] = (
 )
 """Exact requirement lines: ``lerobot[dataset]==0.6.1`` and its resolved closure (CPython 3.12, x86_64 Linux)."""
 
-_PROBE = (
-    "import json, sys, sysconfig; print(json.dumps([sys.implementation.name, sys.version_info[:2], sysconfig.get_platform()]))"
-)
 _CHECK = (
     "import lerobot, torch, av; from lerobot.datasets.lerobot_dataset import LeRobotDataset; "
     "print(lerobot.__version__, torch.__version__, av.__version__)"
 )
 
-
-@dataclass(frozen=True)
-class LeRobotEnvironment:
-    """A ready environment: its directory, interpreter and the marker's record."""
-
-    path: Path
-    python: Path
-    record: dict
+LeRobotEnvironment = IsolatedEnvironment
+"""A ready environment: its directory, interpreter and the marker's record."""
 
 
-def default_cache_dir() -> Path:
-    """``$XDG_CACHE_HOME/rwsdk/envs`` (or ``~/.cache/rwsdk/envs``): where every rwsdk environment is cached."""
-    if sys.platform == "darwin":
-        return Path.home() / "Library" / "Caches" / "rwsdk" / "envs"
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "rwsdk" / "envs"
-
-
-def env_key(python_tag: str, platform_tag: str, pins: tuple[str, ...] = PINS) -> str:
-    """12 hex digits of SHA-256 over the sorted pins, the interpreter tag (``cp312``) and the platform."""
-    return hashlib.sha256("\n".join([*sorted(pins), python_tag, platform_tag]).encode()).hexdigest()[:12]
+def spec(pins: tuple[str, ...] = PINS) -> EnvSpec:
+    """The environment of ``pins`` (default :data:`PINS`): one ``--no-deps`` wheel install on CPython 3.12, checked by
+    importing ``LeRobotDataset``."""
+    return EnvSpec(
+        name=f"lerobot-{LEROBOT_VERSION}",
+        installs=(PipInstall(tuple(pins)),),
+        check=_CHECK,
+        check_fields=("lerobot", "torch", "av"),
+        pythons=(PYTHON,),
+        python_note=f"the pins of lerobot {LEROBOT_VERSION} are resolved for it",
+    )
 
 
 def find_base_python() -> str | None:
     """A CPython 3.12 interpreter: ``python3.12`` on PATH or in pyenv's versions folder; None when there is none."""
-    for name in PYTHON_CANDIDATES:
-        found = shutil.which(name)
-        if found and _version_ok(found):
-            return found
-    root = Path(os.environ.get("PYENV_ROOT") or Path.home() / ".pyenv") / "versions"
-    for d in sorted(root.glob(f"{PYTHON[0]}.{PYTHON[1]}.*"), reverse=True):
-        exe = d / "bin" / f"python{PYTHON[0]}.{PYTHON[1]}"
-        if exe.is_file():
-            return str(exe)
-    return None
+    return isolated_env.find_python((PYTHON,))
 
 
-def _version_ok(exe: str) -> bool:
-    try:
-        out = subprocess.run([exe, "-I", "-c", _PROBE], capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
-    except (OSError, subprocess.TimeoutExpired):
-        return False
-    return out.returncode == 0 and tuple(json.loads(out.stdout)[1]) == PYTHON
-
-
-def _tail(text: str, n: int = TAIL_LINES) -> str:
-    return "\n".join([ln for ln in text.splitlines() if ln.strip()][-n:])
-
-
-def _run(cmd: list[str], env_dir: Path, step: str, timeout: float = PIP_TIMEOUT_S) -> str:
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
-    except FileNotFoundError as exc:
-        raise EstimatorEnvironmentError(env_dir, step, f"cannot run {cmd[0]}: {exc}", cmd) from None
-    except subprocess.TimeoutExpired:
-        raise EstimatorEnvironmentError(env_dir, step, f"timed out after {timeout:g} s", cmd) from None
-    if proc.returncode != 0:
-        raise EstimatorEnvironmentError(
-            env_dir, step, "the command failed", cmd, proc.returncode, _tail(proc.stdout + "\n" + proc.stderr)
-        )
-    return proc.stdout
-
-
-def _python_of(env_dir: Path) -> Path:
-    return env_dir / ("Scripts/python.exe" if sys.platform == "win32" else "bin/python")
-
-
-def _tags(base: str, root: Path) -> tuple[str, str]:
-    impl, ver, plat = json.loads(_run([base, "-I", "-c", _PROBE], root, "probe the base interpreter", 60))
-    if impl != "cpython" or tuple(ver) != PYTHON:
-        raise EstimatorEnvironmentError(
-            root,
-            "probe the base interpreter",
-            f"{base} is {impl} {ver[0]}.{ver[1]}; the pins of lerobot {LEROBOT_VERSION} are resolved for CPython "
-            f"{PYTHON[0]}.{PYTHON[1]}: pass base_python= such an interpreter",
-        )
-    return f"cp{ver[0]}{ver[1]}", plat
-
-
-def _read_marker(env_dir: Path) -> LeRobotEnvironment | None:
-    marker = env_dir / MARKER
-    if not marker.is_file() or not _python_of(env_dir).exists():
-        return None
-    try:
-        return LeRobotEnvironment(env_dir, _python_of(env_dir), json.loads(marker.read_text()))
-    except (OSError, ValueError):
-        return None
+def env_key(python_tag: str, platform_tag: str, pins: tuple[str, ...] = PINS) -> str:
+    """12 hex digits of SHA-256 over the sorted pins, the interpreter tag (``cp312``) and the platform."""
+    return isolated_env.env_key(pins, python_tag, platform_tag)
 
 
 def ensure_environment(
@@ -232,54 +163,13 @@ def ensure_environment(
         base_python: a CPython 3.12 interpreter the venv is made from (default :func:`find_base_python`).
         pins: exact requirement lines (default :data:`PINS`).
     """
-    root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     base = str(base_python) if base_python is not None else find_base_python()
     if base is None:
-        raise EstimatorEnvironmentError(
+        root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+        raise IsolatedEnvironmentError(
             root, "find a Python 3.12", f"no python{PYTHON[0]}.{PYTHON[1]} on PATH or under pyenv; pass base_python="
         )
-    py_tag, plat = _tags(base, root)
-    env_dir = root / f"lerobot-{LEROBOT_VERSION}-{env_key(py_tag, plat, pins)}"
-    ready = _read_marker(env_dir)
-    if ready is not None:
-        return ready
-    root.mkdir(parents=True, exist_ok=True)
-    import fcntl
-
-    with open(root / f"{env_dir.name}.lock", "a+") as lock:
-        fcntl.flock(lock.fileno(), fcntl.LOCK_EX)  # another process may be building it
-        ready = _read_marker(env_dir)
-        if ready is not None:
-            return ready
-        return _build(env_dir, base, py_tag, plat, pins)
-
-
-def _build(env_dir: Path, base: str, py_tag: str, plat: str, pins: tuple[str, ...]) -> LeRobotEnvironment:
-    start = time.perf_counter()
-    if env_dir.exists():  # no marker: an interrupted build
-        shutil.rmtree(env_dir)
-    _run([base, "-m", "venv", str(env_dir)], env_dir, "create the venv", 300)
-    py = str(_python_of(env_dir))
-    pip = [py, "-m", "pip", "install", "--no-deps", "--only-binary=:all:", "--disable-pip-version-check", "--no-input"]
-    _run(pip + list(pins), env_dir, "pip install the pinned packages")
-    versions = _run([py, "-I", "-c", _CHECK], env_dir, "import lerobot in the new environment", 300).split()
-    size = sum(f.stat().st_size for f in env_dir.rglob("*") if f.is_file() and not f.is_symlink())
-    record = {
-        "pins": list(pins),
-        "python": py_tag,
-        "platform": plat,
-        "base_python": base,
-        "lerobot": versions[0] if versions else None,
-        "torch": versions[1] if len(versions) > 1 else None,
-        "av": versions[2] if len(versions) > 2 else None,
-        "build_seconds": round(time.perf_counter() - start, 1),
-        "disk_bytes": size,
-        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }
-    tmp = env_dir / (MARKER + ".tmp")
-    tmp.write_text(json.dumps(record, indent=1))
-    os.replace(tmp, env_dir / MARKER)
-    return LeRobotEnvironment(env_dir, Path(py), record)
+    return isolated_env.ensure_environment(spec(pins), cache_dir, base)
 
 
 WORKER = Path(__file__).with_name("lerobot_worker.py")
@@ -317,7 +207,7 @@ def load_with_lerobot(
         stride: read every ``stride``-th item only (1: every item, so every frame is decoded).
 
     Raises:
-        EstimatorEnvironmentError: the worker failed (LeRobot refused the dataset: its traceback's last lines).
+        IsolatedEnvironmentError: the worker failed (LeRobot refused the dataset: its traceback's last lines).
     """
     import tempfile
 
@@ -331,12 +221,12 @@ def load_with_lerobot(
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL, env=environ)
         except subprocess.TimeoutExpired:
-            raise EstimatorEnvironmentError(
+            raise IsolatedEnvironmentError(
                 env.path, "load the dataset with LeRobot", f"timed out after {timeout:g} s", cmd
             ) from None
         if proc.returncode != 0:
-            raise EstimatorEnvironmentError(
-                env.path, "load the dataset with LeRobot", "LeRobot failed", cmd, proc.returncode, _tail(proc.stderr)
+            raise IsolatedEnvironmentError(
+                env.path, "load the dataset with LeRobot", "LeRobot failed", cmd, proc.returncode, output_tail(proc.stderr)
             )
         report = json.loads((out / "report.json").read_text())
         with np.load(out / "items.npz") as z:

@@ -94,3 +94,19 @@ def test_h264_b_frames_break_lerobots_tolerance(episodes, lerobot_env, tmp_path,
     errors = got.report["errors"]
     assert len(errors) > 10 and all("FrameTimestampError" in e["error"] for e in errors)
     assert min(e["index"] for e in errors) >= episodes[0].num_frames  # the first clip is fine; after a join it is not
+
+
+def test_the_environment_keeps_its_folder_and_refuses_another_python(lerobot_env, tmp_path):
+    import sys
+
+    from rwsdk_export.lerobot_env import ensure_environment, env_key
+
+    from rwsdk.errors import IsolatedEnvironmentError
+
+    # the folder built before rwsdk.plugins.isolated_env existed is the one found (no rebuild)
+    assert env_key("cp312", "linux-x86_64") == "9c8362547ded"
+    assert lerobot_env.path.name == f"lerobot-0.6.1-{env_key(lerobot_env.record['python'], lerobot_env.record['platform'])}"
+    if sys.version_info[:2] != (3, 12):
+        with pytest.raises(IsolatedEnvironmentError, match=r"needs CPython 3\.12") as info:
+            ensure_environment(cache_dir=tmp_path, base_python=sys.executable)
+        assert info.value.step == "probe the base interpreter" and list(tmp_path.iterdir()) == []

@@ -14,8 +14,9 @@ libraries (no libGL needed). 4.11.0.86 is the last OpenCV release built against 
 
 from __future__ import annotations
 
-import hashlib
 from typing import Final
+
+from rwsdk.plugins import isolated_env
 
 MEDIAPIPE_VERSION: Final = "0.10.21"
 
@@ -50,10 +51,14 @@ WORKER_PROTOCOL: Final = 1
 """Version of the parent <-> worker protocol (see ``_worker.py``); part of the environment key."""
 
 
+KEY_EXTRA: Final = (f"protocol={WORKER_PROTOCOL}",)
+"""What the environment key hashes beside the pins, interpreter and platform."""
+
+
 def env_key(python_tag: str, platform_tag: str, pins: tuple[str, ...] = PINS) -> str:
-    """12 hex digits of SHA-256 over the sorted pins, the interpreter tag (``cp311``) and the platform."""
-    text = "\n".join(sorted(pins) + [python_tag, platform_tag, f"protocol={WORKER_PROTOCOL}"])
-    return hashlib.sha256(text.encode()).hexdigest()[:12]
+    """12 hex digits of SHA-256 over the sorted pins, the interpreter tag (``cp311``), the platform and the worker
+    protocol (:func:`rwsdk.plugins.isolated_env.env_key`)."""
+    return isolated_env.env_key(pins, python_tag, platform_tag, KEY_EXTRA)
 
 
 def env_name(python_tag: str, platform_tag: str, pins: tuple[str, ...] = PINS) -> str:

@@ -20,6 +20,8 @@ def test_env_name_hashes_pins_interpreter_and_platform():
     assert env_name("cp312", "linux-x86_64") != base
     assert env_name("cp311", "macosx-14-arm64") != base
     assert env_name("cp311", "linux-x86_64", PINS[:-1] + ("pycparser==2.22",)) != base
+    # the name environments had before rwsdk.plugins.isolated_env built them: those are found, not rebuilt
+    assert base == "mediapipe-0.10.21-861e469034d9"
 
 
 def test_pins_are_exact_and_keep_numpy_below_2():
