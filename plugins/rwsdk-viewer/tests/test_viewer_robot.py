@@ -106,3 +106,39 @@ def test_nearest_frames() -> None:
     clock = np.array([-1.0, 0.0, 0.04, 0.06, 0.149, 0.151, 0.3, 5.0])
     np.testing.assert_array_equal(nearest_frames(clock, traj_t), [0, 0, 0, 1, 1, 2, 3, 3])
     np.testing.assert_array_equal(nearest_frames(np.array([0.0, 2.0]), np.array([1.0])), [0, 0])
+
+
+@pytest.mark.parametrize("arm", ["ur5e", "xarm7"])
+def test_composed_gripper_drawn_on_the_flange_up_to_the_tcp(arm: str) -> None:
+    """A gripper the simulator composes (not in the arm's file) is drawn on the flange: its fingers reach the TCP the
+    arm's spec puts at the fingertips (the UR5e was drawn ending at its flange, 126-129 mm short of the hand), and
+    the finger column opens and closes it."""
+    import dataclasses
+
+    from rwsdk_viewer.loading import robot_visual
+
+    emb = rwsdk.get_embodiment(arm)
+    traj = kind_trajectory(arm)
+    visual = robot_visual(emb, traj)
+    assert visual.gripper is not None and visual.gripper[0] == emb.model.ee_frame
+    n_grip = len(visual.gripper[1].parts)
+    assert n_grip >= 3 and all(p.name.startswith("gripper/") for p in visual.parts[-n_grip:])
+    k = traj.num_frames // 2
+    poses = visual.poses(k)[-n_grip:]
+    verts = np.concatenate([(T[:3, :3] @ p.vertices.T).T + T[:3, 3] for T, p in zip(poses, visual.parts[-n_grip:])])
+    tcp = traj.ee_poses[k]
+    flange = visual.frame_pose(k, emb.model.ee_frame)
+    axis = tcp[:3, 2]  # the TCP's approach axis
+    reach = (verts - flange[:3, 3]) @ axis
+    depth = float((tcp[:3, 3] - flange[:3, 3]) @ axis)
+    assert depth > 0.1  # the TCP is well beyond the flange: what an arm drawn without its gripper misses
+    assert reach.max() == pytest.approx(depth, abs=0.03), "the fingers end at the TCP"
+    near = np.linalg.norm(verts - tcp[:3, 3], axis=1).min()
+    assert near < 0.03
+    # the finger column moves the fingers: fully open vs fully closed
+    col = traj.joint_names.index(emb.spec.gripper.joints[0])
+    q_open, q_closed = traj.q.copy(), traj.q.copy()
+    q_open[:, col], q_closed[:, col] = emb.spec.gripper.open[0], emb.spec.gripper.closed[0]
+    opened = robot_visual(emb, dataclasses.replace(traj, q=q_open)).poses(k)[-n_grip:]
+    closed = robot_visual(emb, dataclasses.replace(traj, q=q_closed)).poses(k)[-n_grip:]
+    assert np.abs(opened[:, :3, 3] - closed[:, :3, 3]).max() > 0.005
