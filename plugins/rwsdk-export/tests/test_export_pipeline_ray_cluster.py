@@ -6,7 +6,8 @@ sees neither the input demos nor `out/` (checked through `/proc/<pid>/root`). Th
 CLI in a child process (the driver, on the head's raylet). Checked: every unit done exactly once with the node
 that cannot see `out/` doing its share; then, on a fresh output folder, the blind node's process group killed
 with SIGKILL mid-run: the run still finishes, 0 units lost, 0 duplicated, the lost units listed as retried; both
-exports array-for-array identical to a local `-j 1` run. And `--backend ray` without `--address` while this
+exports array-for-array identical to a local `-j 1` run, and a malformed file's units failed at read once each (not
+retried). And `--backend ray` without `--address` while this
 cluster runs (`RAY_ADDRESS` pointing at it): a fresh local instance. A shell without `unshare`/`mount` rights
 skips the module.
 """
@@ -123,6 +124,7 @@ def data(tmp_path_factory) -> Path:
     (d / "demos").mkdir()
     for seed in range(DEMOS):
         save(rwsdk.generate_pick_and_place(seed=seed), d / "demos" / f"pp{seed}.npz")
+    (d / "demos" / "garbage.npz").write_bytes(b"\x00 not a zip archive")  # fails at read on every arm, every time
     return d
 
 
@@ -159,18 +161,20 @@ def _cli(env: dict[str, str], toml: Path, *extra: str) -> subprocess.Popen:
     )  # fmt: skip
 
 
-def _finish(proc: subprocess.Popen, timeout: float = 240) -> dict:
+def _finish(proc: subprocess.Popen, timeout: float = 240, rc: int = 1) -> dict:
     out, err = proc.communicate(timeout=timeout)
-    assert proc.returncode == 0, err[-3000:]
+    assert proc.returncode == rc, err[-3000:]  # 1: the garbage units failed
     return json.loads(out)
 
 
 def _same_as_local(out: Path, local: Path) -> None:
-    """0 lost, 0 duplicated: one manifest line and one unit folder per unit; every exported array equal."""
+    """0 lost, 0 duplicated: one manifest line and one unit folder per unit; every exported array equal; the
+    garbage file's units failed at read, each recorded once."""
     units = [f"pp{i}__{a}" for i in range(DEMOS) for a in ARMS]
     lines = [json.loads(x) for x in (out / "manifest.jsonl").read_text().splitlines()]
-    assert sorted(r["unit"] for r in lines) == sorted(units)  # each unit recorded once
-    assert all(r["status"] == "done" for r in lines)
+    assert sorted(r["unit"] for r in lines) == sorted(units + [f"garbage__{a}" for a in ARMS])  # each once
+    assert all((r["status"], r.get("stage")) == (("failed", "read") if r["unit"].startswith("garbage") else ("done", None))
+               for r in lines)  # fmt: skip
     assert sorted(p.name for p in (out / "work").iterdir()) == sorted(units)  # no staging left either
     mine = sorted(p.name for p in (out / "export/npz").glob("*.npz"))
     assert mine == sorted(p.name for p in (local / "export/npz").glob("*.npz")) and len(mine) == len(units)
@@ -186,7 +190,7 @@ def test_blind_node_needs_no_shared_storage(cluster, data, local):
     node_root = Path(f"/proc/{cluster.node.pid}/root")
     assert (data / "demos").is_dir() and not (node_root / str(data).lstrip("/") / "demos").exists()
     s = _finish(_cli(cluster.env, _toml(data, "out_blind"), "--address", cluster.address))
-    assert s["done"] == DEMOS * len(ARMS) and s["failed"] == 0 and s["retried"] == []
+    assert s["done"] == DEMOS * len(ARMS) and s["failed"] == len(ARMS) and s["retried"] == []
     assert len(s["ray"]["nodes"]) == 2 and all(n > 0 for n in s["ray"]["nodes"].values()), s["ray"]  # both worked
     _same_as_local(data / "out_blind", local)
 
@@ -199,7 +203,8 @@ def test_node_killed_mid_run(cluster, data, local):
     assert len(log.read_text().splitlines()) < DEMOS * len(ARMS)  # mid-run
     cluster.kill_node()
     s = _finish(proc)
-    assert s["done"] == DEMOS * len(ARMS) and s["failed"] == 0
+    assert s["done"] == DEMOS * len(ARMS) and s["failed"] == len(ARMS)
+    assert not any(u.startswith("garbage") for u in s["retried"])  # a bad input is not a lost node
     assert s["retried"] and s["ray"]["lost"] >= 1, s["ray"]  # the units running on the killed node ran again
     assert all(r["error"].startswith(("NodeDiedError", "WorkerCrashedError", "ObjectLostError")) for r in s["ray"]["retried"])
     _same_as_local(data / "out_kill", local)
@@ -212,5 +217,5 @@ def test_no_address_is_a_fresh_local_instance(cluster, data):
     p = data / "one.toml"
     p.write_text(TOML.format(folder=data / "demos", arms='["panda"]', out=data / "out_fresh").replace(
         '[input]\n', '[input]\npattern = "pp0.npz"\n'))  # fmt: skip
-    s = _finish(_cli(env, p, "-j", "1"))
+    s = _finish(_cli(env, p, "-j", "1"), rc=0)
     assert s["done"] == 1 and s["ray"]["address"] == "local" and len(s["ray"]["nodes"]) == 1
