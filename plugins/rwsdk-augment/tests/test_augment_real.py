@@ -145,3 +145,25 @@ def test_hand_mirror_swaps_a_real_two_hand_capture(hot3d):
     (out,) = replay_outcomes([m], "panda", mode="physics", retarget_options={"retime": True})
     assert out.kept, out.reason
     assert out.report.mode == "physics" and out.report.object_pos_error < 0.03
+
+
+def test_augmented_taco_demo_is_carried_in_physics(taco):
+    """The real grasp moved by T_o and replayed: iiwa7 with the mesh grasp site (robowheel_grasp grasp_site=True)
+    carries the roller of the first of two draws (measured 2026-12-24: draw 0 kept, draw 1 dropped in the jaws;
+    benchmarks/augment_real.py has all seven arms)."""
+    aug = TrajectoryAugmenter().augment(taco, count=2, seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        outs = replay_outcomes(
+            aug, "iiwa7", mode="physics", retarget_options={"retime": True, "estimator_options": {"grasp_site": True}},
+            replay_options={"hold_rot_tol": 0.3},
+        )  # fmt: skip
+    kept = [o for o in outs if o.kept]
+    assert kept, [o.reason for o in outs]
+    for o in kept:
+        assert o.report.mode == "physics" and o.report.object == "roller"
+        (hold,) = o.report.holds
+        assert hold["sim_lift"] > 0.5 * hold["human_lift"] > 0.05  # lifted as the human did, at the moved place
+        goal = o.demo.object("roller").poses[-1, :3, 3]
+        assert np.linalg.norm(goal - taco.object("roller").poses[-1, :3, 3]) > 0.01  # the goal really moved
+    assert all(o.reason for o in outs if not o.kept)  # a dropped one says why
