@@ -63,9 +63,9 @@ class Holds:
         }  # fmt: skip
 
     def labelled_demo(self, demo: HOIDemo) -> HOIDemo:
-        """``demo`` with these segments as its own where it has none (so the replay judges the held object and
-        ``acting_hand`` picks the holding side); a demo with segments keeps them."""
-        if demo.segments:
+        """``demo`` with these segments as its own where it has no ``hold`` segment (so the replay judges the held
+        object and ``acting_hand`` picks the holding side); a demo with labelled holds keeps its segments."""
+        if any(s.label == "hold" for s in demo.segments):
             return demo
         return demo.replace(segments=self.segments)
 
@@ -102,7 +102,8 @@ def find_holds(
     estimator_options: dict[str, Any] | None = None,
 ) -> Holds:
     """The holds of ``demo`` (an :class:`rwsdk.HOIDemo` in the canonical frame or :class:`rwsdk.CanonicalActions`),
-    found as the module doc says; with several holding sides, the one holding its object longest.
+    found as the module doc says; with several holding sides, the one holding its object longest. Naming
+    ``grasp_estimator`` runs that estimator (with ``estimator_options``) even on a labelled demo.
 
     Raises:
         AugmentationRejected: no side holds an object (the reason lists what each side's segments say).
