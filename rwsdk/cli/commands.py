@@ -160,9 +160,13 @@ def cmd_estimate(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from rwsdk.demo import run_demo
+    from rwsdk.demo import DEFAULT_EMBODIMENTS, run_demo
+    from rwsdk.errors import ValidationError
 
-    return run_demo(Path(args.out), as_json=args.json)
+    if args.workers < 1:
+        raise ValidationError("--workers", ">= 1", str(args.workers))
+    names = tuple(args.embodiments) if args.embodiments else DEFAULT_EMBODIMENTS
+    return run_demo(Path(args.out), as_json=args.json, embodiments=names, workers=args.workers, progress=not args.no_progress)
 
 
 CORE_COMMANDS = frozenset(
@@ -230,8 +234,14 @@ def register(sub: argparse._SubParsersAction, registry: Any = None) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_estimate)
 
-    p = sub.add_parser("demo", help="run the main job on the bundled sample data")
+    p = sub.add_parser("demo", help="run the main job on the bundled real capture (a TACO take): rwsdk run end to end")
     p.add_argument("--out", type=Path, default=Path("rwsdk-demo-out"))
+    p.add_argument(
+        "--embodiment", "-e", dest="embodiments", nargs="+", action="extend", metavar="NAME",
+        help="embodiments or groups (default: all-arms allegro-right inspire-right)",
+    )  # fmt: skip
+    p.add_argument("--workers", "-j", type=int, default=2, help="processes of the pipeline (default 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_demo)
     from rwsdk.cli import check, models, new, plugin_commands, render, replay  # sub-commands in their own modules
