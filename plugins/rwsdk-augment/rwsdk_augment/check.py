@@ -18,7 +18,12 @@ class AugmentationRejected(RwsdkError):
 
 
 def acting_hand(demo: HOIDemo) -> str:
-    """Side of the hand the demo's segments name (the only hand when they name none): the one to retarget."""
+    """Side of the hand the demo's segments name (the only hand when they name none): the one to retarget.
+    An :class:`rwsdk.CanonicalActions` answers for its demo."""
+    from rwsdk.actions import CanonicalActions
+
+    if isinstance(demo, CanonicalActions):
+        demo = demo.demo
     sides = [s.hand for s in demo.segments if s.hand] or [h.side for h in demo.hands]
     if not sides:
         from rwsdk.errors import ValidationError

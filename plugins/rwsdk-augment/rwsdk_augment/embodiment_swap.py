@@ -27,6 +27,10 @@ class EmbodimentSwap:
 
         if options:
             raise ValidationError("embodiment_swap.options", "embodiments, skip_failures", str(sorted(options)))
+        from rwsdk.actions import CanonicalActions
+
+        if isinstance(demo, CanonicalActions):  # retarget makes the embodiment's own actions (its spec's grasp options)
+            demo = demo.demo
         if demo.frame != "canonical":
             raise ValidationError("embodiment_swap.demo.frame", "'canonical'", repr(demo.frame))
         hand = acting_hand(demo)

@@ -39,3 +39,11 @@ def test_swap_to_every_arm():
 def test_swap_checks():
     with pytest.raises(ValidationError, match="canonical"):
         rwsdk.get_plugin("augmenter", "embodiment_swap").augment(rwsdk.generate_pick_and_place(seed=0))
+
+
+def test_swap_takes_canonical_actions():
+    demo = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=0))[0]
+    actions = rwsdk.canonical_actions(demo)
+    (tr,) = rwsdk.get_plugin("augmenter", "embodiment_swap").augment(actions, embodiments=["panda"])
+    (ref,) = rwsdk.get_plugin("augmenter", "embodiment_swap").augment(demo, embodiments=["panda"])
+    assert tr.embodiment == "panda" and np.array_equal(tr.q, ref.q)  # the same as from the demo
