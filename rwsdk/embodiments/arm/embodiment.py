@@ -45,6 +45,7 @@ HOLDING = 0.95  # closure from which the gripper holds the object (the simulator
 HALF_TURN_Z = np.diag([-1.0, -1.0, 1.0, 1.0])  # a pose turned by pi about its own z axis: T @ HALF_TURN_Z
 DEFAULT_FILTER = PoseFilter()  # SE(3) Savitzky-Golay of the gripper targets before IK (docs/embodiments/arms.md)
 BRANCHES = 16  # at most this many other IK branches at the anchor are solved where self-collisions remain
+SEARCHES = 3  # at most this many branch searches in one retarget call (the retimer re-solves reuse the winner)
 _IK_FIELDS = ("pos_weight", "rot_weight", "posture_weight", "smooth_weight", "pos_tol", "rot_tol", "max_iters", "seeds")
 
 
@@ -240,7 +241,8 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         if anchor is not None and not (0 <= anchor < n and np.asarray(grasp.valid, bool)[anchor]):
             raise ValidationError(f"{self.name}.retarget_actions.anchor", f"a valid frame index in [0, {n})", repr(anchor))
         placement = self.placed_model(grasp, ik_backend, options)
-        first = self._solve(grasp, ik_backend, options, anchor, placement)
+        search: dict[str, Any] = {}  # the branch search of the first solve, reused by the retimed re-solves
+        first = self._solve(grasp, ik_backend, options, anchor, placement, search)
         if retime is False:
             return first
         ropts = RetimeOptions() if retime is True else retime
@@ -250,12 +252,13 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
             a = anchor
             if anchor is not None and source_t is not None:  # the valid retimed frame nearest the anchor's source time
                 a = int(np.argmin(np.where(np.asarray(g.valid, bool), np.abs(source_t - t[anchor]), np.inf)))
-            return self._solve(g, ik_backend, o, a, placement)
+            return self._solve(g, ik_backend, o, a, placement, search)
 
         return retime_solve(solve, grasp, first, options, vlim, ropts)
 
     def _solve(
-        self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None, placement: tuple[RobotModel, float]
+        self, grasp: GraspAction, ik_backend: str, options: IKOptions, anchor: int | None,
+        placement: tuple[RobotModel, float], search: dict[str, Any] | None = None,
     ) -> RobotTrajectory:  # fmt: skip
         """:meth:`retarget_actions` of ``grasp`` on the placed model ``placement`` = (model, base yaw [rad]), no retiming.
 
@@ -266,6 +269,12 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         collision-free IK branches at the anchor frame (:func:`rwsdk.embodiments.arm.anchored.anchor_alternatives`,
         at most :data:`BRANCHES`, nearest home first), keeping the one with more reached, collision-free frames
         (``metadata["anchor_branch"]``: None from home, else the index of the branch).
+
+        ``search``, shared by the solves of one retarget call (the retimer's re-solves of the same demo, anchored at
+        the same source time): a search records its winner there; a later solve tries that branch first and searches
+        again only if collisions remain, at most :data:`SEARCHES` searches per call (on the real TACO take with the
+        mesh grasp site, panda searched 16 branches in each of 8 retime rounds and none cleared the collisions:
+        71 s; ur5e's first retimed round needs a second search, which clears them).
         """
         valid = np.asarray(grasp.valid, bool)
 
@@ -282,6 +291,13 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
         if key(best)[1] == 0:
             return best
         a = int(best.metadata["anchor_frame"])
+        done = (int(valid.sum()), 0)
+        earlier = None if search is None else search.get("winner", False)
+        if earlier is not False and earlier is not None:  # the earlier winner first
+            traj = self._solve_once(grasp, ik_backend, options, a, placement, earlier[1], (earlier[2], earlier[3]))
+            best = traj if key(traj) > key(best) else best
+        if earlier is not False and (key(best)[1] == 0 or search["searches"] >= SEARCHES):
+            return best  # solved by the earlier winner, or the searches of this call are spent
         turns = (False, True) if self.spec.gripper.symmetric and self.spec.orientation == "full" else (False,)
         asked = self.tcp_targets(grasp, placement[0])[0][a]
         branches = [
@@ -291,12 +307,16 @@ class ArmEmbodiment(RobotDirectoryEmbodiment):
                 placement[0], asked @ HALF_TURN_Z if half else asked, self.spec.home, ik_backend, options
             ))
         ]  # fmt: skip
-        for _, half, k, q0 in sorted(branches, key=lambda b: b[0])[:BRANCHES]:
-            traj = self._solve_once(grasp, ik_backend, options, a, placement, half, (k, q0))
+        winner = None
+        for pick in sorted(branches, key=lambda b: b[0])[:BRANCHES]:
+            traj = self._solve_once(grasp, ik_backend, options, a, placement, pick[1], (pick[2], pick[3]))
             if key(traj) > key(best):
-                best = traj
-            if key(best) == (int(valid.sum()), 0):
+                best, winner = traj, pick
+            if key(best) == done:
                 break
+        if search is not None:
+            search["winner"] = winner if winner is not None else (earlier or None)
+            search["searches"] = search.get("searches", 0) + 1
         return best
 
     def _solve_once(
