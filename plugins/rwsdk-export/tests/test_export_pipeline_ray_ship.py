@@ -73,3 +73,20 @@ def test_land_refuses_what_is_not_a_unit(tmp_path: Path):
     with pytest.raises(ValueError):  # a truncated unit.json is not done
         land(tmp_path, {"unit": "u"}, {"unit.json": b'{"unit": '})
     assert list(tmp_path.iterdir()) == []  # nor its staging
+
+
+def test_unreachable_address_is_named_at_once(tmp_path: Path):
+    """Ray retries an unreachable GCS for minutes (over 5 min here); the driver refuses it first."""
+    import socket
+
+    pytest.importorskip("ray")
+    from rwsdk_export.pipeline.ray_backend import run_ray
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # closed again: nothing listens there
+    demo = tmp_path / "pp0.npz"
+    demo.write_bytes(b"")
+    with pytest.raises(ValidationError, match=f"--address.*127.0.0.1:{port}"):
+        run_ray([(demo, "panda")], {**SHARED, "folder": str(tmp_path)}, tmp_path / "work", print, 1, f"127.0.0.1:{port}")
+    assert run_ray([], {**SHARED, "folder": str(tmp_path)}, tmp_path / "work", print, 1, f"127.0.0.1:{port}")["tasks"] == 0

@@ -153,7 +153,23 @@ def _init(ray: Any, workers: int, address: str | None, env: dict[str, str]) -> b
     kw: dict[str, Any] = {"address": address} if address else {"address": "local", "num_cpus": workers}
     if env:
         kw["runtime_env"] = {"env_vars": env}
-    ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **kw)
+    if address and "://" not in address and address != "auto":  # Ray itself retries an unreachable GCS for minutes
+        host, _, port = address.rpartition(":")
+        try:
+            socket.create_connection((host, int(port)), timeout=10).close()
+        except (OSError, ValueError) as exc:
+            want = "HOST:PORT of a running Ray head (ray start --head)"
+            raise ValidationError("--address", want, f"{address}: {exc}") from None
+    try:
+        ray.init(include_dashboard=False, log_to_driver=False, configure_logging=False, **kw)
+    except (ConnectionError, RuntimeError, ray.exceptions.RayError) as exc:
+        if not address:
+            raise
+        why = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ValidationError(
+            "--address", "a running Ray cluster this driver can join (a token-authenticated head also needs "
+            "RAY_AUTH_MODE=token and RAY_AUTH_TOKEN_PATH here)", f"{address}: {type(exc).__name__}: {why}",
+        ) from None  # fmt: skip
     return True
 
 
@@ -189,8 +205,10 @@ def run_ray(
     retryable = (rex.NodeDiedError, rex.WorkerCrashedError, rex.ObjectLostError, rex.LocalRayletDiedError,
                  rex.OutOfMemoryError, rex.RaySystemError, rex.ActorDiedError)  # fmt: skip
     env = {k: os.environ[k] for k in ("MUJOCO_GL", "PYOPENGL_PLATFORM") if shared.get("render") and k in os.environ}
-    started = _init(ray, workers, address, env)
     info: dict[str, Any] = {"address": address or "local", "nodes": {}, "retried": [], "lost": 0, "tasks": 0}
+    if not todo:  # every unit finished or failed before: no Ray to start
+        return info
+    started = _init(ray, workers, address, env)
     try:
         cpus = max(1, int(ray.cluster_resources().get("CPU", workers)))
         size = batch or max(1, min(8, -(-len(todo) // (4 * cpus))))
