@@ -3,8 +3,8 @@
 The recording is one TACO take (``rwsdk/samples/taco_20231104_010``: a right hand picks up a roller, carries it
 ~0.22 m and puts it down; 135 frames at 30 fps; Liu et al., CVPR 2024, CC BY 4.0, package data of the core with its
 LICENSE). With the first-party plugins installed the demo is ``rwsdk run`` on that take: it writes
-``out/PIPELINE.toml`` and runs it through the ``run`` command plugin (rwsdk-export; the core never imports a
-plugin), so the chain is the pipeline's own: read (``hoi_npz``) -> canonical actions (with the grasp estimator's
+``out/PIPELINE.toml`` and runs ``rwsdk run`` on it in a child process (the command plugin of rwsdk-export; the core
+never imports a plugin), so the chain is the pipeline's own: read (``hoi_npz``) -> canonical actions (with the grasp estimator's
 hold segments) -> retarget to :data:`DEFAULT_EMBODIMENTS` (seven arms, two hands; arms retimed where their
 velocity limits bind) -> ``hand_mirror`` (arms), ``trajectory`` and ``object_swap`` augmentation -> physical MuJoCo
 replay of every episode (an augmented episode is kept only when its replay succeeds; the original is kept and
@@ -28,18 +28,16 @@ and exits 0 when the retargeting worked.
 
 from __future__ import annotations
 
-import argparse
-import contextlib
-import io
 import json
 import shlex
 import shutil
+import subprocess
 import sys
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from rwsdk.errors import PluginError, RwsdkError
+from rwsdk.errors import PluginError
 from rwsdk.plugins.registry import default_registry
 from rwsdk.report_table import print_report_table
 from rwsdk.retargeting import expand_embodiments, get_embodiment, report_for, write_json
@@ -74,14 +72,22 @@ def sample_path() -> Path:
 
 
 def missing_plugins(registry: Any = None) -> list[str]:
-    """``"kind name (distribution): why"`` for each plugin of :data:`NEEDED` that is not installed or does not load."""
+    """``"kind name (distribution): why"`` for each plugin of :data:`NEEDED` that is not installed (or claimed twice).
+
+    Nothing is imported here: the pipeline runs in its own process, which must import mujoco only after
+    ``rwsdk run`` has picked the OpenGL backend. A plugin that is installed but fails to load fails its units,
+    which the table reports.
+    """
     reg = default_registry() if registry is None else registry
     out = []
     for kind, name, dist in NEEDED:
         try:
-            reg.get(kind, name)
+            rec = reg.record(kind, name)
         except PluginError as exc:
             out.append(f"{kind} {name} ({dist}): {str(exc).splitlines()[0]}")
+            continue
+        if rec.status == "duplicate":
+            out.append(f"{kind} {name} ({dist}): {rec.error}")
     return out
 
 
@@ -94,8 +100,16 @@ def _toml(value: Any) -> str:
     return json.dumps(value)  # a JSON string, number or boolean is the same TOML value
 
 
-def pipeline_toml(out: Path, embodiments: list[str]) -> str:
-    """The PIPELINE.toml of the demo: the bundled take, written to ``out`` (``export.out = "."``)."""
+def can_encode_video() -> bool:
+    """Whether the exporters can write MP4 (imageio-ffmpeg, the ``video`` extra of rwsdk-export) is installed."""
+    import importlib.util
+
+    return importlib.util.find_spec("imageio_ffmpeg") is not None
+
+
+def pipeline_toml(out: Path, embodiments: list[str], render: bool = True) -> str:
+    """The PIPELINE.toml of the demo: the bundled take, written to ``out`` (``export.out = "."``); ``render``: the
+    camera whose frames become the LeRobot datasets' MP4 video."""
     sample = sample_path()
     lines = [
         "# written by rwsdk demo: the bundled TACO take through rwsdk run (docs/data_engine.md)",
@@ -113,8 +127,7 @@ def pipeline_toml(out: Path, embodiments: list[str]) -> str:
         'simulator = "mujoco"',
         'mode = "auto"',
         "keep_failed = true  # the original episode is exported flagged (next.success) when its replay fails",
-        "[render]",
-        *(f"{k} = {_toml(v)}" for k, v in RENDER.items()),
+        *(["[render]", *(f"{k} = {_toml(v)}" for k, v in RENDER.items())] if render else []),
         "[export]",
         f"formats = {_toml(list(FORMATS))}",
         'out = "."',
@@ -137,20 +150,18 @@ def run_demo(
         return _retarget_only(out, as_json, names, missing)
     out.mkdir(parents=True, exist_ok=True)
     toml = out / "PIPELINE.toml"
-    toml.write_text(pipeline_toml(out, names))
-    cmd = default_registry().get("command", "run")
-    args = argparse.Namespace(
-        pipeline=toml, workers=workers, backend="local", address=None, retry_failed=False, gl=None, wait=0.0,
-        no_progress=not progress, json=False,
-    )  # fmt: skip
-    captured = io.StringIO()
-    error = None
-    try:  # the run's own summary goes to run.log; its progress bar (stderr) stays on the terminal
-        with contextlib.redirect_stdout(captured):
-            cmd.run(args)
-    except RwsdkError as exc:  # e.g. the export failed: the table still says what was done
-        error = f"{type(exc).__name__}: {exc}"
-    (out / "run.log").write_text(captured.getvalue() + (f"error: {error}\n" if error else ""))
+    video = can_encode_video()
+    if not video:
+        print("rwsdk demo: no camera and no MP4: imageio-ffmpeg is missing (pip install 'rwsdk-export[video]')", file=sys.stderr)
+    toml.write_text(pipeline_toml(out, names, render=video))
+    # ``rwsdk run`` (the command plugin of rwsdk-export) in its own process: this one has imported mujoco (the
+    # embodiments do) with its default OpenGL backend, the run picks one that renders here before it imports mujoco.
+    # Its summary goes to run.log; its progress bar and errors (stderr) stay on the terminal.
+    argv = [sys.executable, "-m", "rwsdk", "run", str(toml), "--workers", str(workers)]
+    (out / "summary.json").unlink(missing_ok=True)  # written again at the end of a run that got to its export
+    with open(out / "run.log", "w") as log:
+        proc = subprocess.run([*argv, *([] if progress else ["--no-progress"])], stdout=log, check=False)
+    error = None if (out / "summary.json").is_file() else f"rwsdk run exited {proc.returncode} (see above and {out / 'run.log'})"
     doc = _collect(out, names)
     doc["pipeline_error"] = error
     write_json(out / "report.json", doc)

@@ -88,15 +88,6 @@ def test_all_arms_alias_covers_the_seven_arms():
     assert set(expand_embodiments(["all-arms"])) == {"ur5e", "panda", "iiwa7", "kinova_gen3", "sawyer", "xarm7", "so100"}
 
 
-def test_demo_runs_the_main_job(tmp_path):
-    doc = json.loads(run("demo", "--out", str(tmp_path), "--json", check=True).stdout)
-    assert len(doc["reports"]) == 7 and (tmp_path / "trajectories.png").stat().st_size > 10_000
-    by_arm = {r["embodiment"]: r for r in doc["reports"]}
-    for name in ("ur5e", "panda", "iiwa7", "kinova_gen3", "sawyer", "xarm7"):
-        assert by_arm[name]["converged_frames"] == by_arm[name]["frames"], by_arm[name]
-    assert rwsdk.load(tmp_path / "demo.npz").frame == "canonical"
-
-
 def test_json_stdout_stays_one_document_when_native_libraries_print(tmp_path):
     pytest.importorskip("rwsdk_hands", reason="the first-party hands distribution is not installed")
     keypoints = rwsdk.__file__.replace("__init__.py", "samples/mediapipe_right_hand/right_hand_keypoints.npy")

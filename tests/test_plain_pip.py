@@ -167,5 +167,9 @@ def test_rwsdk_demo_runs_after_models_fetch(plain_env: dict, tmp_path: Path) -> 
     assert set(ARMS) <= set(by_arm), sorted(by_arm)
     for arm in ARMS:
         assert "error" not in by_arm[arm], (arm, by_arm[arm].get("error"))
-        assert 0 < by_arm[arm]["converged_frames"] <= by_arm[arm]["frames"] == report["frames"], (arm, by_arm[arm])
+        # arms are retimed where their velocity limits bind: at least the take's frames
+        assert 0 < by_arm[arm]["converged_frames"] <= by_arm[arm]["frames"] and by_arm[arm]["frames"] >= report["frames"]
         assert (out / arm / "trajectory.npz").is_file()
+    assert report["recording"]["path"].endswith("taco_20231104_010.npz")  # the bundled real take, from the wheel
+    assert {r["embodiment"] for r in report["embodiments"] if r["episodes_exported"]} >= set(ARMS)
+    assert len(report["exports"]["lerobot"]) >= len(ARMS) and len(report["exports"]["hdf5"]) >= len(ARMS)
