@@ -172,10 +172,19 @@ def check_scale(demo: HOIDemo) -> None:
 
 
 def _useless(traj: RobotTrajectory) -> str | None:
-    """Why ``traj`` holds no usable result (no frame converged, or non-finite joints / targets), else None."""
-    for field_name in ("q", "targets", "ee_poses"):
+    """Why ``traj`` holds no usable result, else None: no frame converged, non-finite joints, or targets / poses
+    that are non-finite on every frame or on a frame called converged. Targets may be NaN on the frames a demo
+    marks invalid (a video's frames without a detected hand), which are then not converged."""
+    if not np.isfinite(np.asarray(traj.q, dtype=float)).all():
+        return "the trajectory's q hold NaN or inf (demo coordinates that overflow or coincide?)"
+    n = len(traj.q)
+    conv = np.ones(n, bool) if traj.converged is None else np.asarray(traj.converged, bool)
+    for field_name in ("targets", "ee_poses"):
         arr = getattr(traj, field_name, None)
-        if arr is not None and not np.isfinite(np.asarray(arr, dtype=float)).all():
+        if arr is None or len(arr) != n:
+            continue
+        finite = np.isfinite(np.asarray(arr, dtype=float).reshape(n, -1)).all(axis=1)
+        if n and (not finite.any() or (conv & ~finite).any()):
             return f"the trajectory's {field_name} hold NaN or inf (demo coordinates that overflow or coincide?)"
     conv = traj.converged
     if conv is not None and len(conv) and not np.asarray(conv).any():
