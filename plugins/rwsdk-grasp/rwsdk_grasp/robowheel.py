@@ -14,7 +14,9 @@
   (docs/embodiments/arms.md has the replay numbers: they help pinch demos a lot and are not the default because
   they cost speed-2 demos); ``grasp_site=True`` puts the TCP on the object's local thin part where the hand
   touches it and closes across that part's thickness (:mod:`rwsdk_grasp.grasp_site`; needs a mesh; ``site_*``
-  options tune it; replaces ``align_closing``). What each did is in ``metadata`` (``closing_alignment``,
+  options tune it; replaces ``align_closing``; ``site_defaults=True`` marks the ``site_*`` options given as defaults
+  for when the site is on, as an arm spec's ``[grasp] options`` carry them per gripper geometry: with the site off
+  they are then left unused and named in ``metadata["grasp_site"]`` instead of raising). What each did is in ``metadata`` (``closing_alignment``,
   ``approach``, ``grasp_site``).
 
 Options are routed by name: the ``gripper_pose`` options and the options of the chosen
@@ -39,7 +41,8 @@ from rwsdk_grasp.grasp_pinch import GraspStatePinch
 from rwsdk_grasp.gripper_pose import GripperPoseEstimator
 
 STATE_OPTIONS = {"object": grasp_object.OPTIONS, "pinch": grasp_pinch.OPTIONS}
-ALIGN_OPTIONS = ("align_closing", "align_ramp", "align_max_deg", "approach_straight", "grasp_site", *grasp_site.OPTIONS)
+ALIGN_OPTIONS = ("align_closing", "align_ramp", "align_max_deg", "approach_straight", "grasp_site", "site_defaults",
+                 *grasp_site.OPTIONS)  # fmt: skip
 
 
 class RobowheelGrasp:
@@ -52,7 +55,7 @@ class RobowheelGrasp:
         allowed = {"state", *ALIGN_OPTIONS, *gripper_pose.OPTIONS, *grasp_object.OPTIONS, *grasp_pinch.OPTIONS}
         check_options(self.name, options, allowed)
         align = {k: options.pop(k) for k in ALIGN_OPTIONS if k in options}
-        for flag in ("align_closing", "approach_straight", "grasp_site"):
+        for flag in ("align_closing", "approach_straight", "grasp_site", "site_defaults"):
             if not isinstance(align.get(flag, False), bool):
                 raise ValidationError(f"robowheel_grasp.{flag}", "True or False", repr(align[flag]))
         hand = hand_of(demo, side, self.name)
@@ -85,6 +88,8 @@ class RobowheelGrasp:
                 demo, side, ee_poses, grasp, state, options.get("object"), site_opts
             )
             grasp = dataclasses.replace(grasp, closure=closure)
+        elif site_opts and align.get("site_defaults", False):
+            metadata["grasp_site"] = f"not applied (grasp_site off): the site defaults {sorted(site_opts)} left unused"
         elif site_opts:
             raise ValidationError("robowheel_grasp." + " / ".join(site_opts), "grasp_site=True with them", "grasp_site off")
         if align.get("align_closing", False):

@@ -118,6 +118,23 @@ def test_site_options_are_checked(canon, estimator):
         estimator.estimate(canon, side="right", grasp_site=True, site_approach="down")
 
 
+def test_site_defaults_apply_only_with_the_site_on(canon, estimator):
+    """site_defaults=True (an arm spec's [grasp] options): the site_* options tune the site when it is on and are left
+    unused, named in the metadata, when it is off; the same options without the flag still refuse the site off."""
+    spec = {"site_defaults": True, "site_approach": "surface", "site_depth": 0.012}
+    off = estimator.estimate(canon, side="right", **spec)
+    assert "not applied (grasp_site off)" in off.metadata["grasp_site"] and "site_depth" in off.metadata["grasp_site"]
+    plain = estimator.estimate(canon, side="right")
+    assert np.allclose(off.ee_poses, plain.ee_poses, equal_nan=True) and np.allclose(off.closure, plain.closure)
+    (on,) = estimator.estimate(canon, side="right", grasp_site=True, **spec).metadata["grasp_site"]
+    (direct,) = estimator.estimate(canon, side="right", grasp_site=True, site_approach="surface",
+                                   site_depth=0.012).metadata["grasp_site"]  # fmt: skip
+    assert on["options"]["site_approach"] == "surface" and on["options"]["site_depth"] == 0.012
+    assert np.allclose(on["position_in_object_m"], direct["position_in_object_m"])
+    with pytest.raises(ValidationError, match="site_defaults"):
+        estimator.estimate(canon, side="right", site_defaults="yes")
+
+
 def test_surface_approach_enters_square_to_the_face(canon, estimator):
     """site_approach="surface": the approach axis is the inward normal of the face the approach line enters through
     (the rim's top here), checked by a ray cast from outside along it: the face it meets is square to it."""
