@@ -278,7 +278,10 @@ class MujocoSimulator:
 
             follow = follow_checks(tr.obj, obj.poses, played, hold, tol.pos_tol, tol.hold_rot_tol, tol.lift_ratio)
         target = None if mode == "kinematic" else obj
-        rep = self._report(embodiment.name, mode, tr, ee, target, held, tol, len(t), float(t[-1] - t[0]), follow=follow)
+        ik_none = not np.asarray(trajectory.converged, bool).any()  # the replay plays an arm that reached no target
+        rep = self._report(
+            embodiment.name, mode, tr, ee, target, held, tol, len(t), float(t[-1] - t[0]), follow=follow, ik_none=ik_none
+        )
         if mode != "kinematic":
             others = {}
             for name, (_, adr, _) in sc.objects.items():
@@ -327,7 +330,7 @@ class MujocoSimulator:
 
     def _report(
         self, emb: str, mode: str, tr: Any, ee: np.ndarray, target: Any, held: bool, tol: Tolerances, n: int, sim_s: float,
-        tracked: str = "TCP", follow: list[Any] | None = None,
+        tracked: str = "TCP", follow: list[Any] | None = None, ik_none: bool = False,
     ) -> ReplayReport:  # fmt: skip
         pos_err = rot_err = tilt = None
         failed_hold = next((f for f in follow or () if f.reason), None)
@@ -352,6 +355,8 @@ class MujocoSimulator:
                     n - 1,
                     f"final object pose off the demo's by {pos_err:.3f} m / tilt {tilt:.3f} rad / rotation {rot_err:.3f} rad",
                 )
+        if ik_none:  # whatever the object did (left where it lay, the follow checks pass), the arm followed no target
+            fail, reason = 0, "IK converged on none of the trajectory's frames (0 %): the arm reached no gripper target"
         return ReplayReport(
             embodiment=emb, mode=mode, success=fail is None, failure_frame=fail, reason=reason,
             ee_error_max=float(ee.max()), ee_error_mean=float(ee.mean()), max_penetration=float(tr.penetration),

@@ -56,6 +56,20 @@ def test_closing_but_slipping_box_is_reported_as_dropped() -> None:
     assert "dropped" in rep.reason
 
 
+def test_a_trajectory_whose_ik_reached_no_frame_is_not_a_success() -> None:
+    """The HOT3D excerpt on so100: IK 0 %, nothing lifted, the object left where the human left it, so every object
+    check passed; the same physics with the converged flags all False is a failure naming the IK, with one True not."""
+    traj = trajectory("panda")
+    none = np.zeros(traj.num_frames, bool)
+    rep = simulator().replay(embodiment("panda"), dataclasses.replace(traj, converged=none), demo(0))
+    assert not rep.success and rep.failure_frame == 0
+    assert "IK converged on none" in rep.reason
+    assert rep.object_pos_error < 0.03  # the object checks alone would have passed
+    one = none.copy()
+    one[0] = True
+    assert simulator().replay(embodiment("panda"), dataclasses.replace(traj, converged=one), demo(0)).success
+
+
 def test_sawyer_gets_the_rethink_gripper_composed_and_grasps_physically() -> None:
     sim = simulator()
     rep = sim.replay(embodiment("sawyer"), trajectory("sawyer"), demo(0))
