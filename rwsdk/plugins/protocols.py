@@ -14,10 +14,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
+
+if TYPE_CHECKING:
+    from rwsdk.actions import CanonicalActions
 
 KINDS = ("embodiment", "estimator", "simulator", "reader", "exporter", "augmenter", "command")
 
@@ -118,11 +121,16 @@ class Augmenter(Protocol):
     Optional declaration: a class attribute ``embodiment_kinds`` (frozenset of ``info()["kind"]`` values, e.g.
     ``{"arm"}`` for an augmenter that swaps the hand's side and drops the body) names the embodiment kinds its demos
     are meant for; ``rwsdk run`` skips it for other kinds and records why. Without it, every kind.
+
+    ``demo`` is an :class:`~rwsdk.HOIDemo` or the :class:`~rwsdk.CanonicalActions` made from one
+    (:func:`rwsdk.canonical_actions`); an augmenter that needs hold segments takes them from the canonical
+    actions' grasp segments rather than inventing them, and raises a typed ``rwsdk.errors.RwsdkError`` naming the
+    reason when a demo has none (rwsdk-augment's ``AugmentationRejected``).
     """
 
     name: str
 
-    def augment(self, demo: HOIDemo, **options: Any) -> Any: ...
+    def augment(self, demo: HOIDemo | CanonicalActions, **options: Any) -> Any: ...
 
 
 @runtime_checkable
