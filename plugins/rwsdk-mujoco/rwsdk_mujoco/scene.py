@@ -22,7 +22,11 @@ from rwsdk_mujoco.robot_mjcf import load_robot_spec
 
 TIMESTEP = 0.002  # [s]
 ARM_KP, ARM_KV, ARM_FORCE = 20000.0, 400.0, 1000.0  # [N m/rad], [N m s/rad], [N m]
-FINGER_KP, FINGER_KV, FINGER_FORCE = 600.0, 20.0, 40.0  # same units per metre for prismatic fingers
+FINGER_KP, FINGER_KV, FINGER_FORCE = 6000.0, 20.0, 40.0  # same units per metre for prismatic fingers: the force
+# limit binds once a finger stops 6.7 mm short of its closed target, so a slide-finger gripper grips with its rated
+# force whatever the object's width, as a force-controlled gripper does (Franka Hand: 70 N continuous); with 600 N/m
+# the grip was 600 N/m x the travel left, 3-4 N a finger on the TACO roller's 2.5 cm rim (panda and sawyer dropped
+# it in the carry; 6000: both lift it); generated box demos seeds 0-9: panda 10/10, sawyer 9/10 with either
 KNUCKLE_KP, KNUCKLE_KV, KNUCKLE_FORCE = 40.0, 1.0, 4.0  # hinge finger joints (linkage drivers, the SO-100 jaw)
 FINGER_DAMPING_RATIO = 3.0  # hinge finger servos: at least this damping ratio for the armature they drive (overdamped:
 # with 1.0 the xArm fingers, 0.1 kg m^2 per linkage joint, hit the box at 4 rad/s in the speed-2 demos and bounced off)
