@@ -27,6 +27,7 @@ LOG = logging.getLogger("rwsdk_viewer")
 # objects' green and the body's orange.
 ROBOT_TINTS: tuple[tuple[int, int, int] | None, ...] = (None, (165, 95, 235), (0, 190, 200), (245, 110, 190))
 TARGET_COLOR: tuple[int, int, int] = (255, 255, 255)
+TCP_AXES_M, TARGET_AXES_M = 0.04, 0.025  # axes lengths of the TCP and target markers
 LABEL_LIFT_M = 0.06
 ERROR_OK_M = 0.005  # a TCP / fingertip error at or below this is drawn green ...
 ERROR_BAD_M = 0.03  # ... at or above this red, yellow in between
@@ -55,7 +56,9 @@ def check_bindable(host: str, port: int) -> None:
     try:
         infos = socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
     except socket.gaierror as exc:
-        raise ValidationError("--host", "an address of this machine (127.0.0.1, 0.0.0.0, a hostname)", f"{host!r}: {exc}") from None
+        raise ValidationError(
+            "--host", "an address of this machine (127.0.0.1, 0.0.0.0, a hostname)", f"{host!r}: {exc}"
+        ) from None
     family, _, _, _, addr = infos[0]
     with socket.socket(family, socket.SOCK_STREAM) as s:
         try:
@@ -63,7 +66,9 @@ def check_bindable(host: str, port: int) -> None:
         except OSError as exc:
             if exc.errno == errno.EADDRINUSE:
                 return
-            raise ValidationError("--host / --port", "an address and port this machine can listen on", f"{host}:{port}: {exc.strerror}") from None
+            raise ValidationError(
+                "--host / --port", "an address and port this machine can listen on", f"{host}:{port}: {exc.strerror}"
+            ) from None
 
 
 @contextlib.contextmanager
@@ -194,10 +199,12 @@ class Viewer:
                 for j, p in enumerate(r.visual.parts)
             ]
             r.markers = scene.add_frame(f"/markers/{k}", show_axes=False)
-            r.tcp = scene.add_frame(f"/markers/{k}/tcp", axes_length=0.04, axes_radius=0.002, origin_radius=0.004)
-            r.tcp_dot = scene.add_icosphere(f"/markers/{k}/tcp_error", radius=0.009, color=error_color(0.0))
+            r.tcp = scene.add_frame(f"/markers/{k}/tcp", axes_length=TCP_AXES_M, axes_radius=0.002, origin_radius=0.004)
+            r.tcp_dot = scene.add_icosphere(
+                f"/markers/{k}/tcp_error", radius=0.009, color=error_color(0.0), cast_shadow=False, receive_shadow=False
+            )
             if r.traj.targets is not None:
-                r.target = scene.add_frame(f"/markers/{k}/target", axes_length=0.025, axes_radius=0.0015,
+                r.target = scene.add_frame(f"/markers/{k}/target", axes_length=TARGET_AXES_M, axes_radius=0.0015,
                                            origin_radius=0.006, origin_color=TARGET_COLOR)  # fmt: skip
                 r.link = scene.add_line_segments(f"/markers/{k}/error", np.zeros((1, 2, 3), np.float32), (255, 255, 255),
                                                  thickness=2.0)  # fmt: skip

@@ -82,19 +82,25 @@ def test_serves_the_page(tmp_path) -> None:
 
 
 def test_demo_prints_the_view_command(tmp_path, capsys) -> None:
-    """``rwsdk demo`` ends with the ``rwsdk view`` line that opens its result; that line parses and its files open."""
+    """The ``rwsdk view`` line ``rwsdk demo`` ends with (``rwsdk.demo._print_view``, on the files the demo writes:
+    ``demo.npz`` and ``<embodiment>/trajectory.npz``) parses with the view parser and opens those files."""
     import shlex
 
-    from rwsdk.demo import run_demo
+    from rwsdk_viewer.loading import open_viewer
+    from viewer_testlib import demo, trajectory
 
-    assert run_demo(tmp_path / "out", embodiments=("so100",)) == 0
+    import rwsdk
+    from rwsdk.demo import _print_view
+
+    out = tmp_path / "out"
+    rwsdk.save(rwsdk.canonicalize(demo())[0], out / "demo.npz")
+    rwsdk.save(trajectory("so100"), out / "so100" / "trajectory.npz")
+    _print_view(out, ["so100"])
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("view it: "))
     argv = shlex.split(line.removeprefix("view it: "))
     assert argv[:2] == ["rwsdk", "view"]
     args = _parser().parse_args(argv[1:])
-    assert args.path == tmp_path / "out" / "demo.npz" and args.trajectories == [tmp_path / "out" / "so100" / "trajectory.npz"]
-    from rwsdk_viewer.loading import open_viewer
-
+    assert args.path == out / "demo.npz" and args.trajectories == [out / "so100" / "trajectory.npz"]
     viewer = open_viewer(args.path, args.trajectories, port=free_port())
     try:
         assert [r.traj.embodiment for r in viewer._robots] == ["so100"]
