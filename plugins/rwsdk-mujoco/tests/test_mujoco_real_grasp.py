@@ -73,12 +73,13 @@ def test_taco_replay_on_panda_is_judged_by_whether_the_roller_followed_the_hand(
 
 
 @pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
-@pytest.mark.parametrize("arm", ["ur5e", "iiwa7"])
+@pytest.mark.parametrize("arm", ["ur5e", "iiwa7", "panda"])
 def test_taco_replay_with_the_mesh_grasp_site_follows_the_human(arm):
     """With robowheel_grasp's grasp_site the gripper closes across the roller's handle where the hand holds it, and
     the roller, a free body from its mesh (no weld), follows the human's: lifted by at least half the human's 0.186 m
     while held, within 3 cm and 0.3 rad of it at the end of the hold, no drop, set down within 3 cm. Measured
-    2026-12-24: ur5e lift 0.205 m, end of hold 1.4 cm / 0.11 rad; iiwa7 0.199 m, 1.7 cm / 0.14 rad (3 of 7 arms
+    2026-12-24: ur5e lift 0.205 m, end of hold 1.4 cm / 0.11 rad; iiwa7 0.199 m, 1.7 cm / 0.14 rad; panda (its slide
+    fingers gripping with their force limit, rwsdk_mujoco.scene.FINGER_KP) 0.198 m, 2.2 cm / 0.15 rad (4 of 7 arms
     pass: benchmarks/replay_real.py, docs/simulation.md "Real captures")."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # robowheel_grasp's palm-normal flip note on this take
