@@ -181,7 +181,7 @@ class Viewer:
         server = self.server
         scene, gui = server.scene, server.gui
         scene.set_up_direction("+z")
-        scene.add_grid("/ground", width=2.0, height=2.0, cell_size=0.1, section_size=0.5)
+        self.grid = scene.add_grid("/ground", width=2.0, height=2.0, cell_size=0.1, section_size=0.5)
         server.initial_camera.fov = float(FOV_RAD)
         server.initial_camera.look_at = tuple(self.camera_target)
         server.initial_camera.position = tuple(self.camera_position)
@@ -351,9 +351,9 @@ class Viewer:
         if self._focus_prev is not None:
             shift = focus - self._focus_prev
             for client in self.server.get_clients().values():
-                with client.atomic():
-                    client.camera.look_at = np.asarray(client.camera.look_at) + shift
-                    client.camera.position = np.asarray(client.camera.position) + shift
+                # the browser keeps the camera's offset to its target when the position is set: setting look_at as
+                # well moved the target twice
+                client.camera.position = np.asarray(client.camera.position) + shift
         self._focus_prev = focus
 
     # ---------------------------------------------------------------- time

@@ -1,8 +1,9 @@
-"""Screenshots of a page in a real headless Chromium, driven over the DevTools protocol.
+"""Screenshots of a page in a real headless Chromium, driven over the DevTools protocol, and the pixel geometry
+the screenshot tests check with (world points projected by the browser's camera, changed-pixel masks).
 
 ``chromium --screenshot --virtual-time-budget`` hangs now and then on a page that keeps a
-websocket open (viser's), so the test starts Chromium with ``--remote-debugging-port=0``, navigates,
-and captures screenshots until ``ready(image)`` holds or the deadline passes (then the last one).
+websocket open (viser's), so :class:`Browser` starts Chromium with ``--remote-debugging-port=0``, navigates once,
+and captures screenshots of the live page whenever asked.
 """
 
 from __future__ import annotations
@@ -55,11 +56,11 @@ class Browser:
         (profile / "DevToolsActivePort").unlink(missing_ok=True)  # a previous run's port
         self.timeout_s = timeout_s
         deadline = time.monotonic() + timeout_s
-        self._log = open(profile / "chromium.log", "wb")  # noqa: SIM115 (closed in close())
+        self._log = open(profile / "chromium.log", "wb")
         self.proc = subprocess.Popen([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--remote-debugging-port=0",
                                       "about:blank"], stdout=self._log, stderr=subprocess.STDOUT)  # fmt: skip
         try:
-            self.ws = connect(_devtools_page(profile, self.proc, deadline), max_size=None, open_timeout=20)
+            self.ws = connect(_devtools_page(profile, self.proc, deadline), max_size=None, open_timeout=20).__enter__()
         except BaseException:
             self.close()
             raise
@@ -117,45 +118,55 @@ class Browser:
         self._log.close()
 
 
-def screenshot(url: str, out: Path, profile: Path, ready: Callable[[np.ndarray], bool], timeout_s: float = 120.0) -> np.ndarray:
-    """(768, 1024, 3) uint8 RGB screenshot of ``url`` once ``ready`` holds (or at ``timeout_s``); also written to ``out``."""
-    import imageio.v3 as iio
-    from websockets.sync.client import connect
+def project(points: np.ndarray, camera: object, size: tuple[int, int] = (1024, 768)) -> np.ndarray:
+    """(N, 2) pixel (column, row) of world points (N, 3) [m] seen by a viser client ``camera`` (its position,
+    look_at, up_direction and vertical fov, as the browser reports them) on a ``size`` (width, height) canvas;
+    NaN behind the camera."""
+    w, h = size
+    pos, target = np.asarray(camera.position, float), np.asarray(camera.look_at, float)
+    up = np.asarray(camera.up_direction, float)
+    fwd = (target - pos) / np.linalg.norm(target - pos)
+    right = np.cross(fwd, up)
+    right /= np.linalg.norm(right)
+    cam_up = np.cross(right, fwd)
+    d = np.asarray(points, float) - pos
+    depth = d @ fwd
+    t = np.tan(float(camera.fov) / 2.0)
+    x = (d @ right) / (depth * t * w / h)
+    y = (d @ cam_up) / (depth * t)
+    px = np.stack([(x + 1.0) / 2.0 * w, (1.0 - y) / 2.0 * h], axis=1)
+    px[depth <= 0] = np.nan
+    return px
 
-    if CHROMIUM is None:
-        raise RuntimeError("chromium is not installed")
-    profile.mkdir(parents=True, exist_ok=True)
-    deadline = time.monotonic() + timeout_s
-    with open(profile / "chromium.log", "wb") as log:
-        proc = subprocess.Popen([CHROMIUM, *FLAGS, f"--user-data-dir={profile}", "--remote-debugging-port=0", "about:blank"],
-                                stdout=log, stderr=subprocess.STDOUT)  # fmt: skip
-    try:
-        with connect(_devtools_page(profile, proc, deadline), max_size=None, open_timeout=20) as ws:
-            ids = iter(range(1, 1_000_000))
 
-            def call(method: str, **params: object) -> dict:
-                mid = next(ids)
-                ws.send(json.dumps({"id": mid, "method": method, "params": params}))
-                while True:
-                    msg = json.loads(ws.recv(timeout=max(deadline - time.monotonic(), 1.0)))
-                    if msg.get("id") == mid:
-                        if "error" in msg:
-                            raise RuntimeError(f"{method}: {msg['error']}")
-                        return msg.get("result", {})
+# the parts of the page the GUI covers: the control panel (right) and the software-WebGL notice (top left)
+COVERED = ((680, 1024, 0, 768), (0, 320, 0, 160))
 
-            call("Emulation.setDeviceMetricsOverride", width=1024, height=768, deviceScaleFactor=1, mobile=False)
-            call("Page.navigate", url=url)
-            while True:
-                time.sleep(1.0)
-                png = base64.b64decode(call("Page.captureScreenshot", format="png")["data"])
-                img = np.asarray(iio.imread(png, extension=".png"))[..., :3]
-                if ready(img) or time.monotonic() > deadline:
-                    out.write_bytes(png)
-                    return img
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
+
+def in_view(px: np.ndarray, margin: int = 8, size: tuple[int, int] = (1024, 768)) -> np.ndarray:
+    """(N,) bool: pixel inside the canvas and not under the GUI."""
+    ok = np.isfinite(px).all(axis=1) & (px[:, 0] >= margin) & (px[:, 0] < size[0] - margin)
+    ok &= (px[:, 1] >= margin) & (px[:, 1] < size[1] - margin)
+    for x0, x1, y0, y1 in COVERED:
+        ok &= ~((px[:, 0] >= x0 - margin) & (px[:, 0] < x1 + margin) & (px[:, 1] >= y0 - margin) & (px[:, 1] < y1 + margin))
+    return ok
+
+
+def changed(a: np.ndarray, b: np.ndarray, threshold: int = 40) -> np.ndarray:
+    """(H, W) bool: pixels that differ between two screenshots (any channel by more than ``threshold``), outside the GUI."""
+    m = np.abs(a.astype(int) - b.astype(int)).max(axis=2) > threshold
+    for x0, x1, y0, y1 in COVERED:
+        m[y0:y1, x0:x1] = False
+    return m
+
+
+def hits(mask: np.ndarray, px: np.ndarray, radius: int = 4) -> np.ndarray:
+    """(N,) bool: a pixel of ``mask`` lies within ``radius`` px of each (in-view) projected point."""
+    out = np.zeros(len(px), bool)
+    h, w = mask.shape
+    for i, (u, v) in enumerate(px):
+        if not np.isfinite(u + v):
+            continue
+        c, r = int(np.rint(u)), int(np.rint(v))
+        out[i] = mask[max(r - radius, 0) : min(r + radius + 1, h), max(c - radius, 0) : min(c + radius + 1, w)].any()
+    return out

@@ -68,3 +68,17 @@ def write_kind_files(folder: Path, source: str, embodiment: str) -> tuple[Path, 
     """The cut ``source`` recording (native file) and its trajectory on ``embodiment`` under ``folder``."""
     demo_path = rwsdk.save(kind_demo(source), folder / f"{source}.npz")
     return Path(demo_path), Path(rwsdk.save(kind_trajectory(embodiment), folder / f"{embodiment}.npz"))
+
+
+HOT3D = REPO / "tests" / "data" / "hot3d" / "P0003_c701bd11"  # a real Aria capture: both hands, six objects
+
+
+@functools.cache
+def hot3d_trajectory(arm: str) -> Any:
+    """The bundled HOT3D capture canonicalized and retargeted to ``arm`` (its right hand, as ``rwsdk retarget``)."""
+    return rwsdk.retarget(rwsdk.canonicalize(rwsdk.load_demo(HOT3D))[0], arm)
+
+
+def write_hot3d_files(folder: Path, arms: tuple[str, ...]) -> tuple[Path, list[Path]]:
+    """The HOT3D capture folder (read in place) and one trajectory file per arm under ``folder``."""
+    return HOT3D, [Path(rwsdk.save(hot3d_trajectory(a), folder / f"{a}.npz")) for a in arms]
