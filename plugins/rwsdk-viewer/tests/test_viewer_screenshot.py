@@ -75,18 +75,28 @@ class Page:
         self.last = img
         return img
 
+    shown: str | None = None
+
+    def _only(self, name: str | None, frame: int | None = None) -> None:
+        """Show layer ``name`` alone (None: none), at ``frame``, in one server update (one change of the page)."""
+        with self.viewer.server.atomic():
+            if self.shown is not None:
+                self.viewer.set_visible(self.shown, False)
+            if name is not None:
+                self.viewer.set_visible(name, True)
+            if frame is not None:
+                self.viewer.show(frame)
+        self.shown = name
+
     def layer(self, name: str, tag: str) -> np.ndarray:
         """(H, W) bool: the pixels layer ``name`` covers when it alone is shown."""
-        self.viewer.set_visible(name, True)
-        img = self._settle(tag)
-        self.viewer.set_visible(name, False)
-        return changed(self.base, img, threshold=20)
+        self._only(name)
+        return changed(self.base, self._settle(tag), threshold=20)
 
     def frame(self, i: int) -> None:
         """Move the slider to frame ``i``; the page with every layer hidden there is the new reference."""
-        self.viewer.show(i)
-        time.sleep(1.0)
-        self.base = self.last = self.browser.capture(self.out / f"hidden_{i}.png")
+        self._only(None, i)
+        self.base = self._settle(f"hidden_{i}")
 
 
 def _assert_on(
