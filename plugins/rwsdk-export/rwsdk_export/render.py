@@ -46,6 +46,7 @@ def replay_with_frames(
         (a :class:`rwsdk_export.replay_state.ReplayRecorder` records the simulated state and the camera poses).
     """
     import mujoco
+    from rwsdk_mujoco import offscreen_renderer
 
     if width <= 0 or height <= 0 or width % 2 or height % 2:
         raise ValidationError("replay_with_frames size", "positive even width and height [px]", f"{width} x {height}")
@@ -62,7 +63,7 @@ def replay_with_frames(
         sc = simulator.last_scene
         if "r" not in state:
             state["view"] = None if randomize is None else RandomizedView(sc, randomize, trajectory, demo)
-            state["r"] = mujoco.Renderer(sc.model if state["view"] is None else state["view"].model, height, width)
+            state["r"] = offscreen_renderer(sc.model if state["view"] is None else state["view"].model, height, width)
         if state["view"] is not None:
             state["view"].sync(sc.data)
         for cam in cameras:

@@ -2,7 +2,17 @@
 
 from rwsdk_mujoco.gripper_mjcf import attach_gripper, gripper_file
 from rwsdk_mujoco.randomize import RandomizedView, VisualRandomization
+from rwsdk_mujoco.render import offscreen_renderer, shadow_size
 from rwsdk_mujoco.report import ReplayReport
 from rwsdk_mujoco.simulator import MujocoSimulator
 
-__all__ = ["MujocoSimulator", "RandomizedView", "ReplayReport", "VisualRandomization", "attach_gripper", "gripper_file"]
+__all__ = [
+    "MujocoSimulator",
+    "RandomizedView",
+    "ReplayReport",
+    "VisualRandomization",
+    "attach_gripper",
+    "gripper_file",
+    "offscreen_renderer",
+    "shadow_size",
+]

@@ -16,6 +16,30 @@ import numpy as np
 from rwsdk.errors import MissingDependencyError, ValidationError
 from rwsdk_mujoco.clock import source_frames
 
+SHADOW_MAX = 4096
+"""MuJoCo's default shadow map edge [texels] (``visual/quality/shadowsize``), kept for images of 1024 px and up."""
+
+
+def shadow_size(width: int, height: int) -> int:
+    """The shadow map edge [texels] for a ``width`` x ``height`` image: 4 texels per pixel of its longer side, a power
+    of two in [256, :data:`SHADOW_MAX`].
+
+    The default 4096 x 4096 map is drawn for every frame whatever the image size; with software OpenGL (EGL/OSMesa
+    on a CPU) it was 90 % of the time of a 64 x 48 frame of the TACO panda scene (20.9 ms, 2.0 ms at 256; no
+    shadows 0.7 ms). At 4 texels per pixel a shadow edge stays sharper than one pixel.
+    """
+    n = 4 * max(int(width), int(height), 1)
+    return int(min(SHADOW_MAX, max(256, 1 << (n - 1).bit_length())))
+
+
+def offscreen_renderer(model: Any, height: int, width: int) -> Any:
+    """A ``mujoco.Renderer`` of ``model`` whose shadow map is sized for its images (:func:`shadow_size`); the
+    model's ``vis.quality.shadowsize`` is set before the GL context is made (MuJoCo reads it there)."""
+    import mujoco
+
+    model.vis.quality.shadowsize = shadow_size(width, height)
+    return mujoco.Renderer(model, height, width)
+
 
 def _demo_scene(demo: Any, sim_scene: Any) -> tuple[Any, Any]:
     """MjModel / MjData: table (a floor for a posed scene) + mocap objects (the demo's poses; a grey sphere for an
@@ -132,10 +156,10 @@ def render_replay(
         sc = simulator.last_scene
         if "renderer" not in state:
             state["view"] = None if randomize is None else RandomizedView(sc, randomize, trajectory, demo)
-            state["renderer"] = mujoco.Renderer(sc.model if state["view"] is None else state["view"].model, height, width)
+            state["renderer"] = offscreen_renderer(sc.model if state["view"] is None else state["view"].model, height, width)
             if demo is not None and (sc.posed is None or demo.hands or demo.objects or demo.body is not None):
                 dm, dd = _demo_scene(demo, sc)
-                state["demo"] = (dm, dd, mujoco.Renderer(dm, height, width))
+                state["demo"] = (dm, dd, offscreen_renderer(dm, height, width))
         r = state["renderer"]
         panels = []
         if "demo" in state:
