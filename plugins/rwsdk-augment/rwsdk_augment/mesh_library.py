@@ -3,8 +3,8 @@
 Layout of a library directory: mesh files (``*.glb``, ``*.obj``, ``*.ply``, ``*.stl``) in metres, and either a
 ``tags.json`` mapping the file stem to ``{"name": str, "tags": [str, ...]}``, or (HOT3D layout) an
 ``instance.json`` mapping the file stem to ``{"instance_name": str, ...}``, whose tags come from
-:data:`HOT3D_TAGS`. The default library is the three HOT3D object meshes shipped in
-``tests/data/hot3d/object_library`` (Apache-2.0) plus a box, cylinder, sphere and capsule made at load time.
+:data:`HOT3D_TAGS`. The default library is the three HOT3D object meshes shipped as package data in
+``rwsdk_augment/data/object_library`` (Apache-2.0) plus a box, cylinder, sphere and capsule made at load time.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from typing import Any
 from rwsdk.errors import FileFormatError, ValidationError
 
 MESH_SUFFIXES = (".glb", ".gltf", ".obj", ".ply", ".stl", ".off")
-DEFAULT_DIRECTORY = Path(__file__).resolve().parents[3] / "tests" / "data" / "hot3d" / "object_library"
+DEFAULT_DIRECTORY = Path(__file__).resolve().parent / "data" / "object_library"
+"""Package data (the HOT3D meshes, Apache-2.0, with LICENSE and PROVENANCE.md), so pip installs have it too."""
 
 # Category tags of HOT3D object instances (by instance_name); names not listed get their name's words as tags.
 HOT3D_TAGS: dict[str, tuple[str, ...]] = {
