@@ -54,7 +54,9 @@ class GripperVisual:
 
         missing = [j for j in gripper.joints if j not in columns]
         if missing:
-            raise ValidationError(f"{gripper.name} gripper columns", f"the driven joints {list(gripper.joints)}", f"{missing} missing")
+            raise ValidationError(
+                f"{gripper.name} gripper columns", f"the driven joints {list(gripper.joints)}", f"{missing} missing"
+            )
         spec = mujoco.MjSpec()
         spec.worldbody.add_body(name=MOUNT)
         with warnings.catch_warnings(record=True) as caught:  # robosuite files: attach conflicts MuJoCo warns about

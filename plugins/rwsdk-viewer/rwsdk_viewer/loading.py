@@ -57,6 +57,7 @@ def composed_gripper(embodiment: Any, trajectory: Any) -> Any:
         return None
     try:
         from rwsdk_mujoco import gripper_file
+
         from rwsdk_viewer.gripper_visual import GripperVisual
     except ModuleNotFoundError as exc:
         LOG.warning("%s: the %s is not drawn (%s)", embodiment.name, gripper.name, exc)

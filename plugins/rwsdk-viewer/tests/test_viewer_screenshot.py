@@ -117,6 +117,25 @@ def _assert_on(
     return px
 
 
+def _assert_silhouette(mask: np.ndarray, robot, k: int, camera, what: str, near: int = 4) -> None:
+    """The layer's pixels lie on the robot's meshes as its posed model places them at frame ``k`` (every triangle of
+    every part at ``RobotVisual.poses``, checked against the embodiment's FK in test_viewer_robot.py), projected."""
+    from PIL import Image, ImageDraw
+    from scipy.ndimage import binary_dilation
+
+    h, w = mask.shape
+    img = Image.new("1", (w, h), 0)
+    draw = ImageDraw.Draw(img)
+    for T, part in zip(robot.visual.poses(k), robot.visual.parts):
+        px = project((T[:3, :3] @ part.vertices.T).T + T[:3, 3], camera)
+        for tri in px[part.faces]:
+            if np.isfinite(tri).all():
+                draw.polygon([tuple(p) for p in tri], fill=1)
+    model = binary_dilation(np.asarray(img, bool), iterations=near)
+    on = (mask & model).sum() / max(int(mask.sum()), 1)
+    assert mask.sum() > 200 and on > 0.95, f"{what}: {1 - on:.2f} of its pixels off its meshes' projection"
+
+
 def _links(robot, k: int) -> np.ndarray:
     """World positions [m] at trajectory frame ``k`` of the links the embodiment's own FK reports (every posed file)."""
     return np.array([pos[k] for part in robot.visual.posed.parts for pos in part.links.values()])
@@ -161,6 +180,7 @@ def test_page_draws_each_kind_where_fk_puts_it(tmp_path: Path, case: str) -> Non
                 k = int(r.frames[i])
                 mask = page.layer(r.label, f"{r.traj.embodiment}_{i}")
                 drawn[r.label, i] = _assert_on(mask, _links(r, k), page.camera, f"{r.label} frame {i}")
+                _assert_silhouette(mask, r, k, page.camera, f"{r.label} frame {i}")
                 if r.visual.gripper is not None:  # a composed gripper: drawn around the TCP its fingers close on
                     _assert_on(mask, r.traj.ee_poses[k][None, :3, 3], page.camera, f"{r.label} gripper", radius=12)
             name, pts = _human(viewer, i)
