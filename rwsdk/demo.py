@@ -54,6 +54,9 @@ AUGMENT: tuple[tuple[str, dict[str, Any]], ...] = (
     ("object_swap", {"k": 1, "replay_check": False}),  # the pipeline replays every episode itself
 )
 """One episode per augmenter: the demo stays within minutes on two cores."""
+ESTIMATOR_OPTIONS = {"grasp_site": True}
+"""The arms' grasp from the roller's mesh (robowheel_grasp's grasp site, docs/estimators/grasp.md): the hand-derived
+grasp point lies 1-2 cm outside the handle and closes along its length, and no arm lifts the roller (0/7)."""
 RENDER = {"cameras": ["third_person"], "width": 64, "height": 48}
 FORMATS = ("hdf5", "lerobot")
 NEEDED = (
@@ -91,15 +94,6 @@ def missing_plugins(registry: Any = None) -> list[str]:
     return out
 
 
-def _toml(value: Any) -> str:
-    """A TOML value (strings, numbers, booleans, lists, inline tables) for :func:`pipeline_toml`."""
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    return json.dumps(value)  # a JSON string, number or boolean is the same TOML value
-
-
 def can_encode_video() -> bool:
     """Whether the exporters can write MP4 (imageio-ffmpeg, the ``video`` extra of rwsdk-export) is installed."""
     import importlib.util
@@ -109,30 +103,21 @@ def can_encode_video() -> bool:
 
 def pipeline_toml(out: Path, embodiments: list[str], render: bool = True) -> str:
     """The PIPELINE.toml of the demo: the bundled take, written to ``out`` (``export.out = "."``); ``render``: the
-    camera whose frames become the LeRobot datasets' MP4 video."""
+    camera whose frames become the LeRobot datasets' MP4 video. Written by tomli-w (paths and names are data)."""
+    import tomli_w
+
     sample = sample_path()
-    lines = [
-        "# written by rwsdk demo: the bundled TACO take through rwsdk run (docs/data_engine.md)",
-        "[input]",
-        f"folder = {_toml(str(sample.parent))}",
-        f"pattern = {_toml(sample.name)}",
-        'reader = "hoi_npz"',
-        "[retarget]",
-        f"embodiments = {_toml(embodiments)}",
-    ]
-    for name, options in AUGMENT:
-        lines += ["[[augment]]", f"name = {_toml(name)}"] + ([f"options = {_toml(options)}"] if options else [])
-    lines += [
-        "[replay]",
-        'simulator = "mujoco"',
-        'mode = "auto"',
-        "keep_failed = true  # the original episode is exported flagged (next.success) when its replay fails",
-        *(["[render]", *(f"{k} = {_toml(v)}" for k, v in RENDER.items())] if render else []),
-        "[export]",
-        f"formats = {_toml(list(FORMATS))}",
-        'out = "."',
-    ]
-    return "\n".join(lines) + "\n"
+    doc: dict[str, Any] = {
+        "input": {"folder": str(sample.parent), "pattern": sample.name, "reader": "hoi_npz"},
+        "retarget": {"embodiments": list(embodiments), "estimator_options": dict(ESTIMATOR_OPTIONS)},
+        "augment": [{"name": name, **({"options": options} if options else {})} for name, options in AUGMENT],
+        # keep_failed: the original episode is exported, flagged (next.success), when its replay fails
+        "replay": {"simulator": "mujoco", "mode": "auto", "keep_failed": True},
+        **({"render": dict(RENDER)} if render else {}),
+        "export": {"formats": list(FORMATS), "out": "."},
+    }
+    header = "# written by rwsdk demo: the bundled TACO take through rwsdk run (docs/data_engine.md)\n"
+    return header + tomli_w.dumps(doc)
 
 
 def run_demo(

@@ -40,6 +40,8 @@ def test_the_pipeline_toml_is_what_rwsdk_run_reads(tmp_path: Path) -> None:
     assert cfg.embodiments == ("panda", "allegro-right") and cfg.out == tmp_path.resolve()
     assert [a for a, _ in cfg.augment] == ["hand_mirror", "trajectory", "object_swap"]
     assert cfg.render is not None and set(cfg.formats) == {"lerobot", "hdf5"} and cfg.keep_failed
+    assert cfg.estimator_options == {"grasp_site": True}  # the arms grasp the roller from its mesh
+    assert cfg.to_dict()["estimator_options"] == {"grasp_site": True}  # what the workers get
 
 
 def test_demo_runs_the_real_chain_and_its_outputs_read_back(tmp_path: Path) -> None:

@@ -248,3 +248,16 @@ def test_folder_recording_hot3d_capture(tmp_path):
     assert unit["demo"] == str(tmp_path / "demos/P0003_c701bd11") and len(unit["episodes"]) == 1
     with np.load(tmp_path / "out/export/npz/P0003_c701bd11__panda__orig.npz") as z:
         assert z["q"].shape[0] == rwsdk.load_demo(tmp_path / "demos/P0003_c701bd11").num_frames
+
+
+@pytest.mark.parametrize("site", [False, True])
+def test_retarget_estimator_options_reach_the_grasp_estimator(tmp_path: Path, site: bool) -> None:
+    """[retarget] estimator_options go to the arms' grasp estimator: the episode's trajectory records the mesh grasp
+    site only when it was asked for (robowheel_grasp's metadata["grasp_site"])."""
+    _demos(tmp_path, {"pp0.npz": 0})
+    extra = ("estimator_options = { grasp_site = true }" if site else "") + "\n[replay]\nkeep_failed = true"
+    summary = _run(_config(tmp_path, extra=extra))
+    assert summary["done"] == 1, summary
+    (traj_file,) = (tmp_path / "out" / "work" / "pp0__panda").glob("*__orig.traj.npz")
+    grasp = rwsdk.io.native.load_trajectory(traj_file).metadata["grasp"]
+    assert ("grasp_site" in grasp) is site, sorted(grasp)

@@ -10,6 +10,7 @@ Example::
     embodiments = ["panda", "ur5e"]   # names or groups such as "all-arms"
     retime = true                 # slow arms down where their joint velocity limits bind (default; as rwsdk replay)
     resolve_penetration = false   # move the hands out of the object meshes first (rwsdk-physical's penetration_resolver)
+    estimator_options = { grasp_site = true }   # optional: options of the grasp estimator (arms; robowheel_grasp)
     [[augment]]
     name = "hand_mirror"
     options = { screw_threshold = 0.5 }
@@ -61,6 +62,7 @@ class PipelineConfig:
     render: dict[str, Any] | None = None
     retime: bool = True
     resolve_penetration: bool = False
+    estimator_options: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
     export_options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
@@ -76,6 +78,7 @@ class PipelineConfig:
             "render": self.render,
             "retime": self.retime,
             "resolve_penetration": self.resolve_penetration,
+            "estimator_options": dict(self.estimator_options),
         }
 
 
@@ -172,6 +175,7 @@ def load_config(path: str | Path) -> PipelineConfig:
         render=render,
         retime=_get(path, ret, "retime", bool, True),
         resolve_penetration=_get(path, ret, "resolve_penetration", bool, False),
+        estimator_options=dict(_get(path, ret, "estimator_options", dict, {})),
         raw=doc,
         export_options=export_options,
     )

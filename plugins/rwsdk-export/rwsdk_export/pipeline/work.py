@@ -142,7 +142,7 @@ def _process(
     for tag, d in candidates:
         stage.name = "retarget"
         hand = {"hand": acting_hand(d)} if d.hands else {}  # a body-only demo (BVH) has no acting hand
-        traj = retarget(d, emb, **hand, **retime)
+        traj = retarget(d, emb, estimator_options=cfg.get("estimator_options") or None, **hand, **retime)
         stage.name = "replay"
         from rwsdk_export.replay_state import ReplayRecorder
 
