@@ -51,6 +51,19 @@ def print_summary(s: dict[str, Any]) -> None:
         print(f"retried {r['unit']} (attempt {r['attempt']}): {r['error']}")
 
 
+def _asks_for_frames(path: Path) -> bool:
+    """Whether the pipeline file has a ``[render]`` section (False where it cannot be read as a small regular TOML
+    file: :func:`rwsdk_export.pipeline.load_config` then reports why)."""
+    import tomllib
+
+    try:
+        if not path.is_file() or path.stat().st_size > 1 << 20:
+            return False
+        return "render" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return False
+
+
 class RunCommand:
     """``rwsdk run``: run a PIPELINE.toml over a folder of demos; exit 0 when every unit is done, 1 when some failed."""
 
@@ -84,6 +97,10 @@ class RunCommand:
             raise ValidationError("--address", "only with --backend ray", args.address)
         if args.wait < 0:
             raise ValidationError("--wait", "seconds >= 0", str(args.wait))
+        if args.gl is not None or _asks_for_frames(Path(args.pipeline)):
+            from rwsdk_export.pipeline.gl import choose_gl
+
+            choose_gl(args.gl)  # before load_config: expanding a group such as "all-arms" imports mujoco
         cfg = load_config(args.pipeline)
         # with --json stdout is the summary alone: what libraries print meanwhile (Ray's "(raylet) node ... dead"
         # lines, from a thread) goes to stderr

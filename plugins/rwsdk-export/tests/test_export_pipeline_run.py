@@ -261,3 +261,33 @@ def test_retarget_estimator_options_reach_the_grasp_estimator(tmp_path: Path, si
     (traj_file,) = (tmp_path / "out" / "work" / "pp0__panda").glob("*__orig.traj.npz")
     grasp = rwsdk.io.native.load_trajectory(traj_file).metadata["grasp"]
     assert ("grasp_site" in grasp) is site, sorted(grasp)
+
+
+def test_the_gl_backend_is_chosen_before_the_config_imports_mujoco(tmp_path, monkeypatch):
+    """rwsdk run with [render] picks the OpenGL backend before load_config: expanding a group such as "all-arms"
+    imports mujoco, after which the backend is fixed (it was GLFW on a machine without a display: BrokenProcessPool)."""
+    import argparse
+
+    import rwsdk_export.pipeline as pipeline
+    import rwsdk_export.pipeline.gl as gl
+    from rwsdk_export.command import RunCommand, _asks_for_frames
+
+    (tmp_path / "plain").mkdir()
+    assert not _asks_for_frames(_config(tmp_path / "plain"))
+    assert not _asks_for_frames(tmp_path / "missing.toml")
+    cfg = _config(tmp_path, extra='[render]\ncameras = ["third_person"]')
+    assert _asks_for_frames(cfg)
+    order = []
+    monkeypatch.setattr(gl, "choose_gl", lambda requested=None: order.append("gl") or "egl")
+
+    def load(path):
+        order.append("config")
+        raise ValidationError("stop", "here", "the test")
+
+    monkeypatch.setattr(pipeline, "load_config", load)
+    parser = argparse.ArgumentParser()
+    command = RunCommand()
+    command.add_arguments(parser)
+    with pytest.raises(ValidationError):
+        command.run(parser.parse_args([str(cfg)]))
+    assert order == ["gl", "config"]
