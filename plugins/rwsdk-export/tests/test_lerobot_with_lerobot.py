@@ -30,9 +30,15 @@ def lerobot_env():
 
 @pytest.fixture(scope="module")
 def episodes():
+    """Rendered with MuJoCo's default 4096 shadow map, as when the B-frame failure was measured: whether libx264's
+    B-frames break the joins depends on the images, and with the image-sized maps (rwsdk_mujoco.shadow_size) these
+    clips happen to decode fine, so test_h264_b_frames_break_lerobots_tolerance would stop proving the check live."""
+    import rwsdk_mujoco.render
     from lerobot_testdata import replayed_episodes
 
-    return list(replayed_episodes())
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rwsdk_mujoco.render, "shadow_size", lambda width, height: rwsdk_mujoco.render.SHADOW_MAX)
+        return list(replayed_episodes.__wrapped__())  # not the cached renders of test_lerobot_columns
 
 
 def _export_and_load(episodes, root, codec, env, stride=1):
