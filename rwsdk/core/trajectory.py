@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rwsdk.core.object import ObjectTrack
 from rwsdk.core.validation import as_array, check_finite, check_poses, check_timestamps
 from rwsdk.errors import ValidationError
 
@@ -32,6 +33,9 @@ class RobotTrajectory:
         limit_violation: (T,) bool, some joint outside its limits.
         self_collision: (T,) bool, some collision pair in contact.
         metadata: backend, solver settings, source demo, and anything else worth keeping.
+        objects: the demo's objects over the same T frames, posed in the trajectory's frame (the
+            robot's world / canonical frame), so replays, renders and exporters show what the robot
+            handles. Names are unique; each track's timestamps equal ``timestamps``.
     """
 
     embodiment: str
@@ -48,6 +52,7 @@ class RobotTrajectory:
     self_collision: NDArray[np.bool_] | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
     targets: NDArray[np.float64] | None = None
+    objects: tuple[ObjectTrack, ...] = ()
 
     def __post_init__(self) -> None:
         f = f"RobotTrajectory({self.embodiment}).%s"
@@ -90,7 +95,29 @@ class RobotTrajectory:
             arr = as_array(f % name, np.full(n, flag) if val is None else val, (None,), bool, n=n)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "metadata", dict(self.metadata))
+        object.__setattr__(self, "objects", _check_objects(f % "objects", self.objects, t))
 
     @property
     def num_frames(self) -> int:
         return len(self.timestamps)
+
+
+def _check_objects(field: str, objects: Any, t: NDArray[np.float64]) -> tuple[ObjectTrack, ...]:
+    """Objects as a tuple of ObjectTracks on the trajectory's clock, with unique names."""
+    if isinstance(objects, ObjectTrack) or not isinstance(objects, (tuple, list)):
+        raise ValidationError(field, "a tuple of ObjectTrack", type(objects).__name__)
+    tracks = tuple(objects)
+    for i, o in enumerate(tracks):
+        if not isinstance(o, ObjectTrack):
+            raise ValidationError(f"{field}[{i}]", "an ObjectTrack", type(o).__name__)
+        if o.num_frames != len(t):
+            raise ValidationError(f"{field}[{i}]({o.name}).timestamps", f"{len(t)} frames like q", str(o.num_frames))
+        if not np.allclose(o.timestamps, t, rtol=0.0, atol=1e-9):
+            worst = float(np.max(np.abs(o.timestamps - t)))
+            raise ValidationError(
+                f"{field}[{i}]({o.name}).timestamps", "the trajectory's timestamps", f"off by up to {worst:.3g} s"
+            )
+    names = [o.name for o in tracks]
+    if len(set(names)) != len(names):
+        raise ValidationError(field, "unique object names", repr(names))
+    return tracks
