@@ -42,3 +42,35 @@ def test_objects_must_share_the_clock_and_have_unique_names():
         _traj(t, (_box(t), "box"))
     with pytest.raises(errors.ValidationError, match="tuple of ObjectTrack"):
         _traj(t, _box(t))
+
+
+def test_with_objects_resamples_a_retimed_trajectory_with_slerp():
+    from scipy.spatial.transform import Rotation
+
+    t = np.arange(4) / 10.0
+    R = Rotation.from_euler("z", np.array([0.0, 0.4, 0.8, 1.2])[:, None]).as_matrix()
+    box = rwsdk.ObjectTrack("box", t, make_pose(R, np.stack([t, 0 * t, 0 * t], 1)), mesh="box.obj", scale=2.0)
+    src = np.array([0.0, 0.05, 0.1, 0.15, 0.2, 0.3])  # a retimed arm: 6 frames playing the 4 demo frames
+    tr = rwsdk.RobotTrajectory("arm", ("j",), np.arange(6) / 10.0, np.zeros((6, 1)), metadata={"source_time": src})
+    out = rwsdk.core.trajectory.with_objects(tr, (box,)).objects[0]
+    np.testing.assert_allclose(out.timestamps, tr.timestamps)
+    np.testing.assert_allclose(out.poses[:, 0, 3], src, atol=1e-12)
+    yaw = Rotation.from_matrix(out.poses[:, :3, :3]).as_euler("xyz")[:, 2]
+    np.testing.assert_allclose(yaw, 4.0 * src, atol=1e-12)  # slerp of a constant-rate turn is exact
+    assert (out.mesh, out.scale) == ("box.obj", 2.0) and out.valid.all()
+    same = rwsdk.core.trajectory.with_objects(_traj(t), (box,)).objects[0]
+    np.testing.assert_array_equal(same.poses, box.poses)
+
+
+def test_with_objects_keeps_missing_frames_missing_and_refuses_times_off_the_clock():
+    t = np.arange(4) / 10.0
+    poses = make_pose(np.eye(3), np.stack([t, 0 * t, 0 * t], 1))
+    poses[2] = np.nan
+    box = rwsdk.ObjectTrack("box", t, poses, valid=[True, True, False, True])
+    src = np.array([0.0, 0.1, 0.15, 0.3])
+    tr = rwsdk.RobotTrajectory("arm", ("j",), t, np.zeros((4, 1)), metadata={"source_time": src})
+    out = rwsdk.core.trajectory.with_objects(tr, (box,)).objects[0]
+    assert out.valid.tolist() == [True, True, False, True] and np.isnan(out.poses[2]).all()
+    late = rwsdk.RobotTrajectory("arm", ("j",), t, np.zeros((4, 1)), metadata={"source_time": src + 0.5})
+    with pytest.raises(errors.ValidationError, match="objects\\[box\\] times"):
+        rwsdk.core.trajectory.with_objects(late, (box,))

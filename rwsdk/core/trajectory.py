@@ -121,3 +121,39 @@ def _check_objects(field: str, objects: Any, t: NDArray[np.float64]) -> tuple[Ob
     if len(set(names)) != len(names):
         raise ValidationError(field, "unique object names", repr(names))
     return tracks
+
+
+def objects_on_clock(traj: RobotTrajectory, objects: Any) -> tuple[ObjectTrack, ...]:
+    """``objects`` (tracks on the demo's clock) on ``traj``'s frames, stamped ``traj.timestamps``.
+
+    A retimed trajectory (``metadata["source_time"]`` (T,) [s], the demo time each frame plays) gets every track
+    resampled at those times (positions linear, rotations slerp: :func:`rwsdk.core.resample.resample_poses`);
+    otherwise a track with the trajectory's frame count is re-stamped as it is, and one with another count is
+    resampled at the trajectory's own timestamps.
+
+    Raises:
+        ValidationError: a source time outside a track's clock, or objects that are not ObjectTracks.
+    """
+    from rwsdk.core.resample import check_source_time, resample_poses
+
+    out = []
+    src = traj.metadata.get("source_time")
+    for i, o in enumerate(tuple(objects)):
+        if not isinstance(o, ObjectTrack):
+            raise ValidationError(f"objects_on_clock(objects)[{i}]", "an ObjectTrack", type(o).__name__)
+        if src is None and o.num_frames == traj.num_frames:
+            poses, valid = o.poses, o.valid
+        else:
+            at = traj.timestamps if src is None else src
+            field = f"RobotTrajectory({traj.embodiment}).objects[{o.name}] times"
+            s = check_source_time(field, at, traj.num_frames, o.timestamps)
+            poses, valid = resample_poses(o.timestamps, o.poses, np.asarray(o.valid, bool), s)
+        out.append(ObjectTrack(o.name, traj.timestamps, poses, valid, mesh=o.mesh, scale=o.scale, tags=o.tags, uid=o.uid))
+    return tuple(out)
+
+
+def with_objects(traj: RobotTrajectory, objects: Any) -> RobotTrajectory:
+    """``traj`` carrying ``objects`` on its own clock (:func:`objects_on_clock`)."""
+    import dataclasses
+
+    return dataclasses.replace(traj, objects=objects_on_clock(traj, objects))
