@@ -211,7 +211,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
                 f"{self.name}.retarget demo.body.valid", "every frame valid", f"{int((~demo.body.valid).sum())} invalid"
             )
         objective = options.pop("hand_objective", "vector")
-        return self._with_hands(self._solve_keypoints(kp, demo.body.timestamps, hand=hand, **options), demo, objective)
+        traj = self._with_hands(self._solve_keypoints(kp, demo.body.timestamps, hand=hand, **options), demo, objective)
+        return self._with_objects(traj, demo)
 
     def retarget_upper_body(self, demo: HOIDemo, *, hand: str = "right", **options: Any) -> RobotTrajectory:
         """Retarget a canonical hands-only demo: standing robot, wrist targets (:mod:`rwsdk.embodiments.humanoid.upper_body`)."""
@@ -226,7 +227,13 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
                             spheres=self.self_spheres)  # fmt: skip
         traj = self._trajectory(res, ts, hand, active)
         traj.metadata["mode"] = "upper_body"
-        return self._with_hands(traj, demo, objective)
+        return self._with_objects(self._with_hands(traj, demo, objective), demo)
+
+    def _with_objects(self, traj: RobotTrajectory, demo: HOIDemo) -> RobotTrajectory:
+        """``traj`` carrying the demo's objects (:func:`rwsdk.embodiments.humanoid.objects.object_tracks_for`)."""
+        from rwsdk.embodiments.humanoid.objects import object_tracks_for
+
+        return dataclasses.replace(traj, objects=object_tracks_for(demo, traj))
 
     @functools.cached_property
     def hands(self):
