@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
+from rwsdk.embodiments.hand.sim import HandSimSettings, parse_hand_sim
 from rwsdk.embodiments.model_source import ModelSource, parse_model_source
 from rwsdk.embodiments.robot_dir import RobotHeader
 from rwsdk.embodiments.toml_table import Table, req, req_floats, req_strs
@@ -97,6 +98,7 @@ class HandSpec:
     retarget: dict[str, float]
     sides: dict[str, SideSpec]
     kind: str = "hand"
+    sim: HandSimSettings = field(default_factory=HandSimSettings)  # [sim] (rwsdk.embodiments.hand.sim)
 
     @property
     def spec_path(self) -> Path:
@@ -207,4 +209,5 @@ def from_tables(top: Table, header: RobotHeader) -> HandSpec:
         scaling=scaling,
         retarget=weights,
         sides={s: _side(top, s, fingers) for s in sides},
+        sim=parse_hand_sim(top),
     )
