@@ -123,7 +123,7 @@ def _apply_sim_settings(spec: Any, model: Any, sim: Any) -> None:
 
 def build_scene(
     model: Any, joint_names: tuple[str, ...], objects: list[tuple[ObjectGeometry, np.ndarray]], table_z: float,
-    gripper: Any = None, finger_collision: bool = True, sim: Any = None,
+    gripper: Any = None, finger_collision: bool = True, sim: Any = None, spec: Any = None,
 ) -> Scene:  # fmt: skip
     """Compile a scene for ``model`` (RobotModel) with trajectory columns ``joint_names`` and ``objects``.
 
@@ -139,13 +139,15 @@ def build_scene(
             visual meshes (:mod:`rwsdk_mujoco.visual_collision`).
         sim: the arm's :class:`rwsdk.embodiments.arm.settings.SimSettings` (``[sim]``): an armature floor for the
             arm joints, the friction cone and ``impratio``; None or unset fields keep the shared defaults.
+        spec: the robot's ``mujoco.MjSpec`` when it is not ``model``'s file alone (a floating hand, an arm carrying a
+            hand: :mod:`rwsdk_mujoco.hand_scene`); None loads ``model``'s file (:func:`load_robot_spec`).
 
     Raises:
         ValidationError: an arm joint or the ee frame is not in the MuJoCo model.
     """
     import mujoco
 
-    spec = load_robot_spec(model)
+    spec = load_robot_spec(model) if spec is None else spec
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.noslip_iterations = 0
