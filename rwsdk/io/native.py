@@ -6,7 +6,12 @@ JSON document stored as the ``__rwsdk__`` entry with the schema name, ``schema_v
 units and quaternion order, so a file says what it holds. Files are written atomically.
 
 A file from a newer schema version than :data:`SCHEMA_VERSION` fails with
-:class:`SchemaVersionError` instead of being half-read.
+:class:`SchemaVersionError` instead of being half-read. Version 2 added a trajectory's objects
+(``RobotTrajectory.objects``); a version 1 trajectory file loads with none.
+
+A trajectory's object meshes stay inside the file's trust boundary: a mesh file inside the folder the trajectory
+is written to is stored as a path relative to that folder (and on reading must resolve, symlinks followed, inside
+the reading file's folder); any other mesh is embedded (vertices and faces).
 """
 
 from __future__ import annotations
@@ -29,7 +34,7 @@ from rwsdk.errors import FileFormatError, RwsdkError, SchemaVersionError, Valida
 from rwsdk.io.atomic import atomic_write
 from rwsdk.io.input_files import MAX_ARRAY_BYTES, check_array_file, loads_json
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: RobotTrajectory.objects
 HEADER_KEY = "__rwsdk__"
 DEMO_SCHEMA = "rwsdk.hoidemo"
 TRAJECTORY_SCHEMA = "rwsdk.robot_trajectory"
@@ -120,16 +125,47 @@ def save_demo(demo: HOIDemo, path: str | Path) -> Path:
 
 
 def save_trajectory(traj: RobotTrajectory, path: str | Path) -> Path:
-    """Write ``traj`` losslessly to ``path`` (``.npz``), atomically. Returns the path."""
+    """Write ``traj`` losslessly to ``path`` (``.npz``), atomically, its objects too. Returns the path.
+
+    Raises:
+        ValidationError: metadata that is not JSON, or an object mesh file that cannot be read to embed it.
+    """
     arrays: dict[str, np.ndarray] = {}
     _put(arrays, "", traj, _TRAJ_ARRAYS)
+    folder = Path(path).resolve().parent
+    objects = [_put_trajectory_object(arrays, i, o, folder) for i, o in enumerate(traj.objects)]
     header = {
         "schema": TRAJECTORY_SCHEMA,
         "embodiment": traj.embodiment,
         "joint_names": list(traj.joint_names),
         "metadata": _json(traj.metadata, "RobotTrajectory.metadata"),
+        "objects": objects,
     }
     return _write(path, header, arrays)
+
+
+def _put_trajectory_object(arrays: dict[str, np.ndarray], i: int, o: ObjectTrack, folder: Path) -> dict[str, Any]:
+    """Arrays ``object<i>/poses`` and ``/valid`` (the trajectory's clock); the mesh as a path relative to ``folder``
+    when the file is inside it, else embedded (``object<i>/mesh_vertices``, ``/mesh_faces``)."""
+    arrays[f"object{i}/poses"], arrays[f"object{i}/valid"] = o.poses, o.valid
+    mesh: Any = None
+    if isinstance(o.mesh, str) and Path(o.mesh).resolve().is_relative_to(folder) and Path(o.mesh).is_file():
+        mesh = {"path": Path(o.mesh).resolve().relative_to(folder).as_posix()}
+    elif o.mesh is not None:
+        tm: Any = o.mesh  # a trimesh object (untyped), or a file outside the folder: embedded unscaled (scale kept)
+        if isinstance(o.mesh, str):
+            import trimesh
+
+            try:
+                tm = trimesh.load(o.mesh, force="mesh")
+            except Exception as exc:  # trimesh raises many kinds for a missing or bad file
+                raise ValidationError(
+                    f"RobotTrajectory.objects[{o.name}].mesh", "a readable mesh file to embed", f"{o.mesh} ({exc})"
+                ) from None
+        arrays[f"object{i}/mesh_vertices"] = np.asarray(tm.vertices, dtype=float)
+        arrays[f"object{i}/mesh_faces"] = np.asarray(tm.faces, dtype=np.int64)
+        mesh = {"embedded": True, "source": Path(o.mesh).name if isinstance(o.mesh, str) else None}
+    return {"name": o.name, "scale": o.scale, "tags": list(o.tags), "uid": o.uid, "mesh": mesh}
 
 
 def save(obj: HOIDemo | RobotTrajectory, path: str | Path) -> Path:
@@ -274,6 +310,39 @@ def _load_trajectory(header: dict, npz: Any, path: Path) -> RobotTrajectory:
     kw: dict[str, Any] = {n: _get(npz, n, path) for n in _TRAJ_ARRAYS}
     if kw["q"] is None or kw["timestamps"] is None:
         raise FileFormatError(path, "trajectory file lacks 'q' or 'timestamps'")
+    objects = tuple(_load_trajectory_object(npz, i, o, kw["timestamps"], path) for i, o in enumerate(header.get("objects", [])))
     return RobotTrajectory(
-        embodiment=header["embodiment"], joint_names=tuple(header["joint_names"]), metadata=header["metadata"], **kw
-    )
+        embodiment=header["embodiment"], joint_names=tuple(header["joint_names"]), metadata=header["metadata"],
+        objects=objects, **kw,
+    )  # fmt: skip
+
+
+def _load_trajectory_object(npz: Any, i: int, o: dict, timestamps: np.ndarray, path: Path) -> ObjectTrack:
+    """Object ``i`` of a trajectory file; a mesh path must resolve inside the file's folder (the trust boundary)."""
+    mesh = o.get("mesh")
+    if mesh and mesh.get("embedded"):
+        import trimesh
+
+        verts, faces = _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path)
+        _check_mesh(verts, faces, path, f"object{i}")
+        mesh = trimesh.Trimesh(verts, faces, process=False)
+    elif mesh:
+        mesh = _confined_mesh_path(path, f"objects[{i}].mesh.path", mesh["path"])
+    return ObjectTrack(
+        name=o["name"], timestamps=timestamps, poses=_need(npz, f"object{i}/poses", path),
+        valid=_need(npz, f"object{i}/valid", path), mesh=mesh, scale=o["scale"], tags=tuple(o["tags"]), uid=o["uid"],
+    )  # fmt: skip
+
+
+def _confined_mesh_path(path: Path, key: str, rel: Any) -> str:
+    """``rel`` resolved against the file's folder; refused unless it is a relative path staying inside it (symlinks
+    resolved) to an existing regular file."""
+    folder = path.resolve().parent
+    if not isinstance(rel, str) or not rel or Path(rel).is_absolute():
+        raise FileFormatError(path, f"{key}: {rel!r} must be a non-empty path relative to the file's folder")
+    target = (folder / rel).resolve()
+    if not target.is_relative_to(folder):
+        raise FileFormatError(path, f"{key}: {rel!r} resolves to {target}, outside the file's folder {folder} (refused)")
+    if not target.is_file():
+        raise FileFormatError(path, f"{key}: {rel!r}: no such regular file in {folder}")
+    return str(target)
