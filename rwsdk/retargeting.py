@@ -14,7 +14,7 @@ import numpy as np
 from rwsdk.actions import DEFAULT_GRASP_ESTIMATOR, CanonicalActions, canonical_actions, penetration_stage
 from rwsdk.canonical import canonicalize
 from rwsdk.core.demo import HOIDemo
-from rwsdk.core.trajectory import RobotTrajectory
+from rwsdk.core.trajectory import RobotTrajectory, with_objects
 from rwsdk.errors import KinematicsError, RwsdkError, ValidationError
 from rwsdk.io.atomic import atomic_write
 from rwsdk.io.native import save
@@ -107,7 +107,17 @@ def retarget(
     meta = dict(traj.metadata)
     meta["ms_per_frame"] = 1e3 * seconds / max(traj.num_frames, 1)  # every kind alike: the whole call (docs/cli.md)
     meta["canonical_actions"] = dict(actions.provenance)
-    return _with_metadata(traj, meta)
+    return _with_demo_objects(_with_metadata(traj, meta), actions.demo)
+
+
+def _with_demo_objects(traj: RobotTrajectory, demo: HOIDemo) -> RobotTrajectory:
+    """``traj`` carrying ``demo``'s objects on its frames when the embodiment placed none itself (arms, hands:
+    their trajectories are in the canonical frame, the objects' frame; humanoids place theirs,
+    :func:`rwsdk.embodiments.humanoid.objects.object_tracks_for`). A hand retargeted with ``wrist="fixed"``
+    is in the human wrist frame, where the canonical poses do not belong: it gets none."""
+    if traj.objects or not demo.objects or traj.metadata.get("wrist") == "fixed":
+        return traj
+    return with_objects(traj, demo.objects)
 
 
 def _actions_key(

@@ -74,3 +74,14 @@ def test_with_objects_keeps_missing_frames_missing_and_refuses_times_off_the_clo
     late = rwsdk.RobotTrajectory("arm", ("j",), t, np.zeros((4, 1)), metadata={"source_time": src + 0.5})
     with pytest.raises(errors.ValidationError, match="objects\\[box\\] times"):
         rwsdk.core.trajectory.with_objects(late, (box,))
+
+
+def test_retarget_gives_an_arm_trajectory_the_demo_objects_in_its_frame(rng):
+    from core_fixtures import make_demo
+
+    canon = rwsdk.canonicalize(make_demo(rng))[0]
+    traj = rwsdk.retarget(canon, "panda")
+    assert [o.name for o in traj.objects] == ["box"]
+    np.testing.assert_array_equal(traj.objects[0].poses, canon.objects[0].poses)  # the arm works in the canonical frame
+    np.testing.assert_array_equal(traj.objects[0].timestamps, traj.timestamps)
+    assert rwsdk.retarget(canon.replace(objects=()), "panda").objects == ()
