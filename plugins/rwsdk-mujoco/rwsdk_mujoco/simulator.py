@@ -75,6 +75,31 @@ def target_object(demo: Any, name: str | None = None) -> Any:
     return max(meshed, key=travel)
 
 
+def scene_objects(demo: Any, target: str | None = None) -> tuple[list[tuple[Any, np.ndarray, bool]], float | None]:
+    """The demo's objects of a physics scene, (geometry, pose (4, 4), free) each, the target first, and the table
+    height [m] (None without a demo or objects).
+
+    The target (:func:`target_object`; ``target`` names it) sets the table height (it rests on the table at its first
+    valid frame); every other object with a mesh and a valid pose is a free body when it rests on the table too
+    (lowest point within :data:`REST_TOL`), else fixed where it first is; objects without a mesh or a valid pose are
+    left out.
+    """
+    from rwsdk_mujoco.objects import object_geometry, rest_height
+
+    tgt = None if demo is None else target_object(demo, target)
+    if tgt is None:
+        return [], None
+    pose = tgt.poses[int(np.flatnonzero(tgt.valid)[0])]
+    geoms = [(object_geometry(tgt), pose, True)]
+    table_z = rest_height(geoms[0][0], pose)  # the target rests on the table at its first valid frame
+    for o in demo.objects:
+        if o is tgt or o.mesh is None or not np.asarray(o.valid, bool).any():
+            continue
+        g, p = object_geometry(o), o.poses[int(np.flatnonzero(o.valid)[0])]
+        geoms.append((g, p, abs(rest_height(g, p) - table_z) <= REST_TOL))
+    return geoms, table_z
+
+
 def _declared_weld(embodiment: Any) -> bool:
     """Whether the embodiment's spec declares ``[gripper].sim_grasp = "weld"``."""
     gripper = getattr(getattr(embodiment, "spec", None), "gripper", None)
@@ -147,7 +172,6 @@ class MujocoSimulator:
         """
         import mujoco
 
-        from rwsdk_mujoco.objects import object_geometry, rest_height
         from rwsdk_mujoco.scene import build_scene
 
         if model is None:
@@ -158,20 +182,8 @@ class MujocoSimulator:
                     type(embodiment).__name__,
                 )
             model = embodiment.model
-        tgt = None if demo is None else target_object(demo, target)
-        geoms = []
-        if tgt is not None:
-            pose = tgt.poses[int(np.flatnonzero(tgt.valid)[0])]
-            geoms.append((object_geometry(tgt), pose, True))
-            table_z = rest_height(geoms[0][0], pose)  # the target rests on the table at its first valid frame
-            for o in demo.objects:
-                if o is tgt:
-                    continue
-                if o.mesh is None or not np.asarray(o.valid, bool).any():
-                    continue
-                g, p = object_geometry(o), o.poses[int(np.flatnonzero(o.valid)[0])]
-                geoms.append((g, p, abs(rest_height(g, p) - table_z) <= REST_TOL))
-        else:
+        geoms, table_z = scene_objects(demo, target)
+        if table_z is None:
             spec = getattr(embodiment, "spec", None)
             table_z = float(spec.base.table_z) if spec is not None else float(model.base_pose[2, 3])
         spec = getattr(embodiment, "spec", None)
