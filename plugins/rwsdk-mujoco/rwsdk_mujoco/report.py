@@ -40,6 +40,9 @@ class ReplayReport:
         omitted_objects: demo objects not simulated (no mesh, or never a valid pose).
         holds: per hold run, :meth:`rwsdk_mujoco.follow.HoldFollow.as_dict` (start, end, pos_error [m], rot_error
             [rad], human_lift / sim_lift [m], reason).
+        hand: physical replay of a hand or arm + hand (:mod:`rwsdk_mujoco.hand_physics`): the wrist, where the hold
+            frames came from, the grasp-closure step added (``squeeze_rad``, ``squeeze_max_rad``, ``squeezed_frames``
+            per finger) and the servo limits; empty for arms.
     """
 
     embodiment: str
@@ -65,6 +68,7 @@ class ReplayReport:
     other_objects: dict[str, dict[str, Any]] = field(default_factory=dict)
     omitted_objects: tuple[str, ...] = ()
     holds: tuple[dict[str, Any], ...] = ()
+    hand: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict."""
