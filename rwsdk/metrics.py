@@ -38,11 +38,11 @@ def grasp_segments(gripper: NDArray | None) -> list[list[int]]:
     """``[[start, end), ...]`` frame runs where the gripper is fully closed (closure >= 1 - 1e-9): the holds
     of the grasp estimator (its closure is 1 exactly on hold frames, ramps below 1 around them); [] without
     a gripper."""
+    from rwsdk.core.runs import true_runs
+
     if gripper is None or len(gripper) == 0:
         return []
-    closed = np.concatenate([[0], (np.asarray(gripper, float) >= 1.0 - 1e-9).astype(np.int8), [0]])
-    edges = np.flatnonzero(np.diff(closed))
-    return [[int(a), int(b)] for a, b in zip(edges[::2], edges[1::2])]
+    return [[a, b] for a, b in true_runs(np.asarray(gripper, float) >= 1.0 - 1e-9)]
 
 
 def source_segments(segments: list[list[int]], source_time: Any, num_frames: int) -> list[list[float]] | None:

@@ -67,8 +67,9 @@ class PoseFilter:
 
 def _runs(valid: NDArray[np.bool_]) -> list[tuple[int, int]]:
     """[start, end) of each run of True in ``valid``."""
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], valid.astype(np.int8), [0]])))
-    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
+    from rwsdk.core.runs import true_runs
+
+    return true_runs(valid)
 
 
 def _smooth_run(P: NDArray[np.float64], window: int, order: int) -> NDArray[np.float64]:

@@ -15,10 +15,10 @@ from rwsdk.core import Segment
 
 
 def runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """Maximal ``[start, end)`` intervals where ``mask`` (T,) is True."""
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2])]
+    """Maximal ``[start, end)`` intervals where ``mask`` (T,) is True (:func:`rwsdk.core.runs.true_runs`)."""
+    from rwsdk.core.runs import true_runs
+
+    return true_runs(mask)
 
 
 def hysteresis_labels(raw: NDArray[np.int64], valid: NDArray[np.bool_], k: int) -> NDArray[np.int64]:

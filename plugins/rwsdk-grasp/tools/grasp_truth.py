@@ -56,9 +56,9 @@ BONES = {
 
 def runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     """Maximal [start, end) runs of True."""
-    m = np.concatenate([[0], np.asarray(mask, np.int8), [0]])
-    e = np.flatnonzero(np.diff(m))
-    return [(int(a), int(b)) for a, b in zip(e[::2], e[1::2])]
+    from rwsdk.core.runs import true_runs
+
+    return true_runs(mask)
 
 
 def vertex_parts(verts0: NDArray[np.float64], keypoints0: NDArray[np.float64]) -> NDArray[np.int64]:

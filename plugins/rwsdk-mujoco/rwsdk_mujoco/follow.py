@@ -51,9 +51,9 @@ class HoldFollow:
 
 def hold_runs(hold: np.ndarray) -> list[tuple[int, int]]:
     """(start, end) inclusive of each run of True in ``hold`` (T,) bool."""
-    h = np.concatenate([[False], np.asarray(hold, bool), [False]])
-    edges = np.flatnonzero(np.diff(h.astype(np.int8)))
-    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+    from rwsdk.core.runs import true_runs
+
+    return [(a, b - 1) for a, b in true_runs(hold)]
 
 
 def follow_checks(

@@ -17,8 +17,9 @@ from numpy.typing import NDArray
 
 def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     """[start, stop) of the True runs of ``mask``."""
-    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
-    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
+    from rwsdk.core.runs import true_runs
+
+    return true_runs(mask)
 
 
 def contact_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
