@@ -41,3 +41,12 @@ def test_the_irregular_bound_is_a_quarter_of_the_nominal_step() -> None:
 def test_rwsdk_readers_uses_the_core_policy() -> None:
     common = pytest.importorskip("rwsdk_readers._common", reason="rwsdk-readers is not installed")
     assert common.check_clock is check_clock and common.MAX_RATE_HZ == MAX_RATE_HZ
+
+
+def test_a_step_longer_than_an_hour_is_refused_and_an_hour_is_kept() -> None:
+    from rwsdk.core.clock import MAX_STEP_S
+
+    with pytest.raises(FileFormatError, match=r"frame 2 and frame 3 are 3600\.1 s apart .* concatenated \(1 of 11 steps\)"):
+        check_clock("x", np.r_[0.0, 0.1, 0.2, 0.2 + MAX_STEP_S + 0.1, *(0.3 + MAX_STEP_S + np.arange(8) * 0.1)])
+    line = check_clock("x", np.r_[np.arange(10) * 0.1, 0.9 + MAX_STEP_S + np.arange(10) * 0.1])
+    assert "no step above 3600 s" in line

@@ -28,6 +28,10 @@ merges two streams are short)."""
 MAX_RATE_HZ: Final = 1000.0
 """Largest frame rate a clock may imply (1 / nominal step) [Hz]; no hand-object capture runs faster, a faster
 clock is streams merged or a unit mistake."""
+MAX_STEP_S: Final = 3600.0
+"""Longest step between two frames of one take [s]: a pause of more than an hour inside one capture is a corrupt
+timestamp (a garbage value in one row) or takes concatenated, and resampling across it would allocate frames for
+the whole gap."""
 
 
 def check_clock(
@@ -44,9 +48,10 @@ def check_clock(
     - a strongly irregular step: one below :data:`MIN_STEP_FRACTION` (25 %) of the nominal step, the
       :data:`NOMINAL_STEP_PERCENTILE` (75th) percentile of the steps (e.g. two cameras' samples merged into
       one clock: pairs a few microseconds apart, then the frame period); not with ``exact_steps``;
-    - an implied frame rate (1 / nominal step) above :data:`MAX_RATE_HZ` (1 kHz).
+    - an implied frame rate (1 / nominal step) above :data:`MAX_RATE_HZ` (1 kHz);
+    - a step longer than :data:`MAX_STEP_S` (one hour): a corrupt timestamp, not a pause.
 
-    Long steps (dropped frames, pauses) are real time and are kept. A reader that can fix a clock at the
+    Long steps (dropped frames, pauses up to an hour) are real time and are kept. A reader that can fix a clock at the
     source (HOT3D groups the cameras' samples of one capture instant) does so before calling this, and
     records the conversion in the demo's provenance.
 
@@ -81,6 +86,15 @@ def check_clock(
             f"timestamps: {name(i)} and {name(i + 1)} are {what} ({float(t[i])!r} then {float(t[i + 1])!r} s), "
             f"{back.size} non-increasing steps in all{tail}",
         )
+    long = np.flatnonzero(dt > MAX_STEP_S)
+    if long.size:
+        i = int(long[0])
+        raise FileFormatError(
+            path,
+            f"timestamps: {name(i)} and {name(i + 1)} are {float(dt[i]):.6g} s apart ({float(t[i])!r} then "
+            f"{float(t[i + 1])!r} s), longer than {MAX_STEP_S:g} s: a corrupt timestamp or takes concatenated "
+            f"({long.size} of {dt.size} steps){tail}",
+        )
     nominal = float(np.percentile(dt, NOMINAL_STEP_PERCENTILE, method="lower"))  # a step of the clock, never a blend
     short = np.flatnonzero(dt < MIN_STEP_FRACTION * nominal) if not exact_steps else np.zeros(0, int)
     if short.size:
@@ -101,6 +115,7 @@ def check_clock(
         f"clock: {len(t)} frames, nominal step {nominal * 1e3:.4g} ms ({1.0 / nominal:.4g} Hz; the "
         f"{NOMINAL_STEP_PERCENTILE:g}th percentile), steps {dt.min() * 1e3:.4g}-{dt.max() * 1e3:.4g} ms; checked: "
         f"no duplicate, "
+        + f"no step above {MAX_STEP_S:g} s, "
         + ("steps of whole frames" if exact_steps else f"no step below {MIN_STEP_FRACTION:.0%} of the nominal")
         + f", rate <= {MAX_RATE_HZ:g} Hz"
     )

@@ -116,3 +116,17 @@ def test_bvh_and_smplh_clocks_from_a_rate_refuse_more_than_1_khz(tmp_path: Path)
         SmplhJointsReader().read(z)
     np.savez(z, joints=joints, fps=120.0)
     assert "clock: 5 frames, nominal step 8.333 ms (120 Hz" in SmplhJointsReader().read(z).provenance["conversions"][-1]
+
+
+def test_aria_mps_refuses_a_garbage_timestamp_as_an_absurd_gap(tmp_path: Path) -> None:
+    """One corrupt last row (1e23 us) used to load as a 3-billion-year pause; resampling would then allocate it."""
+    p = tmp_path / "wrist_and_palm_poses.csv"
+    t0 = float(aria_rows()[1].split(",")[0])
+    t = t0 + np.arange(30) * 0.1e6
+    t[-1] = 1e23
+    p.write_text("\n".join(aria_rows(t)) + "\n")
+    with pytest.raises(FileFormatError, match=r"line 30 and line 31 are 1e\+17 s apart .* longer than 3600 s"):
+        AriaMpsReader().read(p)
+    hour_pause = t0 + np.r_[np.arange(20) * 0.1, 1.9 + 3599.0 + np.arange(10) * 0.1] * 1e6  # just under an hour
+    p.write_text("\n".join(aria_rows(hour_pause)) + "\n")
+    assert AriaMpsReader().read(p).num_frames == 30
