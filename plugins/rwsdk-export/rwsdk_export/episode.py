@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from rwsdk.conventions import matrix_to_quat_wxyz
 from rwsdk.core.demo import HOIDemo
+from rwsdk.core.object import ObjectTrack
 from rwsdk.core.resample import check_source_time, resample_demo
 from rwsdk.core.trajectory import RobotTrajectory
 from rwsdk.errors import ValidationError
@@ -125,8 +126,20 @@ class Episode:
     def success(self) -> bool | None:
         return None if self.report is None else bool(self.report.get("success"))
 
+    @property
+    def objects(self) -> tuple[ObjectTrack, ...]:
+        """The objects on the trajectory's frames that the exporters write: the trajectory's own
+        (``RobotTrajectory.objects``, where the robot handles them) when it carries any, else the demo's
+        (:attr:`aligned_demo`); :attr:`objects_source` says which."""
+        return self.trajectory.objects or self.aligned_demo.objects
 
-def episode_arrays(ep: Episode) -> dict[str, NDArray[np.float64]]:
+    @property
+    def objects_source(self) -> str:
+        """``"trajectory"`` (the retargeted objects), ``"demo"`` (the human demo's tracks) or ``"none"``."""
+        return "trajectory" if self.trajectory.objects else "demo" if self.aligned_demo.objects else "none"
+
+
+def episode_arrays(ep: Episode) -> dict[str, NDArray[Any]]:
     """The per-frame arrays every exporter writes, with fixed names.
 
     Returns:
@@ -136,23 +149,35 @@ def episode_arrays(ep: Episode) -> dict[str, NDArray[np.float64]]:
         targets (last frame repeated) and the gripper command in [0, 1] (0 open; zeros when the trajectory has
         none); ``gripper`` (T,) [0, 1]; ``ee_pos`` (T, 3) [m]
         and ``ee_quat`` (T, 4) (w, x, y, z) TCP pose in the canonical frame (NaN when the trajectory has no
-        EE poses); ``object_pos`` (T, 3) [m] and ``object_quat`` (T, 4) of the demo's first object on the
-        trajectory's frames (:attr:`Episode.aligned_demo`: interpolated at ``source_time`` when retimed; NaN where
-        invalid or absent).
+        EE poses); ``object_pos`` (T, 3) [m] and ``object_quat`` (T, 4) of the first of :attr:`Episode.objects`
+        (the trajectory's objects, else the demo's on the trajectory's frames: interpolated at ``source_time`` when
+        retimed; NaN where invalid or absent); ``objects_pose`` (T, K, 7) every object's position [m] and
+        (w, x, y, z) quaternion, in the order of :func:`object_names` (NaN where invalid), ``objects_valid`` (T, K).
     """
     tr = ep.trajectory
     n = tr.num_frames
     q = tr.q
     nxt = np.concatenate([q[1:], q[-1:]], axis=0)
     grip = np.zeros(n) if tr.gripper is None else tr.gripper
-    out: dict[str, NDArray[np.float64]] = {"timestamps": tr.timestamps, "source_time": ep.source_time, "q": q, "gripper": grip}
+    out: dict[str, NDArray[Any]] = {"timestamps": tr.timestamps, "source_time": ep.source_time, "q": q, "gripper": grip}
     out["action"] = np.concatenate([nxt, grip[:, None]], axis=1)
     out["ee_pos"], out["ee_quat"] = _pos_quat(tr.ee_poses, n)
-    demo = ep.aligned_demo
-    obj = demo.objects[0] if demo.objects else None
-    poses = None if obj is None else np.where(obj.valid[:, None, None], obj.poses, np.nan)
-    out["object_pos"], out["object_quat"] = _pos_quat(poses, n)
+    objects = ep.objects
+    out["objects_pose"] = np.full((n, len(objects), 7), np.nan)
+    out["objects_valid"] = np.zeros((n, len(objects)), bool)
+    for i, obj in enumerate(objects):
+        poses = np.where(obj.valid[:, None, None], obj.poses, np.nan)
+        pos, quat = _pos_quat(poses, n)
+        out["objects_pose"][:, i] = np.concatenate([pos, quat], axis=1)
+        out["objects_valid"][:, i] = np.isfinite(pos).all(axis=1)
+    out["object_pos"] = out["objects_pose"][:, 0, :3] if objects else np.full((n, 3), np.nan)
+    out["object_quat"] = out["objects_pose"][:, 0, 3:] if objects else np.full((n, 4), np.nan)
     return out
+
+
+def object_names(ep: Episode) -> list[str]:
+    """Names of :attr:`Episode.objects`, in the order of ``objects_pose``'s second axis."""
+    return [o.name for o in ep.objects]
 
 
 def _pos_quat(poses: NDArray[np.float64] | None, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -177,6 +202,8 @@ UNITS = {
     "ee_quat": "(w, x, y, z), canonical frame",
     "object_pos": "m, canonical frame",
     "object_quat": "(w, x, y, z), canonical frame",
+    "objects_pose": "per object (object_names): x, y, z [m] and a unit quaternion (w, x, y, z), canonical frame",
+    "objects_valid": "bool per object",
 }
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from rwsdk.errors import MissingDependencyError, ValidationError
 from rwsdk_export._common import check_episodes
-from rwsdk_export.episode import UNITS, episode_arrays, joint_units
+from rwsdk_export.episode import UNITS, episode_arrays, joint_units, object_names
 
 ROBOMIMIC_GYM_TYPE = 2  # robomimic.envs.env_base.EnvType.GYM_TYPE
 
@@ -41,7 +41,10 @@ class Hdf5Exporter:
             rewards   (T,)        1.0 on the last frame of a successful replay, else 0
             dones     (T,)        1 on the last frame
             obs/joint_pos (T, n), obs/gripper (T, 1), obs/eef_pos (T, 3) [m], obs/eef_quat (T, 4) (w, x, y, z),
-            obs/object (T, 7) first object position + quaternion, obs/timestamps (T,) [s],
+            obs/object (T, 7 K) every object's position + quaternion (w, x, y, z), concatenated in the order of
+                      the demo attribute ``object_names`` (robosuite's object-state key; the trajectory's objects
+                      where it carries them, else the demo's; (T, 7) NaN without objects), obs/object_valid (T, K),
+            obs/timestamps (T,) [s],
             obs/source_time (T,) [s] the demo time each frame plays (differs from timestamps when retimed),
             obs/<camera>_image (T, H, W, 3) uint8
             next_obs/<key>        obs/<key> one frame later (the last frame repeated): HDF5 virtual datasets
@@ -107,7 +110,10 @@ class Hdf5Exporter:
                 obs.create_dataset("gripper", data=a["gripper"][:, None], **kw)
                 obs.create_dataset("eef_pos", data=a["ee_pos"], **kw)
                 obs.create_dataset("eef_quat", data=a["ee_quat"], **kw)
-                obs.create_dataset("object", data=np.concatenate([a["object_pos"], a["object_quat"]], axis=1), **kw)
+                k = a["objects_pose"].shape[1]
+                flat = a["objects_pose"].reshape(n, 7 * k) if k else np.concatenate([a["object_pos"], a["object_quat"]], axis=1)
+                obs.create_dataset("object", data=flat, **kw)
+                obs.create_dataset("object_valid", data=a["objects_valid"], **kw)
                 obs.create_dataset("timestamps", data=a["timestamps"])
                 obs.create_dataset("source_time", data=a["source_time"])
                 for cam, fr in ep.frames.items():
@@ -123,6 +129,8 @@ class Hdf5Exporter:
                     report=json.dumps(ep.report or {}, default=str),
                     joint_names=json.dumps(list(ep.trajectory.joint_names)),
                     joint_units=json.dumps(units),
+                    object_names=json.dumps(object_names(ep)),
+                    objects_source=ep.objects_source,
                     **ep.retime,
                 )
                 env["embodiments"][ep.trajectory.embodiment] = {

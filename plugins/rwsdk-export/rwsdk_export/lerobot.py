@@ -70,7 +70,8 @@ class LeRobotExporter:
     :mod:`rwsdk_export.lerobot_columns`'s: ``observation.state`` the simulated replay's q where every episode
     recorded it (:attr:`rwsdk_export.Episode.replay_state`, else the planned q), ``observation.velocity``, ``action``
     the planned next-frame joint targets plus the gripper command, ``observation.ee_pose`` the planned TCP pose,
-    ``observation.base_pose``, ``observation.environment_state`` every object's pose (with a ``.valid`` mask),
+    ``observation.base_pose``, ``observation.environment_state`` every object's pose (with a ``.valid`` mask; the
+    trajectory's objects where it carries them, else the demo's: :attr:`rwsdk_export.Episode.objects`),
     ``observation.human.<side>_hand.keypoints`` the source hands, ``observation.camera.<cam>.intrinsics`` /
     ``.extrinsics``, ``next.reward`` / ``next.success`` / ``next.done``. Joint names are the feature ``names``;
     units and frames are in each feature's ``info`` and in ``meta/rwsdk.json`` (ids, joint units, what was left
@@ -164,7 +165,8 @@ class LeRobotExporter:
                 | {
                     "rwsdk/episode_id": ep.episode_id,
                     "rwsdk/success": ep.success,
-                    "rwsdk/objects": [o.name for o in ep.demo.objects],
+                    "rwsdk/objects": [o.name for o in ep.objects],
+                    "rwsdk/objects_source": ep.objects_source,
                     "rwsdk/hand_sides": [h.side for h in ep.demo.hands],
                     "rwsdk/timestamp_deviation_s": float(np.abs((t - t[0]) - np.arange(n) / fps).max()),
                 }
@@ -214,6 +216,7 @@ class LeRobotExporter:
             "state_source": lay.state_source,
             "velocity_source": lay.velocity_source,
             "objects": list(lay.objects),
+            "objects_source": lay.objects_source,
             "hand_sides": list(lay.hand_sides),
             "left_out": lay.left_out,
             "source_timestamp": "s since the demo's first frame: the demo time each frame plays (retimed arms "

@@ -35,6 +35,7 @@ class Layout:
     velocity_source: str  # "replay", "trajectory" (its qd) or "finite differences of q"
     base_pose: bool
     objects: tuple[str, ...]
+    objects_source: str  # where the object poses come from (Episode.objects_source of every episode)
     hand_sides: tuple[str, ...]
     mano_widths: dict[str, int]  # side -> MANO pose width P, where every track of that side carries one
     cameras: tuple[str, ...]
@@ -65,7 +66,7 @@ def dataset_layout(eps: list[Episode]) -> Layout:
     base = all(ep.trajectory.metadata.get("base_pose") is not None for ep in eps)
     if not base:
         left_out["observation.base_pose"] = "not every trajectory records metadata['base_pose']"
-    objects = tuple(dict.fromkeys(o.name for ep in eps for o in ep.demo.objects))
+    objects = tuple(dict.fromkeys(o.name for ep in eps for o in ep.objects))
     sides = tuple(s for s in ("left", "right") if any(h.side == s for ep in eps for h in ep.demo.hands))
     mano: dict[str, int] = {}
     for side in sides:
@@ -88,6 +89,7 @@ def dataset_layout(eps: list[Episode]) -> Layout:
         vel,
         base,
         objects,
+        _objects_source(eps),
         sides,
         mano,
         cams,
@@ -95,6 +97,20 @@ def dataset_layout(eps: list[Episode]) -> Layout:
         replayed,
         left_out,
     )
+
+
+OBJECT_SOURCES = {
+    "trajectory": "the trajectory's objects (RobotTrajectory.objects: where the robot handles them)",
+    "demo": "the demo's object tracks (the human's)",
+}
+
+
+def _objects_source(eps: list[Episode]) -> str:
+    """What ``observation.environment_state`` holds, said once for the dataset."""
+    kinds = sorted({ep.objects_source for ep in eps} - {"none"})
+    if len(kinds) == 1:
+        return OBJECT_SOURCES[kinds[0]]
+    return "per episode: " + "; ".join(OBJECT_SOURCES[k] for k in kinds) + " (meta/episodes rwsdk/objects_source)"
 
 
 def _vec(n: int, names: list[str] | None, unit: str, frame: str | None = None, dtype: str = "float32", **more: Any):
@@ -128,7 +144,7 @@ def features(lay: Layout, ep: Episode, codec: str, fps: float | int, units: list
             obj_names,
             "m; unit quaternion (w, x, y, z); NaN where not valid",
             CANONICAL,
-            source="the demo's object tracks",
+            source=lay.objects_source,
             objects=list(lay.objects),
         )
         feats["observation.environment_state.valid"] = _vec(len(lay.objects), list(lay.objects), "bool", dtype="bool")
@@ -148,7 +164,8 @@ def features(lay: Layout, ep: Episode, codec: str, fps: float | int, units: list
                 lay.mano_widths[side],
                 None,
                 "MANO pose parameters as the source gave them; NaN where not valid",
-                source="the source demo's hand track (MANO's model is not shipped; shape in meta/episodes rwsdk/<side>_mano_betas)",
+                source="the source demo's hand track "
+                "(MANO's model is not shipped; shape in meta/episodes rwsdk/<side>_mano_betas)",
             )
     for cam, fr in ep.frames.items():
         h, w = fr.shape[1:3]
@@ -209,8 +226,7 @@ def episode_columns(ep: Episode, lay: Layout, e: int, start: int, task: int, fps
     if lay.base_pose:
         cols["observation.base_pose"] = np.repeat(_pose7(np.asarray(ep.trajectory.metadata["base_pose"], float))[None], n, 0)
     if lay.objects:
-        demo = ep.aligned_demo
-        have = {o.name: o for o in demo.objects}
+        have = {o.name: o for o in ep.objects}
         env, valid = np.full((n, 7 * len(lay.objects)), np.nan), np.zeros((n, len(lay.objects)), bool)
         for i, name in enumerate(lay.objects):
             if name in have:

@@ -9,13 +9,14 @@ from typing import Any
 import numpy as np
 
 from rwsdk_export._common import check_episodes, commit_dir, staging_dir
-from rwsdk_export.episode import UNITS, episode_arrays, joint_units
+from rwsdk_export.episode import UNITS, episode_arrays, joint_units, object_names
 
 
 class NpzExporter:
     """``export(episodes, out)`` writes ``out/<episode_id>.npz`` and ``out/index.json``.
 
-    Each file holds the arrays of :func:`rwsdk_export.episode_arrays` (float64), ``joint_names`` and
+    Each file holds the arrays of :func:`rwsdk_export.episode_arrays` (``objects_pose`` (T, K, 7) per object of
+    ``object_names``, the trajectory's objects where it carries them: ``objects_source``), ``joint_names`` and
     ``joint_units`` (str arrays), ``success`` (bool, False when not replayed), ``task``, ``report`` and ``retime``
     (JSON strings; ``retime`` is :attr:`rwsdk_export.Episode.retime`). A retimed episode has more frames than its
     demo; ``source_time`` (T,) [s] gives the demo time of each. ``index.json`` repeats ``retimed``, ``stretch``
@@ -38,6 +39,8 @@ class NpzExporter:
                 **arrays,
                 joint_names=np.array(ep.trajectory.joint_names),
                 joint_units=np.array(units),
+                object_names=np.array(object_names(ep), dtype=str),
+                objects_source=np.array(ep.objects_source),
                 embodiment=np.array(ep.trajectory.embodiment),
                 success=np.array(bool(ep.success)),
                 task=np.array(ep.task),

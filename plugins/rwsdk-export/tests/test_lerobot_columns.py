@@ -221,3 +221,38 @@ def test_mano_parameters_of_the_source_hand(episodes, tmp_path):
     rows = pq.read_table(out / "meta/episodes/chunk-000/file-000.parquet").to_pylist()
     np.testing.assert_allclose(rows[0]["rwsdk/right_mano_betas"], betas)
     assert rows[1]["rwsdk/right_mano_betas"] is None and "observation.human.left_hand.mano_pose" not in data.column_names
+
+
+def test_environment_state_is_the_trajectorys_objects_when_it_carries_them(episodes, tmp_path):
+    """A trajectory whose box is 0.1 m off the demo's (a robot carrying it elsewhere) and a second object only it has:
+    the columns are its poses, the layout gains the slot, meta/rwsdk.json and the feature say where they come from."""
+    import dataclasses
+
+    from rwsdk_export import Episode
+
+    ep = episodes[0]
+    box = ep.trajectory.objects[0]
+    assert ep.objects_source == "trajectory"  # rwsdk.retarget gave the arm the demo's box on its frames
+    poses = box.poses.copy()
+    poses[:, 0, 3] += 0.1
+    lid = rwsdk.ObjectTrack("lid", box.timestamps, poses)
+    traj = dataclasses.replace(ep.trajectory, objects=(dataclasses.replace(box, poses=poses), lid))
+    moved = Episode(ep.episode_id, ep.demo, traj, ep.report, ep.frames, replay_state=ep.replay_state)
+    out = rwsdk.get_plugin("exporter", "lerobot").export([moved, episodes[1]], tmp_path / "ds", video_codec="h264")
+    info = json.loads((out / "meta/info.json").read_text())
+    feat = info["features"]["observation.environment_state"]
+    assert feat["info"]["objects"] == ["box", "lid"] and feat["shape"] == [14]
+    assert feat["info"]["source"].startswith("the trajectory's objects")
+    assert json.loads((out / "meta/rwsdk.json").read_text())["objects"] == ["box", "lid"]
+    data = pq.read_table(out / "data/chunk-000/file-000.parquet").to_pydict()
+    cols = {k: np.array(v, dtype=float) for k, v in data.items()}
+    c = _episode(cols, 0)
+    np.testing.assert_allclose(c["observation.environment_state"][:, :3], poses[:, :3, 3], atol=1e-6)
+    np.testing.assert_allclose(c["observation.environment_state"][:, 7:10], poses[:, :3, 3], atol=1e-6)
+    assert c["observation.environment_state.valid"].all()
+    other = _episode(cols, 1)  # the second episode has no lid: NaN, marked invalid
+    assert np.isnan(other["observation.environment_state"][:, 7:]).all()
+    ok = other["observation.environment_state.valid"]
+    assert ok[:, 0].all() and not ok[:, 1].any()
+    episodes_meta = pq.read_table(next((out / "meta/episodes").rglob("*.parquet"))).to_pydict()
+    assert episodes_meta["rwsdk/objects_source"] == ["trajectory", "trajectory"]
