@@ -39,36 +39,42 @@ def _tip_gaps(emb, traj, demo) -> np.ndarray:
     return np.linalg.norm(_robot_tips(emb, traj) - demo.objects[0].poses[:, None, :3, 3], axis=-1) - RADIUS - radii
 
 
-def _contact_targets(emb, demo, threshold: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
-    """Analytic contact targets: where a human fingertip is within ``threshold`` of the ball's surface, the robot
-    tip sphere's centre belongs on the ball's normal through the human tip, its radius out: c + (R + radius) n.
-    Returns the mask (T, F) and the targets (T, F, 3) [m] in the demo frame (the distance is unsigned, as in the
-    solver's closest-surface query)."""
+def _hysteresis(gap: np.ndarray, on: float = 0.010, off: float = 0.015) -> np.ndarray:
+    """(T, F) contact as documented: a tip enters below ``on`` [m], leaves above ``off`` (written here, not imported)."""
+    mask = np.zeros(gap.shape, dtype=bool)
+    for f in range(gap.shape[1]):
+        state = False
+        for t in range(gap.shape[0]):
+            state = gap[t, f] <= off if state else gap[t, f] < on
+            mask[t, f] = state
+    return mask
+
+
+def _human_mask(emb, demo) -> np.ndarray:
+    """Analytic contact of the human tips with the ball: signed gap |h - c| - R through the documented hysteresis."""
     sd = emb.side_spec
     human = demo.hands[0].keypoints[:, [sd.points[i].keypoint for i in emb.tip_indices]]
-    d = human - demo.objects[0].poses[:, None, :3, 3]
-    dist = np.linalg.norm(d, axis=-1)
-    radii = np.array([sd.points[i].radius for i in emb.tip_indices])
-    targets = demo.objects[0].poses[:, None, :3, 3] + (RADIUS + radii)[None, :, None] * d / dist[..., None]
-    return np.abs(dist - RADIUS) < threshold, targets
+    return _hysteresis(np.linalg.norm(human - demo.objects[0].poses[:, None, :3, 3], axis=-1) - RADIUS)
 
 
-def test_contact_targets_pull_touching_tips_to_the_surface() -> None:
+def test_contact_tips_stay_on_the_ball() -> None:
     emb = embodiment("allegro-right")
     demo = _demo_with_ball()
     human = demo.hands[0].keypoints[:, 8] - demo.objects[0].poses[:, :3, 3]
     np.testing.assert_allclose(np.linalg.norm(human, axis=1), RADIUS, atol=1e-12)  # the human index tip touches
-    t_off = emb.retarget(demo, objective="vector", contact=True, contact_weight=0.0)
-    t_on = emb.retarget(demo, objective="vector", contact=True, contact_weight=20.0)
-    mask, targets = _contact_targets(emb, demo)
+    plain = emb.retarget(demo, objective="vector")
+    kept = emb.retarget(demo, objective="vector", contact=True)
+    mask = _human_mask(emb, demo)
     assert mask[:, 1].all()  # the index tip at every frame (tips: thumb, index, middle, ring)
-    solver = t_on.metadata["hand_metrics"]["contact_tips"]
-    assert solver == t_off.metadata["hand_metrics"]["contact_tips"]
-    assert abs(int(mask.sum()) - solver) <= 0.005 * solver, (mask.sum(), solver)  # icosphere facets vs the sphere
-    err_off = np.linalg.norm(_robot_tips(emb, t_off) - targets, axis=-1)[mask].mean()  # by FK, not the metrics
-    err_on = np.linalg.norm(_robot_tips(emb, t_on) - targets, axis=-1)[mask].mean()
-    assert err_on < 0.8 * err_off, (err_on, err_off)
-    assert t_on.metadata["hand_metrics"]["fingertip_err_mean_m"] < 0.015
+    m = kept.metadata["hand_metrics"]
+    assert abs(int(mask.sum()) - m["contact_tips"]) <= 0.01 * m["contact_tips"], (mask.sum(), m["contact_tips"])  # facets
+    gap_plain = _tip_gaps(emb, plain, demo)[mask]  # by Pinocchio FK and the analytic ball, not the solver's numbers
+    gap_kept = _tip_gaps(emb, kept, demo)[mask]
+    assert np.abs(gap_plain).max() > 0.02, np.abs(gap_plain).max()  # without the term the tips leave the ball
+    assert np.abs(gap_kept).max() < 0.005, np.abs(gap_kept).max()  # with it they stay on it (icosphere facets: < 1 mm)
+    # the solver's own number agrees (its contact set may differ from the analytic one by the few facet-border pairs)
+    assert abs(m["tip_surface_mean_m"] - float(np.maximum(gap_kept, 0.0).mean())) < 5e-4
+    assert m["fingertip_err_mean_m"] < 0.015
 
 
 def test_object_half_spaces_keep_tips_out_of_the_object() -> None:
@@ -79,7 +85,7 @@ def test_object_half_spaces_keep_tips_out_of_the_object() -> None:
     depth_free = max(0.0, -float(_tip_gaps(emb, free, demo).min()))  # by Pinocchio FK and the analytic ball
     depth_kept = max(0.0, -float(_tip_gaps(emb, kept, demo).min()))
     assert depth_free > 0.01, depth_free  # without the half-spaces the fingers enter the ball
-    assert depth_kept < 0.003, depth_kept
+    assert depth_kept < 0.002, depth_kept
     for traj, depth in ((free, depth_free), (kept, depth_kept)):  # the solver's own number agrees (icosphere facets)
         assert abs(traj.metadata["hand_metrics"]["object_penetration_max_m"] - depth) < 5e-4
 
@@ -87,4 +93,5 @@ def test_object_half_spaces_keep_tips_out_of_the_object() -> None:
 def test_no_mesh_no_contact() -> None:
     emb = embodiment("inspire-right")
     m = emb.retarget(sample_demo(), objective="vector", contact=True).metadata["hand_metrics"]
-    assert m["contact_tips"] == 0 and m["contact_err_mean_m"] is None and m["object_penetration_max_m"] == 0.0
+    assert m["contact_tips"] == 0 and m["contact_frames"] == 0 and m["object_penetration_max_m"] == 0.0
+    assert m["tip_surface_max_m"] is None and m["contact_err_mean_m"] is None and m["palm_offset_max_m"] == 0.0

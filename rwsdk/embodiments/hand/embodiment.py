@@ -13,9 +13,10 @@ from numpy.typing import NDArray
 from rwsdk.actions import CanonicalActions
 from rwsdk.core.demo import HOIDemo
 from rwsdk.core.trajectory import RobotTrajectory
-from rwsdk.embodiments.hand.contact_solve import contact_metrics, solve_with_contact
+from rwsdk.embodiments.hand.contact_solve import ContactOptions, contact_metrics, solve_with_contact
 from rwsdk.embodiments.hand.model import HandKinematics, load_kinematics
 from rwsdk.embodiments.hand.objectives import OBJECTIVES, Terms, build_terms, human_in_palm, penetration_pairs
+from rwsdk.embodiments.hand.palm_base import PalmFreedom
 from rwsdk.embodiments.hand.spec import HandSpec, SideSpec
 from rwsdk.embodiments.hand.trajectory import hand_trajectory
 from rwsdk.embodiments.hand.wrist import in_wrist_frame, wrist_frames
@@ -37,6 +38,7 @@ class KeypointSolve:
     converged: NDArray[np.bool_]
     tips: NDArray[np.float64]
     tip_targets: NDArray[np.float64]
+    base: NDArray[np.float64] | None = None  # (T, 4, 4) movable-palm displacement (palm frame), None: palm fixed
 
 
 class HandEmbodiment(RobotDirectoryEmbodiment):
@@ -213,6 +215,8 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
         extra_terms: tuple | None = None,
         half_space_terms: tuple | None = None,
         q_init: NDArray[np.float64] | None = None,
+        palm: PalmFreedom | None = None,
+        palm_weights: NDArray[np.float64] | None = None,
         **weights: float,
     ) -> KeypointSolve:
         """Retarget wrist-frame keypoints ``local`` (T, 21, 3) [m] (the core of :meth:`retarget`).
@@ -221,8 +225,11 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
         intermediate_weight, penetration_weight) and pass pinch_threshold / pinch_weight to dexpilot.
         A frame whose cost exceeds that of every term off by ``restart_error`` [m] is re-solved from two
         other seeds (see :func:`rwsdk.embodiments.hand.lm.solve_sequence`); ``inf`` disables it.
+        ``palm``: let the palm move within these bounds (:mod:`rwsdk.embodiments.hand.palm_base`); ``q_init`` then
+        holds the joints only. ``tips`` include the displacement, ``base`` holds it. ``palm_weights`` (T, 6): per-frame
+        posture weights of the palm coordinates (default: the PalmFreedom's on every frame).
         """
-        from rwsdk.embodiments.hand.lm import solve_sequence
+        from rwsdk.embodiments.hand.lm import points_with_base, solve_sequence
 
         k, sd = self.kinematics, self.side_spec
         w = {**self.spec.retarget, **weights}
@@ -245,11 +252,20 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
         ca, cb, cd = penetration_pairs(sd)
         w_c = w["penetration_weight"] if penetration else 0.0
         q0 = self.rest_pose() if q_init is None else np.asarray(q_init, float)
+        q_rest, lower, upper = self.rest_pose(), k.lower, k.upper
+        center = np.ascontiguousarray(sd.wrist[:3, 3], dtype=float)
+        wb, wbt = np.zeros((len(local), 0)), np.zeros(0)
+        if palm is not None:
+            b_lo, b_hi, wb1, wbt = palm.arrays()
+            wb = np.broadcast_to(wb1, (len(local), 6)) if palm_weights is None else palm_weights
+            wb = np.ascontiguousarray(wb, dtype=float)
+            q0, q_rest = np.concatenate([q0, np.zeros(6)]), np.concatenate([q_rest, np.zeros(6)])
+            lower, upper = np.concatenate([lower, b_lo]), np.concatenate([upper, b_hi])
         Q, cost, iters, conv = solve_sequence(
             q0,
-            self.rest_pose(),
-            k.lower,
-            k.upper,
+            q_rest,
+            lower,
+            upper,
             k.A,
             k.b,
             k.parents,
@@ -276,14 +292,23 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
                 half_space_terms
                 or (np.zeros(0, np.int64), np.zeros((len(local), 0, 3)), np.zeros((len(local), 0, 3)), np.zeros((len(local), 0)))
             ),
+            center,
+            wb,
+            wbt,
         )
-        from rwsdk.embodiments.hand.kernels import points_only
-
-        tips = np.array([points_only(q, k.A, k.b, k.parents, k.placements, k.axes, k.point_joint, k.point_local) for q in Q])
+        tips = np.array(
+            [points_with_base(q, center, k.A, k.b, k.parents, k.placements, k.axes, k.point_joint, k.point_local) for q in Q]
+        )
         tip_idx = self.tip_indices
         h = human_in_palm(sd, safe, s)
         tgt = h[:, [sd.points[i].keypoint for i in tip_idx]]
-        return KeypointSolve(Q, cost, iters, conv & valid, tips[:, tip_idx], tgt)
+        base = None
+        if palm is not None:
+            from rwsdk.embodiments.hand.palm_base import base_matrix
+
+            base = np.array([base_matrix(qb, center) for qb in Q[:, k.n :]])
+            Q = np.ascontiguousarray(Q[:, : k.n])
+        return KeypointSolve(Q, cost, iters, conv & valid, tips[:, tip_idx], tgt, base)
 
     def retarget(
         self,
@@ -303,9 +328,12 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
             wrist: ``"floating"``: ``ee_poses`` = the palm frame in the demo's frame at every frame;
                 ``"fixed"``: ``ee_poses`` = the palm frame in the human wrist frame (constant).
             options: see :meth:`solve_keypoints` (scaling, max_iter, tol, penetration, weights), and
-                ``contact=True`` for the contact-preserving term (:mod:`rwsdk.embodiments.hand.contact`) with
-                ``contact_threshold`` [m] (0.01), ``contact_weight`` (10) and ``contact_passes`` (5: object
-                half-spaces re-linearised at the reached tips that many times).
+                ``contact=True`` for contact-aware retargeting on the demo's object meshes
+                (:mod:`rwsdk.embodiments.hand.contact_solve`) with ``contact_threshold`` [m] (0.010: a human tip enters
+                contact below it), ``contact_release`` [m] (0.015: and leaves above it), ``contact_weight`` (50),
+                ``contact_passes`` (8: at most that many cutting-plane passes of object half-spaces at the reached tips) and
+                ``contact_palm`` (True: the palm may move, bounded, on contact frames; False; or a
+                :class:`~rwsdk.embodiments.hand.palm_base.PalmFreedom` / dict of its fields).
 
         Raises:
             ValidationError: not an HOIDemo, side mismatch, missing hand, unknown objective or wrist mode.
@@ -332,12 +360,11 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
         frames = wrist_frames(kp, self.side)
         valid &= np.isfinite(frames).all(axis=(1, 2))
         contact = options.pop("contact", False)
-        c_thr, c_w = float(options.pop("contact_threshold", 0.01)), float(options.pop("contact_weight", 10.0))
+        copt = ContactOptions.pop(options)
         local = in_wrist_frame(kp, frames)
         if not contact:
             res = self.solve_keypoints(local, valid, objective=objective, **options)
             return hand_trajectory(self, track.timestamps, res, frames, valid, objective, wrist, options)
-        passes = int(options.pop("contact_passes", 5))
-        res, ct = solve_with_contact(self, demo, kp, local, frames, valid, objective, c_thr, c_w, options, passes)
-        extra_metrics = contact_metrics(self, demo, res, frames, valid, ct)
-        return hand_trajectory(self, track.timestamps, res, frames, valid, objective, wrist, options, extra_metrics)
+        res, ct, surfaces = solve_with_contact(self, demo, kp, local, frames, valid, objective, copt, options)
+        extra = {"contact_on_m": copt.on, "contact_off_m": copt.off} | contact_metrics(self, res, frames, valid, ct, surfaces)
+        return hand_trajectory(self, track.timestamps, res, frames, valid, objective, wrist, options, extra)

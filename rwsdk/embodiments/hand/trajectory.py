@@ -29,6 +29,8 @@ def hand_trajectory(
         src = np.maximum.accumulate(np.where(valid, np.arange(len(ts)), -1))
         src = np.where(src < 0, good[0] if good.size else 0, src)  # before the first valid frame: the first one
         ee = frames[src] @ palm_in_wrist if good.size else np.broadcast_to(palm_in_wrist, (len(ts), 4, 4)).copy()
+    if res.base is not None:  # the movable palm of contact-aware retargeting: its displacement, in the palm frame
+        ee = ee @ res.base
     thumb = next(i for i, j in enumerate(self.tip_indices) if sd.points[j].finger == "thumb")
     s = self.spec.scaling if options.get("scaling") is None else float(options["scaling"])
     human_d = np.linalg.norm(res.tip_targets - res.tip_targets[:, thumb : thumb + 1], axis=-1) / s
