@@ -119,3 +119,48 @@ def test_rwsdk_run_export_of_a_real_capture(robomimic_python, tmp_path):
     eps = load_episodes(cfg)
     got = load(robomimic_python, tmp_path / "out/export/hdf5/panda.hdf5", tmp_path / "hot3d.npz")
     check_samples(got, {f"demo_{i}": ep for i, ep in enumerate(eps)}, stack=1, seq=1)
+
+
+def _with_moved_objects(ep):
+    """``ep`` whose trajectory carries its own objects, unlike the demo's: the box 0.1 m further in x (as a robot that
+    carries it elsewhere would) and a second object, a lid 5 cm above it with invalid frames."""
+    import dataclasses
+
+    from rwsdk_export import Episode
+
+    box = ep.demo.objects[0]
+    moved = box.poses.copy()
+    moved[:, 0, 3] += 0.1
+    lid_poses = moved.copy()
+    lid_poses[:, 2, 3] += 0.05
+    valid = np.ones(len(moved), bool)
+    valid[::5] = False
+    lid_poses[~valid] = np.nan
+    tracks = (
+        dataclasses.replace(box, poses=moved),
+        rwsdk.ObjectTrack("lid", box.timestamps, lid_poses, valid=valid),
+    )
+    traj = dataclasses.replace(ep.trajectory, objects=tracks)
+    return Episode(ep.episode_id, ep.demo, traj, ep.report, ep.frames)
+
+
+def test_trajectory_objects_load_in_robomimic(robomimic_python, episodes, tmp_path):
+    """A trajectory with objects of its own: robomimic's SequenceDataset hands out obs/object = every trajectory
+    object's pose (not the demo's), concatenated in the demo's object_names order, with obs/object_valid."""
+    ep = _with_moved_objects(next(e for e in episodes if e.trajectory.embodiment == "ur5e"))
+    assert ep.objects_source == "trajectory"
+    path = rwsdk.get_plugin("exporter", "hdf5").export([ep], tmp_path / "obj.hdf5")
+    with h5py.File(path) as f:
+        assert json.loads(f["data/demo_0"].attrs["object_names"]) == ["box", "lid"]
+        assert f["data/demo_0"].attrs["objects_source"] == "trajectory"
+    got = load(robomimic_python, path, tmp_path / "obj.npz", frame_stack=2)
+    check_samples(got, {"demo_0": ep}, stack=2, seq=1)
+    n = ep.num_frames
+    obj = got["obs/object"].reshape(n, 2, 14)[:, -1].reshape(n, 2, 7)  # the stack's current frame
+    valid = got["obs/object_valid"].reshape(n, 2, 2)[:, -1]
+    box, lid = ep.trajectory.objects
+    np.testing.assert_allclose(obj[:, 0, :3], box.poses[:, :3, 3], atol=1e-6)
+    assert not np.allclose(obj[:, 0, :3], ep.demo.objects[0].poses[:, :3, 3], atol=0.05)  # not the demo's box
+    np.testing.assert_allclose(obj[lid.valid, 1, :3], lid.poses[lid.valid, :3, 3], atol=1e-6)
+    assert np.isnan(obj[~lid.valid, 1]).all() and valid[:, 1].tolist() == lid.valid.tolist() and valid[:, 0].all()
+    np.testing.assert_allclose(np.linalg.norm(obj[:, 0, 3:], axis=1), 1.0, atol=1e-6)  # (w, x, y, z) unit quaternions
