@@ -305,7 +305,7 @@ def test_hand_template_on_a_joint_cycle_is_a_typed_error(ws: Path) -> None:
     urdf = ws / "ws" / "fuzzpkg" / "urdf" / "cycle.urdf"
     links = "".join(f'<link name="l{i}"/>' for i in range(4))
     urdf.write_text(f'<robot name="c">{links}{joints}</robot>')
-    with pytest.raises(FileFormatError, match="no leaf link"):
+    with pytest.raises(FileFormatError, match="no leaf link|not connected to the root"):  # the hand tree reads it whole
         new_embodiment("fuzzbot", urdf, ws / "out", kind="hand")
 
 

@@ -10,26 +10,28 @@ from pathlib import Path
 
 def cmd_new(args: argparse.Namespace) -> int:
     """Write the distribution and say what to do next."""
-    from rwsdk.templates import new_embodiment
+    from rwsdk.templates import entry_name, new_embodiment
 
     meta = {k: v for k, v in (("maker", args.maker), ("licence", args.licence), ("model_licence", args.model_licence),
                               ("upstream", args.upstream), ("title", args.title)) if v}  # fmt: skip
     tips = [t.strip() for t in args.fingertips.split(",") if t.strip()] if args.fingertips else None
     dest = new_embodiment(
         args.name, args.urdf, args.out, kind=args.kind, ee_frame=args.ee_frame, package_dirs=args.package_dir or [], meta=meta,
-        side=args.side or "right", fingertips=tips,
+        side=args.side, fingertips=tips,
     )  # fmt: skip
+    entry = entry_name(args.name, args.kind, args.side)
+    rid = entry.rsplit("-", 1)[0] if args.kind == "hand" else entry  # the robot directory
     if args.json:
-        json.dump({"out": str(dest), "name": args.name}, sys.stdout)
+        json.dump({"out": str(dest), "name": entry}, sys.stdout)
         sys.stdout.write("\n")
         return 0
     print(f"wrote {dest}")
-    print(f"next: fill robots/{args.name}/LICENSE and the TODO fields of robots/{args.name}/spec.toml, then")
+    print(f"next: fill robots/{rid}/LICENSE and the TODO fields of robots/{rid}/spec.toml, then")
     if args.kind == "hand":
-        print(f"  check the fingertips, wrist_xyz and wrist_rotation of robots/{args.name}/spec.toml (see its README.md)")
+        print(f"  check the proposed fingertips, palm frame, wrist and scale of robots/{rid}/spec.toml (evidence: README.md)")
     if args.kind == "humanoid":
-        print(f"  check the detected [body_map], [feet] and home of robots/{args.name}/spec.toml (see its README.md)")
-    print(f"  pip install {dest}\n  rwsdk check {args.name}")
+        print(f"  check the detected [body_map], [feet] and home of robots/{rid}/spec.toml (see its README.md)")
+    print(f"  pip install {dest}\n  rwsdk check {entry}")
     return 0
 
 
@@ -37,13 +39,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``rwsdk new`` (with the ``embodiment`` template) to the sub-command parsers."""
     p = sub.add_parser("new", help="generate a plugin distribution from a template")
     tsub = p.add_subparsers(dest="template", metavar="TEMPLATE", required=True)
-    e = tsub.add_parser("embodiment", help="a robot embodiment from its URDF / xacro")
-    e.add_argument("name", help="entry-point name of the robot (lower case, digits, _)")
-    e.add_argument("--urdf", type=Path, required=True, help="the robot's .urdf or .xacro")
+    e = tsub.add_parser("embodiment", help="a robot embodiment from its URDF / xacro (a hand: or its MJCF)")
+    e.add_argument("name", help="robot name (lower case, digits, single - or _; a hand's may end in -right / -left)")
+    e.add_argument("--urdf", type=Path, required=True, help="the robot's .urdf or .xacro (--kind hand: or an MJCF .xml)")
     e.add_argument("--kind", choices=("arm", "hand", "humanoid"), default="arm", help="robot kind (humanoid: body map detected)")
     e.add_argument("--out", type=Path, default=Path("."), help="parent folder of the new distribution (default .)")
     e.add_argument("--ee-frame", help="link the TCP is attached to (default: the deepest link of the actuated chain)")
-    e.add_argument("--side", choices=("right", "left"), help="hand: the side the URDF models (default right)")
+    e.add_argument("--side", choices=("right", "left"), help="hand: the side the model is (default: from the name, else right)")
     e.add_argument("--fingertips", metavar="LINK,...", help="hand: fingertip links, thumb first, then index, middle, ring, pinky")
     e.add_argument("--package-dir", action="append", type=Path, metavar="DIR", help="folder resolving package:// URIs")
     e.add_argument("--maker", help="robot maker")

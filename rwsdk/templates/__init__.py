@@ -25,12 +25,15 @@ from pathlib import Path
 from rwsdk.embodiments.robot_dir import PLACEHOLDER
 from rwsdk.errors import FileFormatError, ValidationError
 from rwsdk.io.atomic import respect_umask
-from rwsdk.templates.hand_scan import scan_hand
+from rwsdk.templates.hand_tree import urdf_joints
 from rwsdk.templates.toml_text import document, literal
 from rwsdk.templates.urdf_scan import Chain, actuated_chain, mesh_uris, parse_urdf, resolve_mesh
 
 KINDS = ("arm", "hand", "humanoid")
-NAME_RE = re.compile(r"^[a-z][a-z0-9_]{1,40}$")
+NAME_RE = re.compile(r"^[a-z](?:[a-z0-9]|[_-](?=[a-z0-9])){1,40}$")
+"""Robot names: lower case letters, digits, single ``-`` / ``_`` between them. The robot id (directory, Python module)
+is the name with ``_`` for ``-`` (``my-hand`` -> ``robots/my_hand``, ``rwsdk_my_hand``); a hand's entry points are
+``<id with ->-<side>`` like the first-party ``allegro-right`` (a hand name ending in ``-right`` / ``-left`` gives the side)."""
 DESCRIPTION = {"arm": "rwsdk embodiment plugin", "hand": "rwsdk dexterous-hand embodiment plugin",
                "humanoid": "rwsdk humanoid embodiment plugin"}  # fmt: skip
 TOML_STRINGS = ("name", "robot_title", "maker", "licence", "model_path", "upstream", "model_licence", "ee_frame",
@@ -111,7 +114,7 @@ def _check_generated(tmp: Path, values: dict[str, str], kind: str) -> None:
         raise FileFormatError(init, "generated __init__.py does not parse as written (refusing the robot)")
 
 
-def _model_text(urdf: Path, package_dirs: list[Path]) -> str:
+def _model_text(urdf: Path, package_dirs: list[Path], kind: str = "arm") -> str:
     if not urdf.is_file():
         raise FileFormatError(urdf, "robot model file does not exist")
     if urdf.name.endswith(".xacro"):
@@ -119,7 +122,8 @@ def _model_text(urdf: Path, package_dirs: list[Path]) -> str:
 
         return expand_xacro(urdf, tuple(package_dirs))  # confined: rwsdk.kinematics.xacro_confined
     if not urdf.name.endswith(".urdf"):
-        raise FileFormatError(urdf, "expected a .urdf or .xacro file (MJCF robots: write the spec by hand, see docs)")
+        mjcf = "an MJCF .xml: --kind hand; other MJCF robots: write the spec by hand, see docs"
+        raise FileFormatError(urdf, f"expected a .urdf or .xacro file ({mjcf})")
     try:
         return urdf.read_text()
     except UnicodeDecodeError as exc:
@@ -156,9 +160,11 @@ def _values(name: str, urdf: Path, chain: Chain, mesh_count: int, meta: dict[str
             home.append(0.5 * (j.lower + j.upper))
     model_name = urdf.name[: -len(".xacro")] if urdf.name.endswith(".xacro") else urdf.name
     model_name = model_name if model_name.endswith(".urdf") else model_name + ".urdf"
-    package = f"rwsdk_{name}"
+    ident = name.replace("-", "_")  # Python names: the package, the generated tests
+    package = f"rwsdk_{ident}"
     return {
         "name": name,
+        "ident": ident,
         "embodiment_name": name,
         "entry_name": name,  # hands: <id>-<side> (rwsdk.templates.hand)
         "entry_target": f"{package}:{name}",
@@ -192,36 +198,35 @@ def new_embodiment(
     ee_frame: str | None = None,
     package_dirs: Sequence[str | Path] = (),
     meta: dict[str, str] | None = None,
-    side: str = "right",
+    side: str | None = None,
     fingertips: Sequence[str] | None = None,
 ) -> Path:
     """Write the plugin distribution ``out/rwsdk-<name>`` for the robot in ``urdf`` and return its folder.
 
     Args:
-        name: entry-point name (lower case, digits, ``_``).
-        urdf: a .urdf or .xacro file; its meshes are copied into the package.
+        name: robot name (:data:`NAME_RE`: lower case, digits, single ``-`` / ``_``); hands: may end in ``-right`` /
+            ``-left`` (the side). The robot id is the name with ``_`` for ``-``; see :func:`entry_name`.
+        urdf: a .urdf or .xacro file (hands: or an MJCF .xml); its meshes are copied into the package.
         out: parent folder of the new distribution.
         kind: ``"arm"``, ``"hand"`` (a hand spec of one hand side) or ``"humanoid"`` (a humanoid
             spec whose body map is detected from the joint tree, see :mod:`rwsdk.templates.humanoid_scan`).
         ee_frame: arm: the link the TCP hangs on (default: the deepest link of the actuated chain).
         package_dirs: folders resolving ``package://`` mesh URIs (the URDF's ancestors are searched too).
         meta: optional ``maker``, ``licence``, ``model_licence``, ``upstream``, ``title`` (else placeholders).
-        side: hand: ``"right"`` or ``"left"``, the side the URDF models.
+        side: hand: ``"right"`` or ``"left"``, the side the model is (default: from the name, else right).
         fingertips: hand: fingertip links in the order thumb, index, middle, ring, pinky (default: detected leaves).
 
     Raises:
         ValidationError: bad name / kind / ee_frame, or the destination exists.
         FileFormatError: the model file or a mesh / include is missing, malformed or escapes its package; humanoid:
-            a joint the generic humanoid cannot drive or a root frame that is not x forward / y left.
+            a joint the generic humanoid cannot drive or a root frame that is not x forward / y left; hand: a joint
+            the generic hand cannot drive, an MJCF ``<include>``.
     """
-    if not NAME_RE.match(name):
-        raise ValidationError(
-            "rwsdk new embodiment NAME", "lower case letters, digits and _ (2-41 chars, a letter first)", repr(name)
-        )
+    side, name = _split_name(name, kind, side)
     if kind not in KINDS:
         raise ValidationError("--kind", f"one of {', '.join(KINDS)}", repr(kind))
     if kind == "hand" and side not in ("right", "left"):
-        raise ValidationError("--side", "right or left (the hand side the URDF models)", repr(side))
+        raise ValidationError("--side", "right or left (the hand side the model is)", repr(side))
     if kind != "hand" and (fingertips is not None or side != "right"):
         raise ValidationError("--fingertips / --side", "only with --kind hand", repr(kind))
     if kind == "hand" and ee_frame is not None:
@@ -230,26 +235,80 @@ def new_embodiment(
         raise ValidationError("--ee-frame", "only with --kind arm (a humanoid's body map is in spec.toml)", repr(ee_frame))
     urdf = Path(urdf).resolve()
     dirs = [Path(d).resolve() for d in package_dirs]
-    text, renames = _rename_clashing_links(_model_text(urdf, dirs), urdf)
+    if kind == "hand" and urdf.suffix == ".xml":
+        from rwsdk.templates.hand import hand_values
+        from rwsdk.templates.hand_calibrate import calibrate
+        from rwsdk.templates.hand_scan import scan_hand
+        from rwsdk.templates.mjcf_files import compile_tree, read_mjcf
+
+        text, _, meshes = read_mjcf(urdf)  # the trust model: every named file inside the MJCF's folder
+        scan = scan_hand(compile_tree(urdf, text, meshes), urdf, list(fingertips) if fingertips is not None else None)
+        chain = Chain(scan.robot_name, scan.palm, next(iter(scan.tips.values())), urdf_joints(scan.tree))
+        values = _values(name, urdf, chain, len(meshes), meta or {})
+        values.update(renames="none", model_format="mjcf", urdf_name=urdf.name, model_path=f"model/{urdf.name}")
+        values = hand_values(scan, calibrate(scan, side), side, values)
+        return _write(name, kind, values, text, meshes, urdf, out)
+    text, renames = _rename_clashing_links(_model_text(urdf, dirs, kind), urdf)
     robot = parse_urdf(text, urdf)
-    if kind == "hand":
-        tips = [renames.get(t, t) for t in fingertips] if fingertips is not None else None
-        scan = scan_hand(robot, urdf, tips)
-    chain = actuated_chain(robot, urdf, ee_frame if kind == "arm" else None)
     uris = mesh_uris(robot)
-    meshes = [resolve_mesh(u, urdf.parent, dirs, urdf) for u in uris]  # the trust model: docs/add_your_robot.md
+    if kind == "hand":
+        from rwsdk.templates.hand import hand_values
+        from rwsdk.templates.hand_calibrate import calibrate
+        from rwsdk.templates.hand_scan import scan_hand
+        from rwsdk.templates.hand_tree import from_urdf
+
+        tips = [renames.get(t, t) for t in fingertips] if fingertips is not None else None
+        meshes = [resolve_mesh(u, urdf.parent, dirs, urdf) for u in uris]  # the trust model: docs/add_your_robot.md
+        sources = dict(zip(uris, (src for src, _ in meshes), strict=True))
+        scan = scan_hand(from_urdf(robot, urdf, sources.__getitem__), urdf, tips)
+        chain = Chain(scan.robot_name, scan.palm, next(iter(scan.tips.values())), urdf_joints(scan.tree))
+    else:
+        chain = actuated_chain(robot, urdf, ee_frame if kind == "arm" else None)
+        meshes = [resolve_mesh(u, urdf.parent, dirs, urdf) for u in uris]  # the trust model: docs/add_your_robot.md
     values = _values(name, urdf, chain, len(meshes), meta or {})
     values["renames"] = ", ".join(f"`{a}` -> `{b}`" for a, b in renames.items()) or "none"
     if kind == "hand":
-        from rwsdk.templates.hand import hand_values
-
-        values = hand_values(scan, side, values)
+        values["model_format"] = "urdf"
+        values = hand_values(scan, calibrate(scan, side), side, values)
     if kind == "humanoid":
         from rwsdk.templates.humanoid import humanoid_values
         from rwsdk.templates.humanoid_scan import scan_humanoid
 
         sources = dict(zip(uris, (src for src, _ in meshes), strict=True))
         values = humanoid_values(scan_humanoid(robot, urdf, sources.__getitem__), values)
+    return _write(name, kind, values, text, meshes, urdf, out)
+
+
+def _split_name(name: str, kind: str, side: str | None) -> tuple[str, str]:
+    """(side, robot id) of a robot name (:data:`NAME_RE`); a hand name may end in ``-right`` / ``-left``.
+
+    The id is the robot directory and spec ``id``. A hand's embodiments are called ``<id>-<side>``, so its id keeps
+    ``-`` (``fourier-hand`` -> ``fourier-hand-right``, as ``allegro`` -> ``allegro-right``); an arm or humanoid is
+    called by its id, which is also the entry point's target attribute, so there ``-`` becomes ``_``.
+    """
+    if not isinstance(name, str) or not NAME_RE.match(name):
+        raise ValidationError(
+            "rwsdk new embodiment NAME", "lower case letters and digits, single - or _ between them (2-41 chars, a letter first)",
+            repr(name),
+        )  # fmt: skip
+    if kind != "hand":
+        return side or "right", name.replace("-", "_")
+    for s in ("right", "left"):
+        if name[-len(s) - 1 :] in (f"-{s}", f"_{s}") and len(name) > len(s) + 2:
+            if side is not None and side != s:
+                raise ValidationError("--side", f"{s} (the name {name!r} ends in it) or no --side", repr(side))
+            return s, name[: -len(s) - 1]
+    return side or "right", name
+
+
+def entry_name(name: str, kind: str = "arm", side: str | None = None) -> str:
+    """The embodiment (entry-point) name ``rwsdk new embodiment`` gives robot ``name``: what ``rwsdk check`` takes."""
+    side, rid = _split_name(name, kind, side)
+    return f"{rid}-{side}" if kind == "hand" else rid
+
+
+def _write(name: str, kind: str, values: dict[str, str], text: str, meshes: list, urdf: Path, out: str | Path) -> Path:
+    """Write the distribution into a temporary folder, read it back, rename it into place; return its folder."""
     values["docstring"] = _docstring(values)
     dest = Path(out).resolve() / values["dist"]
     if dest.exists():
@@ -274,7 +333,7 @@ def new_embodiment(
             f"{values['package']}/robots/{name}/spec.toml": "spec.toml.tmpl",
             f"{values['package']}/robots/{name}/README.md": "robot_README.md.tmpl",
             f"{values['package']}/robots/{name}/LICENSE": "LICENSE.tmpl",
-            f"tests/test_{name}_conformance.py": "test_conformance.py.tmpl",
+            f"tests/test_{values['ident']}_conformance.py": "test_conformance.py.tmpl",
         }
         for rel_name, tmpl in writes.items():
             (tmp / rel_name).parent.mkdir(parents=True, exist_ok=True)
