@@ -310,12 +310,15 @@ class MujocoSimulator:
         return dataclasses.replace(rep, gripper_model=source)
 
     def _replay_posed(self, embodiment: Any, trajectory: Any, demo: Any, mode: str, on_frame: Any) -> ReplayReport:
-        """Kinematic replay of an embodiment that poses its own model file (a humanoid, a hand); ``demo``'s objects
-        are shown where it recorded them."""
+        """Kinematic replay of an embodiment that poses its own model file (a humanoid, a hand). The objects shown
+        (mocap bodies from their meshes) are the trajectory's own, posed per trajectory frame, when it carries any
+        (``RobotTrajectory.objects``: the box moves with the robot's hands); else ``demo``'s, where it recorded them
+        (:func:`rwsdk_mujoco.trajectory_objects.shown_objects`)."""
         import mujoco
 
         from rwsdk_mujoco.objects import object_geometry
         from rwsdk_mujoco.posed import build_posed_scene, run_posed
+        from rwsdk_mujoco.trajectory_objects import shown_objects
 
         if mode not in ("auto", "kinematic"):
             raise ValidationError(
@@ -324,15 +327,16 @@ class MujocoSimulator:
                 f"{mode!r}",
             )
         pm = embodiment.posed_model(trajectory)
-        shown = [] if demo is None else [o for o in demo.objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
+        holder, played, _ = shown_objects(trajectory, demo)
+        shown = [] if holder is None else [o for o in holder.objects if o.mesh is not None and np.asarray(o.valid, bool).any()]
         objs = tuple((o.name, _geometry_key(object_geometry(o))) for o in shown)  # a scene per model and object set
         key = ("posed", embodiment.name, str(pm.source_path), objs)
         if key not in self._models:
-            self._models[key] = build_posed_scene(pm, demo if shown else None)
+            self._models[key] = build_posed_scene(pm, holder if shown else None)
         sc = self._models[key]
         sc.data = mujoco.MjData(sc.model)
         self._scene = sc
-        err = run_posed(sc, pm, on_frame, demo, source_frames(trajectory, demo) if shown else None)
+        err = run_posed(sc, pm, on_frame, holder, played if shown else None)
         t = np.asarray(trajectory.timestamps, float)
         tr = Trace(np.empty((0, 4, 4)), None, 0.0, 0, 0, None, [])  # nothing collides in a posed scene
         rep = self._report(
