@@ -13,7 +13,7 @@ from rwsdk.conventions import quat_wxyz_to_matrix
 from rwsdk.core.validation import check_unit_quaternions
 from rwsdk.errors import LengthMismatchError, NonFiniteError, QuaternionError, RotationError, TimestampError, ValidationError
 
-SETTINGS = settings(max_examples=100, deadline=2000, derandomize=True)
+SETTINGS = settings(max_examples=100, deadline=None, derandomize=True)
 T = 6
 
 

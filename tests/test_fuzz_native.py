@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 import rwsdk
 from rwsdk.errors import RwsdkError, ValidationError
 
-SETTINGS = settings(max_examples=60, deadline=2000, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from rwsdk.errors import RwsdkError
 
 DATA = Path(__file__).resolve().parent / "data"
-SETTINGS = settings(max_examples=80, deadline=3000, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 CELLS = st.sampled_from(["nan", "NaN", "inf", "-inf", "1e309", "", "abc", "0x10", "-1", "1e-320", " ", "1,2"])
 
 

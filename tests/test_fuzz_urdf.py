@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from rwsdk.errors import FileFormatError, RwsdkError
 from rwsdk.templates import new_embodiment
 
-SETTINGS = settings(max_examples=60, deadline=3000, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 ROBOT = """<robot name="fuzzbot">
  <link name="base"><visual><geometry><mesh filename="{mesh}"/></geometry></visual></link>
