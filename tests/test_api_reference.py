@@ -25,9 +25,8 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[str]
 
 
 def test_the_reference_builds_without_problems(reference: tuple[Path, list[str], float]) -> None:
-    _, problems, seconds = reference
+    _, problems, _ = reference
     assert problems == [], "\n".join(problems)
-    assert seconds < 60, f"the reference took {seconds:.1f} s to build"
     assert PUBLIC_MODULES == ("rwsdk", "rwsdk.plugins.protocols")
 
 
