@@ -4,7 +4,9 @@ Many public datasets (AMASS, GRAB, ARCTIC, OMOMO...) release SMPL-H joint positi
 then 15 per hand (left, then right), in the order of :data:`SMPLH_JOINT_NAMES`. The file format read
 here is a ``.npz`` holding ``joints`` (T, 52, 3) [m] and a frame rate (``fps`` or ``mocap_framerate``),
 with an optional ``up_axis`` (``"z"`` default, AMASS's convention, or ``"y"``: converted to z up by an
-exact +90 deg rotation about x) and an optional ``object_poses`` (T, 4, 4) (the object of an HOI take).
+exact +90 deg rotation about x) and an optional ``object_poses`` (T, 4, 4) (the object of an HOI take), named by
+``object_name``; its mesh (object frame, metres) is ``object_mesh`` (a file name in the .npz's folder) or, without
+that key, ``<object_name>.obj`` beside the .npz when it exists (a mesh must be a regular file inside the folder).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from numpy.typing import NDArray
 from rwsdk.core.body import BodyTrack
 from rwsdk.core.demo import HOIDemo
 from rwsdk.errors import FileFormatError
-from rwsdk.io.input_files import check_array_file
+from rwsdk.io.input_files import check_array_file, regular_file
 from rwsdk_readers._common import check_clock
 
 SMPLH_BODY = (
@@ -104,7 +106,9 @@ class SmplhJointsReader:
         objects = ()
         if "object_poses" in z:
             poses = z["object_poses"] if up == "z" else _lift(z["object_poses"])
-            objects = (ObjectTrack(name=str(z.get("object_name", "object")), poses=poses, timestamps=body.timestamps),)
+            name = str(z.get("object_name", "object"))
+            mesh = _object_mesh(path, z, name)
+            objects = (ObjectTrack(name=name, poses=poses, timestamps=body.timestamps, mesh=mesh),)
         conversions = (["y-up -> z-up (+90 deg about x)"] if up == "y" else []) + [
             f"frame rate {float(rate):g} Hz -> timestamps i / fps",
             clock,
@@ -126,3 +130,18 @@ def _lift(poses: NDArray[np.float64]) -> NDArray[np.float64]:
     T = np.eye(4)
     T[:3, :3] = _R_ZUP_FROM_YUP
     return T @ poses
+
+
+def _object_mesh(path: Path, z: dict, name: str) -> str | None:
+    """The object's mesh file: ``object_mesh`` (required to exist) or ``<name>.obj`` beside ``path`` (if it exists);
+    either must resolve inside ``path``'s folder and be a regular file."""
+    given = "object_mesh" in z
+    rel = str(z["object_mesh"]) if given else f"{name}.obj"
+    folder = path.parent.resolve()
+    candidate = (folder / rel).resolve()
+    if not candidate.is_relative_to(folder):
+        raise FileFormatError(path, f"object_mesh {rel!r} is outside the file's folder")
+    if not given and not candidate.exists():
+        return None
+    regular_file(candidate)
+    return str(candidate)
