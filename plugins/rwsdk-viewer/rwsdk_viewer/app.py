@@ -27,6 +27,7 @@ LOG = logging.getLogger("rwsdk_viewer")
 # objects' green and the body's orange.
 ROBOT_TINTS: tuple[tuple[int, int, int] | None, ...] = (None, (165, 95, 235), (0, 190, 200), (245, 110, 190))
 TARGET_COLOR: tuple[int, int, int] = (255, 255, 255)
+ROBOT_OBJECT_COLOR: tuple[int, int, int] = (25, 120, 55)  # the first robot's own object: a darker green than the demo's
 TCP_AXES_M, TARGET_AXES_M = 0.04, 0.025  # axes lengths of the TCP and target markers
 LABEL_LIFT_M = 0.06
 ERROR_OK_M = 0.005  # a TCP / fingertip error at or below this is drawn green ...
@@ -100,6 +101,7 @@ class RobotLayer:
     link: Any = None
     text: Any = None
     name_tag: Any = None
+    objects: list[tuple[Any, Any]] = field(default_factory=list)  # (ObjectTrack of the trajectory, scene handle)
 
     @property
     def legend_color(self) -> tuple[int, int, int]:
@@ -114,6 +116,34 @@ class RobotLayer:
     def converged(self, k: int) -> bool:
         c = self.traj.converged
         return bool(c[k]) if c is not None else True
+
+
+SAME_OBJECT_M = 0.005
+"""A trajectory's object whose positions stay within this of the demo's same-name object [m] (at the frames the
+viewer shows) is the demo's object carried along (an arm's, a hand's) and is not drawn twice."""
+
+
+def own_objects(traj: Any, demo: Any, frames: np.ndarray) -> list[Any]:
+    """The objects of ``traj`` (RobotTrajectory.objects) that the demo does not already draw: every one without a
+    demo, else those with no demo object of the same name or that move away from it by more than
+    :data:`SAME_OBJECT_M` (a humanoid's box retargeted with the robot's shorter body). ``frames``: (N,) trajectory
+    frame at each demo (clock) frame."""
+    tracks = list(getattr(traj, "objects", ()) or ())
+    if demo is None:
+        return tracks
+    own = []
+    for o in tracks:
+        src = next((d for d in demo.objects if d.name == o.name), None)
+        if src is None:
+            own.append(o)
+            continue
+        ok = np.ones(len(frames), bool) if src.valid is None else np.asarray(src.valid, bool).copy()
+        if o.valid is not None:
+            ok &= np.asarray(o.valid, bool)[frames]
+        gap = np.linalg.norm(o.poses[frames][ok][:, :3, 3] - src.poses[ok][:, :3, 3], axis=1)
+        if len(gap) and float(np.nanmax(gap)) > SAME_OBJECT_M:
+            own.append(o)
+    return own
 
 
 def _kind(traj: Any) -> str:
@@ -208,6 +238,13 @@ class Viewer:
                                            origin_radius=0.006, origin_color=TARGET_COLOR)  # fmt: skip
                 r.link = scene.add_line_segments(f"/markers/{k}/error", np.zeros((1, 2, 3), np.float32), (255, 255, 255),
                                                  thickness=2.0)  # fmt: skip
+            for o in own_objects(r.traj, self.demo, r.frames):
+                mesh = self._object_mesh(o)
+                node = f"/robots/{k}/objects/{o.name}"
+                color = r.tint or ROBOT_OBJECT_COLOR
+                handle = (scene.add_icosphere(node, radius=0.02, color=color) if mesh is None
+                          else scene.add_mesh_simple(node, mesh[0], mesh[1], color=color, opacity=0.85))  # fmt: skip
+                r.objects.append((o, handle))
             r.name_tag = scene.add_label(f"/labels/{k}", r.label, font_screen_scale=0.8)
             self.groups[r.label] = r.group
             self.groups[f"{r.label} markers"] = r.markers
@@ -230,6 +267,15 @@ class Viewer:
                 self.toggles[name] = box
         self.slider.on_update(lambda _event: self._render(int(self.slider.value)))
         self._render(0)
+
+    def _object_mesh(self, track: Any) -> tuple[np.ndarray, np.ndarray] | None:
+        """A trajectory object's mesh; one stored without a mesh takes the demo's same-name object's."""
+        from rwsdk_viewer.demo_layer import object_mesh
+
+        if track.mesh is None and self.demo is not None:
+            src = next((d for d in self.demo.objects if d.name == track.name), None)
+            return object_mesh(src) if src is not None else None
+        return object_mesh(track)
 
     @staticmethod
     def _demo_groups(demo: Any) -> list[str]:
@@ -390,6 +436,10 @@ class Viewer:
                         r.link.points = np.array([[tcp[:3, 3], tgt[:3, 3]]], np.float32)
                     else:
                         r.target.visible = r.link.visible = False
+                for o, handle in r.objects:
+                    handle.visible = o.valid is None or bool(o.valid[k])
+                    if handle.visible:
+                        handle.position, handle.wxyz = o.poses[k][:3, 3], matrix_to_quat_wxyz(o.poses[k][:3, :3])
                 root = np.asarray(r.visual.posed.root_poses[k], float)[:3, 3]
                 r.name_tag.position = root + np.array([0.0, 0.0, LABEL_LIFT_M])
                 flags = [] if ok else ["not converged"]

@@ -139,3 +139,38 @@ def test_open_viewer_draws_every_kind(tmp_path, source: str, embodiment: str) ->
         assert np.abs(drawn1 - drawn0).max() > 1e-3  # re-posed between the first and the last frame
     finally:
         viewer.stop()
+
+
+def test_a_trajectorys_own_objects_are_drawn_where_it_puts_them() -> None:
+    """An arm carries the demo's box (drawn once, by the demo layer); a trajectory whose box moved off the demo's
+    (a humanoid's box retargeted with its shorter body) draws its own at its poses, hidden where invalid; a saved
+    trajectory viewed alone draws its objects with the demo's mesh name-matched or its own."""
+    from rwsdk_viewer.app import SAME_OBJECT_M, Viewer, own_objects
+
+    d = rwsdk.canonicalize(demo())[0]
+    traj = trajectory("so100")
+    assert traj.objects and own_objects(traj, d, np.arange(d.num_frames)) == []  # the demo's box, not drawn twice
+    box = traj.objects[0]
+    poses = box.poses.copy()
+    poses[:, 2, 3] += 10 * SAME_OBJECT_M
+    valid = np.ones(traj.num_frames, bool)
+    valid[5] = False
+    moved = dataclasses.replace(traj, objects=(dataclasses.replace(box, poses=poses, valid=valid, mesh=None),))
+    posed = rwsdk.get_embodiment("so100").posed_model(moved)
+    for shown in (d, None):
+        viewer = Viewer(shown, [moved], [posed], port=free_port())
+        try:
+            r = viewer._robots[0]
+            assert [o.name for o, _ in r.objects] == [box.name]
+            (o, handle) = r.objects[0]
+            viewer.show(20)
+            k = int(r.frames[20])
+            np.testing.assert_allclose(handle.position, poses[k][:3, 3], atol=1e-6)
+            np.testing.assert_allclose(np.abs(np.dot(handle.wxyz, matrix_to_quat_wxyz(poses[k][:3, :3]))), 1.0, atol=1e-6)
+            frame5 = int(np.flatnonzero(r.frames == 5)[0])
+            viewer.show(frame5)
+            assert not handle.visible
+            viewer.show(20)
+            assert handle.visible
+        finally:
+            viewer.stop()
