@@ -67,6 +67,7 @@ class Scene:
     target: str | None = None
     cameras: tuple[str, ...] = ("third_person", "wrist")
     posed: Any = None  # posed (floating-base) scenes: (free joint qpos address, joint -> qpos address, link -> body id)
+    shown: dict[str, int] = field(default_factory=dict)  # object name -> mocap id of a shown (visual-only) object
 
 
 def _look_at(eye: np.ndarray, target: np.ndarray) -> list[float]:
@@ -124,6 +125,7 @@ def _apply_sim_settings(spec: Any, model: Any, sim: Any) -> None:
 def build_scene(
     model: Any, joint_names: tuple[str, ...], objects: list[tuple[ObjectGeometry, np.ndarray]], table_z: float,
     gripper: Any = None, finger_collision: bool = True, sim: Any = None, spec: Any = None,
+    shown: tuple[ObjectGeometry, ...] = (),
 ) -> Scene:  # fmt: skip
     """Compile a scene for ``model`` (RobotModel) with trajectory columns ``joint_names`` and ``objects``.
 
@@ -141,6 +143,8 @@ def build_scene(
             arm joints, the friction cone and ``impratio``; None or unset fields keep the shared defaults.
         spec: the robot's ``mujoco.MjSpec`` when it is not ``model``'s file alone (a floating hand, an arm carrying a
             hand: :mod:`rwsdk_mujoco.hand_scene`); None loads ``model``'s file (:func:`load_robot_spec`).
+        shown: objects only shown (a kinematic replay of a trajectory's own objects): mocap bodies ``obj_<name>``,
+            visual only, massless, posed by the replay (:attr:`Scene.shown`).
 
     Raises:
         ValidationError: an arm joint or the ee frame is not in the MuJoCo model.
@@ -210,6 +214,8 @@ def build_scene(
         if i == 0:
             eq = spec.add_equality(name=f"grasp_{geom.name}", type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY)
             eq.name1, eq.name2, eq.active = model.ee_frame, f"obj_{geom.name}", False
+    for geom in shown:
+        add_shown_object(spec, geom)
     try:
         m = spec.compile()
     except ValueError as exc:  # MuJoCo's compiler rejects the geometry it was given
@@ -247,6 +253,22 @@ def build_scene(
         if joint_names[c] not in model.joint_names
     )
     target = objects[0][0].name if objects else None
-    return Scene(
+    sc = Scene(
         m, d, columns, qadr, site, int(m.site_bodyid[site]), objs, robot, table_z, tau, tuple(mimic), composed, fingers, target
     )
+    sc.shown = {g.name: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"obj_{g.name}")]) for g in shown}
+    return sc
+
+
+def add_shown_object(spec: Any, geom: ObjectGeometry) -> Any:
+    """``geom`` as a mocap body ``obj_<name>`` of ``spec``: visual only (no contact), massless; returns the body."""
+    import mujoco
+
+    body = spec.worldbody.add_body(name=f"obj_{geom.name}", mocap=True)
+    for i, verts in enumerate(geom.pieces):
+        spec.add_mesh(name=f"obj_{geom.name}_piece{i}", uservert=verts.ravel().tolist())
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"obj_{geom.name}_piece{i}", rgba=[0.85, 0.35, 0.2, 1.0],
+            contype=0, conaffinity=0, mass=0.0,
+        )  # fmt: skip
+    return body

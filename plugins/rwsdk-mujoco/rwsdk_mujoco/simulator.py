@@ -13,6 +13,7 @@ from rwsdk.plugins import has_capability
 from rwsdk_mujoco.clock import source_frames
 from rwsdk_mujoco.episode import Tolerances, Trace, run_kinematic, run_physics, tcp_pose
 from rwsdk_mujoco.report import MODES, ReplayReport
+from rwsdk_mujoco.trajectory_objects import posing_shown, shown_objects
 
 
 def _hold_mask(demo: Any, obj: str, gripper: np.ndarray, source: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -157,7 +158,7 @@ class MujocoSimulator:
 
     def scene(
         self, embodiment: Any, joint_names: tuple[str, ...], demo: Any = None, compose_gripper: bool = False,
-        model: Any = None, finger_collision: bool = True, target: str | None = None,
+        model: Any = None, finger_collision: bool = True, target: str | None = None, shown: tuple[Any, ...] = (),
     ) -> Any:  # fmt: skip
         """A fresh :class:`rwsdk_mujoco.scene.Scene` (compiled models are cached, MjData is new).
 
@@ -169,9 +170,11 @@ class MujocoSimulator:
         ``model``: the embodiment's RobotModel placed where the trajectory says (default ``embodiment.model``).
         ``finger_collision``: give visual-only finger links collision geometry (``[gripper].collision_from_visual``);
         off in ``weld`` mode, where the weld is the grasp and the fingers are not simulated against the object.
+        ``shown``: ObjectTracks only shown, as visual mocap bodies (a kinematic replay of a trajectory's own objects).
         """
         import mujoco
 
+        from rwsdk_mujoco.objects import object_geometry
         from rwsdk_mujoco.scene import build_scene
 
         if model is None:
@@ -188,11 +191,13 @@ class MujocoSimulator:
             table_z = float(spec.base.table_z) if spec is not None else float(model.base_pose[2, 3])
         spec = getattr(embodiment, "spec", None)
         gripper = getattr(spec, "gripper", None) if compose_gripper else None
+        visual = tuple(object_geometry(o) for o in shown)
         key = (embodiment.name, joint_names, gripper is not None, tuple((_geometry_key(g), p.tobytes(), f) for g, p, f in geoms),
-               round(table_z, 6), np.asarray(model.base_pose).tobytes(), finger_collision)  # fmt: skip
+               round(table_z, 6), np.asarray(model.base_pose).tobytes(), finger_collision,
+               tuple(_geometry_key(g) for g in visual))  # fmt: skip
         if key not in self._models:
             sim = getattr(spec, "sim", None)  # the arm's [sim] settings (armature floor, friction cone)
-            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision, sim)
+            self._models[key] = build_scene(model, joint_names, geoms, table_z, gripper, finger_collision, sim, shown=visual)
         sc = self._models[key]
         sc.data = mujoco.MjData(sc.model)
         for name, value in getattr(model, "locked_values", {}).items():
@@ -260,8 +265,12 @@ class MujocoSimulator:
                 "MujocoSimulator.replay(demo)", f"a canonical demo with an object for mode {mode!r}", repr(demo)
             )
         physical = mode != "kinematic"
+        shown: tuple[Any, ...] = ()
+        if not physical:  # a kinematic replay shows the trajectory's own objects, posed per frame
+            holder, _, source = shown_objects(trajectory, demo)
+            shown = tuple(holder.objects) if source == "trajectory" else ()
         sc = self.scene(
-            embodiment, names, demo if physical else None, compose_gripper and physical, model, mode != "weld", object
+            embodiment, names, demo if physical else None, compose_gripper and physical, model, mode != "weld", object, shown
         )
         missing = [n for n in names if n not in model.joint_names and names.index(n) not in sc.columns]
         if mode == "physics" and missing:
@@ -272,7 +281,7 @@ class MujocoSimulator:
             mode = "weld"  # explicit in the report: the model file has no fingers to close
         ref = model.fk_batch(q[:, : model.nq])
         if mode == "kinematic":
-            tr = run_kinematic(sc, q, on_frame)
+            tr = run_kinematic(sc, q, posing_shown(sc, shown, on_frame))
         else:
             obj = demo.object(sc.target)
             played = source_frames(trajectory, demo)  # retimed trajectories: more frames than the demo
@@ -318,7 +327,6 @@ class MujocoSimulator:
 
         from rwsdk_mujoco.objects import object_geometry
         from rwsdk_mujoco.posed import build_posed_scene, run_posed
-        from rwsdk_mujoco.trajectory_objects import shown_objects
 
         if mode not in ("auto", "kinematic"):
             raise ValidationError(

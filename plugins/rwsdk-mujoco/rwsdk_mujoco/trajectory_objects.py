@@ -10,6 +10,7 @@ demo's object of the same name.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -52,3 +53,26 @@ def shown_objects(trajectory: Any, demo: Any) -> tuple[Any, np.ndarray | None, s
     if demo is None or not any(o.mesh is not None and np.asarray(o.valid, bool).any() for o in demo.objects):
         return None, None, "none"
     return demo, source_frames(trajectory, demo), "demo"
+
+
+def posing_shown(scene: Any, tracks: tuple[Any, ...], on_frame: Callable[[int], None] | None) -> Callable[[int], None] | None:
+    """A per-frame hook that poses the scene's shown objects (:attr:`rwsdk_mujoco.scene.Scene.shown`) at trajectory
+    frame k (an invalid frame keeps the last valid pose), updates the kinematics, then runs ``on_frame(k)``;
+    ``on_frame`` itself when nothing is shown."""
+    if not tracks:
+        return on_frame
+    import mujoco
+
+    from rwsdk.conventions import matrix_to_quat_wxyz
+
+    def hook(k: int) -> None:
+        for o in tracks:
+            if o.valid[k]:
+                mid = scene.shown[o.name]
+                scene.data.mocap_pos[mid] = o.poses[k, :3, 3]
+                scene.data.mocap_quat[mid] = matrix_to_quat_wxyz(o.poses[k, :3, :3])
+        mujoco.mj_kinematics(scene.model, scene.data)
+        if on_frame is not None:
+            on_frame(k)
+
+    return hook

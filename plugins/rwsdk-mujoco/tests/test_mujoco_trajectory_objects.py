@@ -93,3 +93,23 @@ def test_rwsdk_render_draws_the_saved_trajectory_box(tmp_path):
         shares[name] = orange.mean(axis=(1, 2, 3) if orange.ndim == 4 else (1, 2))
     assert (shares["g1"] > 5e-4).all(), shares["g1"]  # the box is in view on every frame (measured 0.07-0.56 %)
     assert (shares["bare"] < 1e-4).all(), shares["bare"]  # nothing of its colour without it
+
+
+def test_an_arm_kinematic_replay_shows_the_trajectory_objects():
+    from mujoco_testlib import embodiment, trajectory
+
+    traj = trajectory("panda")  # rwsdk.retarget gave it the demo's box on its frames
+    box = traj.objects[0]
+    sim, seen = simulator(), []
+
+    def on_frame(k):
+        sc = sim.last_scene
+        seen.append(sc.data.xpos[mujoco.mj_name2id(sc.model, mujoco.mjtObj.mjOBJ_BODY, "obj_box")].copy())
+
+    rep = sim.replay(embodiment("panda"), traj, on_frame=on_frame)  # no demo: kinematic
+    assert rep.mode == "kinematic" and rep.success, rep.reason
+    assert list(sim.last_scene.shown) == ["box"] and rep.max_penetration == 0.0  # shown, never in contact
+    np.testing.assert_allclose(np.stack(seen), box.poses[:, :3, 3], atol=1e-9)
+    bare = simulator()
+    bare.replay(embodiment("panda"), dataclasses.replace(traj, objects=()))
+    assert bare.last_scene.shown == {}
