@@ -153,6 +153,24 @@ def urdf_joints(tree: HandTree) -> tuple[Joint, ...]:
     return tuple(Joint(j.name, j.type, j.parent, j.child, j.lower, j.upper) for j in tree.joints)
 
 
+def _primitive_points(gtype: int, size: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, 3) extreme points of a MuJoCo primitive geom in its own frame (type ids: mjtGeom; plane / hfield: none)."""
+    axes = np.vstack([np.eye(3), -np.eye(3)])
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    if gtype == 2:  # sphere
+        return axes * size[0]
+    if gtype in (3, 5):  # capsule, cylinder: radius size[0], half-length size[1] along z
+        cap = size[0] if gtype == 3 else 0.0
+        ring = np.array([[c * size[0], s * size[0], 0.0] for c, s in ((1, 0), (-1, 0), (0, 1), (0, -1))])
+        ends = [[0.0, 0.0, size[1] + cap], [0.0, 0.0, -size[1] - cap]]
+        return np.vstack([ring + [0, 0, size[1]], ring - [0, 0, size[1]], ends])
+    if gtype == 4:  # ellipsoid
+        return axes * size
+    if gtype == 6:  # box: half-extents
+        return corners * size
+    return np.zeros((0, 3))
+
+
 def _quat_wxyz_to_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
     from scipy.spatial.transform import Rotation
 
@@ -217,7 +235,6 @@ def from_mjmodel(model: Any, path: Path, robot_name: str = "") -> HandTree:
     def geometry(link: str) -> NDArray[np.float64]:
         b = names.index(link)
         pts = []
-        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
         for g in range(m.ngeom):
             if m.geom_bodyid[g] != b:
                 continue
@@ -226,7 +243,7 @@ def from_mjmodel(model: Any, path: Path, robot_name: str = "") -> HandTree:
                 k = int(m.geom_dataid[g])
                 local = np.asarray(m.mesh_vert[m.mesh_vertadr[k] : m.mesh_vertadr[k] + m.mesh_vertnum[k]], float)
             else:
-                local = corners * np.asarray(m.geom_rbound[g], float)  # bounding sphere's cube: coarse, shape-agnostic
+                local = _primitive_points(int(m.geom_type[g]), np.asarray(m.geom_size[g], float))
             pts.append(local @ R.T + p)
         return np.vstack(pts) if pts else np.zeros((0, 3))
 
