@@ -134,7 +134,7 @@ def test_hand_template_refusals(tmp_path: Path, twofinger: Path) -> None:
 SAMPLE = Path(__file__).parents[1] / "embodiments/rwsdk-hands/tests/data/mediapipe_right_hand/right_hand_keypoints.npy"
 
 
-def five_finger_mjcf(joint: str = 'type="hinge"', extra_asset: str = "", include: str = "") -> str:
+def five_finger_mjcf(joint: str = 'type="hinge"', extra_asset: str = "", include: str = "", wrist: str = "") -> str:
     """A five-finger MJCF hand written for this test: fingers along +z, bases across y (index at +y), flexion to +x
     (a right hand in the MANO axes), the thumb at the index side; primitive geoms only."""
     fingers = []
@@ -150,7 +150,7 @@ def five_finger_mjcf(joint: str = 'type="hinge"', extra_asset: str = "", include
              '<joint name="thumb_ip" type="hinge" axis="1 0 0" range="-1.2 0"/>'
              '<geom type="capsule" fromto="0 0 0 0 0.03 0" size="0.008"/></body></body>')  # fmt: skip
     return (f'<mujoco model="quad hand">{include}<compiler angle="radian"/><asset>{extra_asset}</asset><worldbody>'
-            f'<body name="mount"><body name="palm"><geom type="box" pos="0 0 0.045" size="0.012 0.045 0.045"/>'
+            f'<body name="mount"><body name="palm">{wrist}<geom type="box" pos="0 0 0.045" size="0.012 0.045 0.045"/>'
             f'{thumb}{"".join(fingers)}</body></body></worldbody></mujoco>')  # fmt: skip
 
 
@@ -198,6 +198,21 @@ def test_mjcf_hand_is_calibrated_from_the_model_alone(tmp_path: Path) -> None:
     assert other.metadata["hand_metrics"]["fingertip_err_mean_m"] > 1.5 * err
     with pytest.raises(ValidationError, match="left hand"):
         new_embodiment("quad-hand", xml, tmp_path / "out2", kind="hand", side="left")  # its fingers flex to the right side
+
+
+def test_joints_above_the_palm_are_locked(tmp_path: Path) -> None:
+    """A wrist joint moving the palm (as in the Shadow model) is locked at 0 in the spec; the hand loads without it."""
+    from rwsdk.embodiments.package import load_directory
+    from rwsdk.templates import new_embodiment
+
+    xml = tmp_path / "wristed_hand.xml"
+    xml.write_text(five_finger_mjcf(wrist='<joint name="wrist_flex" type="hinge" axis="1 0 0" range="-1 1"/>'))
+    dest = new_embodiment("wristed", xml, tmp_path / "out", kind="hand")
+    robot = dest / "rwsdk_wristed" / "robots" / "wristed"
+    side = tomllib.loads((robot / "spec.toml").read_text())["right"]
+    assert side["locked"] == {"wrist_flex": 0.0} and side["palm_frame"] == "palm"
+    emb = load_directory(robot, "right")
+    assert "wrist_flex" not in emb.kinematics.names and len(emb.kinematics.names) == 10
 
 
 def test_mjcf_hand_refusals(tmp_path: Path) -> None:
