@@ -45,7 +45,8 @@ BASE_COLUMNS = (
 _WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "foot_weight": "foot", "foot_flat": "flat",
             "ground_weight": "ground", "posture_weight": "posture", "smooth_weight": "smooth",
             "max_iters": "max_iters", "self_collision_weight": "self_collision",
-            "velocity_limits": "velocity_limits", "damping": "damping"}  # fmt: skip
+            "velocity_limits": "velocity_limits", "damping": "damping", "contact_weight": "contact",
+            "penetration_weight": "penetration"}  # fmt: skip
 
 
 class HumanoidEmbodiment(RobotDirectoryEmbodiment):
@@ -172,13 +173,28 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         """Retarget canonical human keypoints (T, K, 3) [m], z up, in ``spec.body_map`` order (hand columns: standing posture)."""
         return self._with_hands(self._solve_keypoints(keypoints, timestamps, hand=hand, **options), None)
 
-    def _solve_keypoints(self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str, **options: Any) -> RobotTrajectory:
+    def _solve_keypoints(
+        self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str, demo: HOIDemo | None = None, **options: Any
+    ) -> RobotTrajectory:
+        """The body solve; with a ``demo`` that has objects, their interaction with the hands is solved too and the
+        trajectory carries them (options ``interaction`` (default True), ``object_scale``, ``contact_on``,
+        ``contact_off``, ``contact_min_frames``: :func:`rwsdk.embodiments.humanoid.objects.build_interactions`)."""
+        from rwsdk.embodiments.humanoid.objects import INTERACTION_OPTIONS, object_tracks_for
         from rwsdk.embodiments.humanoid.pipeline import solve_sequence
 
         contact_opts = {k: options.pop(k) for k in ("height", "speed", "min_frames", "foot_contacts") if k in options}
+        inter_opts = {k: options.pop(k) for k in INTERACTION_OPTIONS if k in options}
+        use = inter_opts.pop("interaction", True)
+        if not isinstance(use, bool):
+            raise ValidationError(f"{self.name}.retarget interaction", "True or False", repr(use))
+        objects = tuple(demo.objects) if demo is not None and use else ()
         res = solve_sequence(self.spec, self.body_model, np.asarray(keypoints, float), np.asarray(timestamps, float),
-                             self.solver_weights(**options), self.self_spheres, **contact_opts)  # fmt: skip
-        return self._trajectory(res, np.asarray(timestamps, float), hand)
+                             self.solver_weights(**options), self.self_spheres, objects=objects,
+                             body=None if demo is None else demo.body, interaction_options=inter_opts, **contact_opts)  # fmt: skip
+        traj = self._trajectory(res, np.asarray(timestamps, float), hand, human_pelvis=np.asarray(keypoints, float)[:, 0])
+        if demo is not None and demo.objects:
+            traj = dataclasses.replace(traj, objects=object_tracks_for(demo, traj, res.interactions))
+        return traj
 
     def retarget(
         self, demo: CanonicalActions | HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any
@@ -211,8 +227,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
                 f"{self.name}.retarget demo.body.valid", "every frame valid", f"{int((~demo.body.valid).sum())} invalid"
             )
         objective = options.pop("hand_objective", "vector")
-        traj = self._with_hands(self._solve_keypoints(kp, demo.body.timestamps, hand=hand, **options), demo, objective)
-        return self._with_objects(traj, demo)
+        traj = self._with_hands(self._solve_keypoints(kp, demo.body.timestamps, hand=hand, demo=demo, **options), demo, objective)
+        return traj if traj.objects else self._with_objects(traj, demo)
 
     def retarget_upper_body(self, demo: HOIDemo, *, hand: str = "right", **options: Any) -> RobotTrajectory:
         """Retarget a canonical hands-only demo: standing robot, wrist targets (:mod:`rwsdk.embodiments.humanoid.upper_body`)."""
@@ -269,11 +285,12 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return dataclasses.replace(out, limit_violation=limit, self_collision=collide, metadata=metadata)
 
     def _trajectory(
-        self, res: SequenceResult, timestamps: np.ndarray, hand: str, active: np.ndarray | None = None
+        self, res: SequenceResult, timestamps: np.ndarray, hand: str, active: np.ndarray | None = None,
+        human_pelvis: np.ndarray | None = None,
     ) -> RobotTrajectory:
         import pinocchio as pin
 
-        from rwsdk.embodiments.humanoid.metrics import humanoid_metrics
+        from rwsdk.embodiments.humanoid.metrics import humanoid_metrics, interaction_metrics
         from rwsdk.embodiments.humanoid.model import base_columns
 
         hm, spec = self.model, self.spec
@@ -282,6 +299,10 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         metrics, per_frame = humanoid_metrics(
             hm, res.qs, res.targets.points, active, res.targets.contact, timestamps, res.targets.floor
         )
+        if res.interactions and human_pelvis is not None:
+            names = [p.human for p in spec.body_map]
+            arm = tuple(i for i, n in enumerate(names) if n in ("left_wrist", "right_wrist", "left_elbow", "right_elbow"))
+            metrics["interaction"] = interaction_metrics(hm, res.qs, res.interactions, arm, human_pelvis)
         wrist = hm.point_ids[[p.human for p in spec.body_map].index(f"{hand}_wrist")]
         ee, rot = np.empty((len(res.qs), 4, 4)), np.empty(len(res.qs))
         for t, q in enumerate(res.qs):

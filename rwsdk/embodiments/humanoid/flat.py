@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # only the annotation: spheres.py builds spheres with flatten
     from rwsdk.embodiments.humanoid.spheres import SelfSpheres
 
 WEIGHT_FIELDS = ("base_rot", "torso_rot", "foot", "ground", "posture", "smooth", "flat", "ground_margin",
-                 "damping", "error_damping", "max_step", "tol", "self_collision")  # fmt: skip
+                 "damping", "error_damping", "max_step", "tol", "self_collision", "contact", "penetration")  # fmt: skip
 _AXES = {"RX": (1.0, 0.0, 0.0), "RY": (0.0, 1.0, 0.0), "RZ": (0.0, 0.0, 1.0)}
 
 
@@ -38,11 +38,13 @@ class FlatHumanoid:
             phase: geometry bounding-sphere pairs (Q, 2) as frame indices, their distances (Q,) [m]
             and each one's [start, stop) range of sphere pairs (Q, 2)): the tuple every kernel takes.
         K: body points; C: corners per sole.
+        hand_frames: (2,) frame indices of the left / right hand contact points (the last two frames).
     """
 
     kin: tuple[NDArray, ...]
     K: int
     C: int
+    hand_frames: NDArray[np.int64]
 
 
 def _axis(joint, name: str) -> NDArray[np.float64]:
@@ -89,6 +91,10 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
         ftrans += list(g_centre)
         gpairs = g_pairs + gbase
         gpair_d = g_radius[g_pairs].sum(axis=1) - spheres.allowance
+    hand_frames = np.arange(len(fjoint), len(fjoint) + len(hm.hand_ids), dtype=np.int64)
+    fjoint += [m.frames[int(f)].parentJoint - 2 for f in hm.hand_ids]  # last: no index above moves
+    frot += [m.frames[int(f)].placement.rotation for f in hm.hand_ids]
+    ftrans += [m.frames[int(f)].placement.translation for f in hm.hand_ids]
     kin = tuple(
         np.ascontiguousarray(a)
         for a in (parents, placements, axes, anc, np.array(fjoint, np.int64), np.array(frot), np.array(ftrans),
@@ -96,7 +102,7 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
                   np.asarray(gpairs, np.int64).reshape(-1, 2), np.asarray(gpair_d, float),
                   np.asarray(granges, np.int64).reshape(-1, 2))
     )  # fmt: skip
-    return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1])
+    return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1], hand_frames)
 
 
 def to_state(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:

@@ -12,7 +12,16 @@ then the S self-collision sphere centres.
 
 Weights vector ``W`` (see :data:`rwsdk.embodiments.humanoid.flat.WEIGHT_FIELDS` for the order): base_rot,
 torso_rot, foot, ground, posture, smooth, flat, ground_margin, damping, error_damping, max_step, tol,
-self_collision.
+self_collision, contact, penetration.
+
+Interaction (a carried object, :mod:`rwsdk.embodiments.humanoid.interaction`): the tuple ``inter`` = (hand
+targets (2, 3) [m], hand in contact (2,) bool, object rotations (N, 3, 3) and positions (N, 3) in the world,
+the objects' convex-hull planes (P, 4) ``[n, d]`` in their own frames (inside: ``n . y - d < 0``) and each
+object's [start, stop) plane range (N, 2), the hand contact-point frames (2,), the frames checked against
+penetration (M,) and their radii (M,) [m]). A hand in contact gives 3 rows ``contact * (x_hand - target)``;
+a checked point whose sphere is inside an object's hull gives the one-sided row ``penetration * sd`` with
+``sd = max_i (n_i . R^T (x - p) - d_i) - radius`` (exact inside a convex hull). No object and no contact:
+no rows, so object-free solves are unchanged.
 
 Self-collision: the frames after the torso are sphere centres (S of them) bounding the model's
 collision geometry, then one bounding sphere per geometry (the broad phase: a geometry pair's sphere
@@ -31,6 +40,7 @@ from rwsdk.kinematics.rotation_kernels import exp3, jr_inv, log3
 from rwsdk.kinematics.tree_kernels import joint_frames
 
 _BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
+_CONTACT, _PEN = 13, 14
 
 
 @njit(cache=True)
@@ -145,15 +155,32 @@ def _sole_centre(s, K, C, foot_f, pf, Rf, feet, floor, p0, pj, zj, fjoint, anc, 
 
 
 @njit(cache=True)
-def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W):
+def _hull_depth(x, R, p, planes, a, b):
+    """Signed distance bound of point ``x`` (3,) to the convex hull planes ``planes[a:b]`` of an object at (R, p):
+    max_i (n_i . R^T (x - p) - d_i) (negative inside, exact there) and the arg-max plane."""
+    best, arg = -np.inf, a
+    for i in range(a, b):
+        v = 0.0
+        for r in range(3):
+            v += planes[i, r] * (R[0, r] * (x[0] - p[0]) + R[1, r] * (x[1] - p[1]) + R[2, r] * (x[2] - p[2]))
+        v -= planes[i, 3]
+        if v > best:
+            best, arg = v, i
+    return best, arg
+
+
+@njit(cache=True)
+def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, inter, W):
     """Task residuals (m,), their Jacobian (m, nv), swing/contact sole-corner heights above the floor
     (minus the margin for a swing foot) (2 C,) and their Jacobian rows (2 C, nv).
 
     Tasks: weighted point positions, base and torso orientation, contact feet (position, yaw held,
     roll and pitch softer by ``flat``), self-collision sphere pairs closer than their radii (one row
-    each). Smoothness and posture are diagonal and added by the solve.
+    each), the interaction rows (hands in contact, points inside an object; module docstring). Smoothness and
+    posture are diagonal and added by the solve.
     """
     parents, placements, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
+    hand_t, hand_on, obj_R, obj_p, planes, prange, hand_f, checks, check_r = inter
     J = q.shape[0]
     nv = 6 + J
     _Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
@@ -171,7 +198,22 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
                 if d0 * d0 + d1 * d1 + d2 * d2 < pair_d[k] * pair_d[k]:
                     close[k] = True
                     n_close += 1
-    m = n_close
+    n_obj, n_chk = prange.shape[0], checks.shape[0]
+    pen_sd = np.zeros(n_obj * n_chk)
+    pen_arg = np.zeros(n_obj * n_chk, np.int64)
+    n_pen = 0
+    if W[_PEN] > 0.0:
+        for o in range(n_obj):
+            for c in range(n_chk):
+                sd, arg = _hull_depth(pf[checks[c]], obj_R[o], obj_p[o], planes, prange[o, 0], prange[o, 1])
+                sd -= check_r[c]
+                if sd < 0.0:
+                    pen_sd[o * n_chk + c], pen_arg[o * n_chk + c] = sd, arg
+                    n_pen += 1
+    n_hand = 0
+    if W[_CONTACT] > 0.0:
+        n_hand = int(hand_on[0]) + int(hand_on[1])
+    m = n_close + n_pen + 3 * n_hand
     for k in range(K):
         if wts[k] > 0.0:
             m += 3
@@ -233,6 +275,26 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
                         u[0] * (lin[0, i] - lin_b[0, i]) + u[1] * (lin[1, i] - lin_b[1, i]) + u[2] * (lin[2, i] - lin_b[2, i])
                     )
                 row += 1
+    if n_hand:
+        for s in range(2):
+            if hand_on[s]:
+                f = hand_f[s]
+                _jac(f, pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+                for r in range(3):
+                    e[row + r] = W[_CONTACT] * (pf[f, r] - hand_t[s, r])
+                    Jm[row + r] = W[_CONTACT] * lin[r]
+                row += 3
+    if n_pen:
+        for o in range(n_obj):
+            for c in range(n_chk):
+                k = o * n_chk + c
+                if pen_sd[k] < 0.0:
+                    nw = obj_R[o] @ np.ascontiguousarray(planes[pen_arg[k], :3])  # the plane normal in the world
+                    _jac(checks[c], pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+                    e[row] = W[_PEN] * pen_sd[k]
+                    for i in range(nv):
+                        Jm[row, i] = W[_PEN] * (nw[0] * lin[0, i] + nw[1] * lin[1, i] + nw[2] * lin[2, i])
+                    row += 1
     return e, Jm, cz, cJ
 
 
@@ -250,10 +312,10 @@ def _regularizers(p0, R0, q, p_ref, R_ref, q_ref, q_home, W):
 
 
 @njit(cache=True)
-def cost(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor,
+def cost(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, inter,
          p_ref, R_ref, q_ref, q_home, W):  # fmt: skip
     """0.5 |all weighted residuals|^2 of the state, the floor barrier included."""
-    e, _, cz, _ = stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W)
+    e, _, cz, _ = stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, inter, W)
     rs, _, rp = _regularizers(p0, R0, q, p_ref, R_ref, q_ref, q_home, W)
     c = e @ e + rs @ rs + rp @ rp
     for i in range(cz.shape[0]):
@@ -273,7 +335,7 @@ def _objective(e, rs, rp, cz, ground):
 
 
 @njit(cache=True)
-def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor,
+def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, inter,
                 p_ref, R_ref, q_ref, q_home, lo, hi, W, max_iters):  # fmt: skip
     """Levenberg-Marquardt from (p0, R0, q0): returns (p, R, q, iterations).
 
@@ -298,7 +360,7 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
     g2 = W[_GROUND] * W[_GROUND]
     s2 = W[_SMOOTH] * W[_SMOOTH]
     p2 = W[_POSTURE] * W[_POSTURE]
-    e, Jm, cz, cJ = stack(p, R, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W)
+    e, Jm, cz, cJ = stack(p, R, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, inter, W)
     rs, Jsr, rp = _regularizers(p, R, q, p_ref, R_ref, q_ref, q_home, W)
     f0 = _objective(e, rs, rp, cz, W[_GROUND])
     mu = 0.0
@@ -357,7 +419,7 @@ def solve_frame(p0, R0, q0, kin, K, C, pts, wts, base_R, has_base, torso_R, has_
         for i in range(J):
             q_n[i] = min(hi[i], max(lo[i], q[i] + dq[6 + i]))
         e_n, Jm_n, cz_n, cJ_n = stack(
-            p_n, R_n, q_n, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, W
+            p_n, R_n, q_n, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, feet, has_foot, floor, inter, W
         )
         rs_n, Jsr_n, rp_n = _regularizers(p_n, R_n, q_n, p_ref, R_ref, q_ref, q_home, W)
         f_n = _objective(e_n, rs_n, rp_n, cz_n, W[_GROUND])

@@ -65,3 +65,60 @@ def humanoid_metrics(
         "jitter_rad_s2": jitter,
     }
     return metrics, err.mean(axis=1)
+
+
+def interaction_metrics(
+    hm: HumanoidModel,
+    qs: NDArray[np.float64],
+    interactions: tuple,
+    arm_points: tuple[int, ...],
+    human_pelvis: NDArray[np.float64],
+) -> dict[str, dict[str, Any]]:
+    """Per object with a mesh, the hand-object metrics of a solve (forward kinematics of ``qs`` (T, nq)).
+
+    - ``contact_frames``: [left, right] frames the human hand touches the object (the robot's hand is pulled to it);
+    - ``hand_to_surface_mean_m`` / ``_max_m``: over those frames, |signed distance of the hand contact point to
+      the mesh surface - the hand radius| (0: the hand sphere touches the surface); ``within_2cm_fraction``;
+    - ``max_penetration_m``: over all frames, the deepest hand sphere, wrist or elbow point (``arm_points``: body-point
+      indices) inside the object (mesh, or its convex hull when the mesh is not watertight);
+    - ``object_deviation_mean_m`` / ``_max_m``: how differently the object sits relative to the body than the
+      human's: |(p_robot - base_robot) - (p_human - pelvis_human)| with horizontal body positions (heights absolute);
+    - ``object_step_max_m`` and ``human_object_step_max_m``: the largest per-frame object displacement of each.
+    """
+    import pinocchio as pin
+
+    from rwsdk.embodiments.humanoid.interaction import to_local
+
+    T = len(qs)
+    hands, arms, base = np.empty((T, 2, 3)), np.empty((T, len(arm_points), 3)), np.empty((T, 3))
+    for t, q in enumerate(qs):
+        pin.framesForwardKinematics(hm.model, hm.data, q)
+        hands[t] = [hm.data.oMf[i].translation for i in hm.hand_ids]
+        arms[t] = [hm.data.oMf[hm.point_ids[k]].translation for k in arm_points]
+        base[t] = hm.data.oMf[hm.base_id].translation
+    radius = np.asarray(hm.hand_radius, float)
+    out: dict[str, dict[str, Any]] = {}
+    for o in interactions:
+        if o.geometry is None:
+            continue
+        sd_h = o.geometry.signed_distance(to_local(o.poses, hands).reshape(-1, 3)).reshape(T, 2) - radius
+        sd_a = o.geometry.signed_distance(to_local(o.poses, arms).reshape(-1, 3)).reshape(T, -1)
+        gap = np.abs(sd_h.T[o.contact])
+        body_r, body_h = base.copy(), human_pelvis.astype(float).copy()
+        body_r[:, 2] = body_h[:, 2] = 0.0
+        dev = np.linalg.norm((o.poses[:, :3, 3] - body_r) - (o.human_poses[:, :3, 3] - body_h), axis=1)
+        step = np.linalg.norm(np.diff(o.poses[:, :3, 3], axis=0), axis=1)
+        step_h = np.linalg.norm(np.diff(o.human_poses[:, :3, 3], axis=0), axis=1)
+        out[o.name] = {
+            "contact_frames": [int(o.contact[0].sum()), int(o.contact[1].sum())],
+            "hand_to_surface_mean_m": float(gap.mean()) if gap.size else None,
+            "hand_to_surface_max_m": float(gap.max()) if gap.size else None,
+            "within_2cm_fraction": float((gap <= 0.02).mean()) if gap.size else None,
+            "max_penetration_m": float(max(0.0, -min(sd_h.min(), sd_a.min() if sd_a.size else 0.0))),
+            "object_scale": o.scale,
+            "object_deviation_mean_m": float(dev.mean()),
+            "object_deviation_max_m": float(dev.max()),
+            "object_step_max_m": float(step.max()) if step.size else 0.0,
+            "human_object_step_max_m": float(step_h.max()) if step_h.size else 0.0,
+        }
+    return out

@@ -29,6 +29,7 @@ class HumanoidModel:
         point_ids: frame id per body-map entry, in ``spec.body_map`` order.
         corner_ids: (2, C) frame ids of the sole corners (left, right).
         foot_ids: (2,) frame ids of the feet; base_id / torso_id: base and torso frames.
+        hand_ids: (2,) frame ids of the left and right hand contact points (``spec.hand_point``), hand_radius: (2,) [m].
     """
 
     model: Any
@@ -43,6 +44,8 @@ class HumanoidModel:
     foot_ids: tuple[int, int]
     base_id: int
     torso_id: int
+    hand_ids: tuple[int, ...] = ()
+    hand_radius: tuple[float, ...] = ()
 
     @property
     def dof(self) -> int:
@@ -86,6 +89,8 @@ def build_model(spec: HumanoidSpec, path: Path, package_dirs: tuple[str, ...]) -
         fid = _frame(model, foot.frame, spec.spec_path)
         corners.append([_add_point(pin, model, fid, f"rwsdk_{foot.side}_corner{i}", c) for i, c in enumerate(foot.corners)])
     foot_ids = (_frame(model, spec.feet[0].frame, spec.spec_path), _frame(model, spec.feet[1].frame, spec.spec_path))
+    hands = [spec.hand_point(s) for s in ("left", "right")]
+    hand_ids = tuple(_add_point(pin, model, _frame(model, h.link, spec.spec_path), f"rwsdk_{h.side}_hand", h.offset) for h in hands)
     q_home = pin.neutral(model)
     for name, value in spec.home.items():
         if not model.existJointName(name):
@@ -113,6 +118,8 @@ def build_model(spec: HumanoidSpec, path: Path, package_dirs: tuple[str, ...]) -
         foot_ids=foot_ids,
         base_id=base_id,
         torso_id=_frame(model, spec.torso_frame, spec.spec_path),
+        hand_ids=hand_ids,
+        hand_radius=tuple(h.radius for h in hands),
     )
 
 

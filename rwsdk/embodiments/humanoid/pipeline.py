@@ -2,7 +2,9 @@
 
 Steps: floor estimate, limb-length scaling, foot contacts from the human, target assembly, then the
 whole-body IK frame by frame, warm-started from the previous frame (the first frame starts from the
-standing posture under the pelvis target and gets more iterations). A foot that touches down is
+standing posture under the pelvis target and gets more iterations). With objects, their interaction with the
+hands (:mod:`rwsdk.embodiments.humanoid.objects`) is built from the human before the solve: a hand in contact has
+its contact point as a target instead of its wrist point, and the arms are kept out of the objects. A foot that touches down is
 locked flat where it is at that moment (its xy and yaw), for the whole contact phase; a phase that
 starts on the first frame is locked at the phase's mean scaled ankle (see :mod:`rwsdk.embodiments.humanoid.targets`).
 """
@@ -19,6 +21,7 @@ from numpy.typing import NDArray
 
 from rwsdk.embodiments.humanoid.contacts import detect_contacts
 from rwsdk.embodiments.humanoid.model import HumanoidModel, frame_positions
+from rwsdk.embodiments.humanoid.objects import build_interactions, sequence_objects
 from rwsdk.embodiments.humanoid.solver import FrameTargets, SolverWeights, WholeBodyIK
 from rwsdk.embodiments.humanoid.spec import HumanoidSpec
 from rwsdk.embodiments.humanoid.spheres import SelfSpheres
@@ -34,6 +37,7 @@ class SequenceResult:
     scales: dict[str, float]
     seconds: float
     iterations: int
+    interactions: tuple = ()
 
 
 def human_floor(keypoints: NDArray[np.float64], names: tuple[str, ...]) -> float:
@@ -113,13 +117,26 @@ def solve_sequence(
     timestamps: NDArray,
     weights: SolverWeights,
     spheres: SelfSpheres | None = None,
+    objects: tuple = (),
+    body: Any = None,
+    interaction_options: dict[str, Any] | None = None,
     **contact_options: Any,
 ) -> SequenceResult:
     """Retarget the whole sequence; ``human`` (T, K, 3) [m] canonical keypoints in ``spec.body_map`` order;
-    ``spheres``: self-collision proxies kept apart by the IK (None: self-collision not avoided)."""
+    ``spheres``: self-collision proxies kept apart by the IK (None: self-collision not avoided); ``objects``: the
+    demo's object tracks, with ``body`` its BodyTrack (finger joints) and ``interaction_options`` the keyword
+    arguments of :func:`rwsdk.embodiments.humanoid.objects.build_interactions`."""
     targets, scales = build_targets(spec, hm, human, timestamps, **contact_options)
     w = np.tile([p.weight for p in spec.body_map], (len(timestamps), 1))
-    return solve_targets(spec, hm, targets, w, timestamps, weights, scales, spheres=spheres)
+    interactions: tuple = ()
+    if objects and body is not None:
+        names = [p.human for p in spec.body_map]
+        wrists = [names.index(f"{s}_wrist") for s in ("left", "right")]
+        opts = {"object_scale": spec.object_scale, **(interaction_options or {})}
+        interactions = build_interactions(
+            tuple(objects), body, human[:, wrists], targets.points[:, wrists], targets.floor, scales["leg"], **opts
+        )
+    return solve_targets(spec, hm, targets, w, timestamps, weights, scales, spheres=spheres, interactions=interactions)
 
 
 def solve_targets(
@@ -132,10 +149,15 @@ def solve_targets(
     scales: dict[str, float],
     use_torso: bool = True,
     spheres: SelfSpheres | None = None,
+    interactions: tuple = (),
 ) -> SequenceResult:
-    """Solve prepared targets frame by frame; ``point_weights`` (T, K) per-frame position-task weights."""  # fmt: skip
-    ik = WholeBodyIK(hm, weights, spheres)
+    """Solve prepared targets frame by frame; ``point_weights`` (T, K) per-frame position-task weights;
+    ``interactions``: :class:`rwsdk.embodiments.humanoid.interaction.ObjectInteraction` of the demo's objects."""  # fmt: skip
     names = tuple(p.human for p in spec.body_map)
+    arm = tuple(i for i, n in enumerate(names) if n in ("left_wrist", "right_wrist", "left_elbow", "right_elbow"))
+    ik = WholeBodyIK(hm, weights, spheres, arm)
+    per_frame = sequence_objects(interactions, np.asarray(hm.hand_radius, float)) if interactions else None
+    wrist = [names.index(f"{s}_wrist") if f"{s}_wrist" in names else -1 for s in ("left", "right")]
     foot_pts = {i for i, n in enumerate(names) if n.endswith(("_ankle", "_toe"))}
     n = len(timestamps)
     qs = np.empty((n, hm.model.nq))
@@ -156,9 +178,14 @@ def solve_targets(
                     locks[side_i, t:] = np.where(
                         np.isnan(locks[side_i, t:]), np.nan, _touchdown(hm, spec, q, side_i, targets.floor)
                     )
+        fo = None if per_frame is None else per_frame[t]
+        if fo is not None:
+            for s in (0, 1):
+                if fo.hand_on[s] and wrist[s] >= 0:  # the contact point replaces the hand's wrist target
+                    wt[wrist[s]] = 0.0
         ft = FrameTargets(
             targets.points[t], wt, targets.base_rot[t], targets.torso_rot[t] if use_torso else None,
-            tuple(locks[s, t] if targets.contact[s, t] else None for s in (0, 1)), targets.floor,  # type: ignore[arg-type]
+            tuple(locks[s, t] if targets.contact[s, t] else None for s in (0, 1)), targets.floor, fo,  # type: ignore[arg-type]
         )  # fmt: skip
         dt = None if t == 0 else float(timestamps[t] - timestamps[t - 1])
         q_prev = q
@@ -175,4 +202,4 @@ def solve_targets(
         qs[t] = q
         total += it
     targets = dataclasses.replace(targets, foot_poses=locks)
-    return SequenceResult(qs, targets, scales, time.perf_counter() - start, total)
+    return SequenceResult(qs, targets, scales, time.perf_counter() - start, total, tuple(interactions))

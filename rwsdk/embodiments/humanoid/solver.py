@@ -9,6 +9,9 @@ Tasks, stacked as weighted residuals with analytic Jacobians (compiled, :mod:`rw
   weight ``foot * flat`` (a leg without ankle roll cannot always put its sole flat),
 - the floor: one-sided, a sole corner below z = 0 (a swing foot's: below ``ground_margin``, so the
   last iterate does not sink in) gives a residual, handled as an active set within each step,
+- interaction (a carried object, :mod:`rwsdk.embodiments.humanoid.interaction`): a hand in contact pulled to its
+  contact point on the object's surface, and the hand spheres, wrists and elbows kept out of every object's
+  convex hull (one-sided rows); absent without objects,
 - posture (towards the standing posture) and smoothness (towards the previous frame: root position,
   root rotation log, joint angles).
 
@@ -26,6 +29,25 @@ from numpy.typing import NDArray
 
 from rwsdk.embodiments.humanoid.model import HumanoidModel
 from rwsdk.embodiments.humanoid.spheres import SelfSpheres
+from rwsdk.errors import ValidationError
+
+
+@dataclass(frozen=True)
+class FrameObjects:
+    """The objects of one frame, in the world frame, as the interaction rows see them.
+
+    Attributes:
+        hand_targets: (2, 3) [m] where the left / right hand contact points go; hand_on: (2,) bool (in contact).
+        rotations: (N, 3, 3), positions: (N, 3) [m] object poses; planes: (P, 4) convex-hull planes ``[n, d]`` in
+        the objects' frames (inside: ``n . y < d``); ranges: (N, 2) each object's [start, stop) rows of ``planes``.
+    """
+
+    hand_targets: NDArray[np.float64]
+    hand_on: NDArray[np.bool_]
+    rotations: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    planes: NDArray[np.float64]
+    ranges: NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -36,7 +58,7 @@ class FrameTargets:
         points: (K, 3) [m] positions, one per body-map entry; weights: (K,) (0 = inactive).
         base_rot, torso_rot: (3, 3) rotation targets (None = no task).
         feet: two (4, 4) foot-frame poses or None per foot (None = the foot is not in contact).
-        floor: [m] height of the floor (z).
+        floor: [m] height of the floor (z); objects: the interaction targets (None: no object).
     """
 
     points: NDArray[np.float64]
@@ -45,13 +67,16 @@ class FrameTargets:
     torso_rot: NDArray[np.float64] | None
     feet: tuple[NDArray[np.float64] | None, NDArray[np.float64] | None]
     floor: float = 0.0
+    objects: FrameObjects | None = None
 
 
 @dataclass(frozen=True)
 class SolverWeights:
     """Task weights; ``ground_margin`` [m]; ``max_iters`` Gauss-Newton iterations per frame; LM lambda =
     ``damping + error_damping * |e|^2``; ``max_step``: largest step norm (trust region);
-    ``velocity_limits``: the joint velocity window around the previous frame (False: position limits only)."""
+    ``velocity_limits``: the joint velocity window around the previous frame (False: position limits only);
+    ``contact``: a hand in contact pulled to its point on the object; ``penetration``: one-sided, a checked point
+    inside an object's hull."""
 
     base_rot: float = 2.0
     torso_rot: float = 1.0
@@ -67,6 +92,8 @@ class SolverWeights:
     max_step: float = 0.3
     tol: float = 1e-3
     self_collision: float = 5.0
+    contact: float = 20.0
+    penetration: float = 200.0
     velocity_limits: bool = True
 
 
@@ -77,13 +104,34 @@ class WholeBodyIK:
     this class converts Pinocchio configurations and :class:`FrameTargets` to the kernels' arrays.
     """
 
-    def __init__(self, hm: HumanoidModel, weights: SolverWeights, spheres: SelfSpheres | None = None):
+    def __init__(
+        self, hm: HumanoidModel, weights: SolverWeights, spheres: SelfSpheres | None = None, arm_points: tuple[int, ...] = ()
+    ):
+        """``arm_points``: body-point indices kept out of objects with the hand spheres (the wrists and elbows)."""
         from rwsdk.embodiments.humanoid.flat import WEIGHT_FIELDS, flatten
 
         self.hm, self.w = hm, weights
         self.flat = flatten(hm, spheres if weights.self_collision > 0 else None)  # weight 0: no sphere frames to move
         self.nv = hm.model.nv
         self._W = np.array([float(getattr(weights, f)) for f in WEIGHT_FIELDS])
+        hands = self.flat.hand_frames if len(self.flat.hand_frames) == 2 else np.zeros(2, np.int64)
+        self._hand_f = np.ascontiguousarray(hands, np.int64)
+        self._checks = np.array([*self.flat.hand_frames.tolist(), *arm_points], np.int64)
+        self._check_r = np.array([*hm.hand_radius[: len(self.flat.hand_frames)], *[0.0] * len(arm_points)], float)
+        self._no_objects = (np.zeros((2, 3)), np.zeros(2, np.bool_), np.zeros((0, 3, 3)), np.zeros((0, 3)),
+                            np.zeros((0, 4)), np.zeros((0, 2), np.int64), self._hand_f, self._checks, self._check_r)  # fmt: skip
+
+    def _inter(self, o: FrameObjects | None) -> tuple:
+        if o is None:
+            return self._no_objects
+        if o.hand_on.any() and len(self.flat.hand_frames) != 2:
+            raise ValidationError("FrameObjects.hand_on", "a model with hand contact frames (build_model adds them)", "none")
+        return (
+            np.ascontiguousarray(o.hand_targets, float), np.asarray(o.hand_on, np.bool_),
+            np.ascontiguousarray(o.rotations, float), np.ascontiguousarray(o.positions, float),
+            np.ascontiguousarray(o.planes, float), np.ascontiguousarray(o.ranges, np.int64),
+            self._hand_f, self._checks, self._check_r,
+        )  # fmt: skip
 
     def _args(self, t: FrameTargets) -> tuple:
         eye = np.eye(3)
@@ -93,7 +141,7 @@ class WholeBodyIK:
             self.flat.kin, self.flat.K, self.flat.C, np.ascontiguousarray(t.points, float), np.asarray(t.weights, float),
             eye if t.base_rot is None else np.ascontiguousarray(t.base_rot, float), t.base_rot is not None,
             eye if t.torso_rot is None else np.ascontiguousarray(t.torso_rot, float), t.torso_rot is not None,
-            feet, has_foot, float(t.floor),
+            feet, has_foot, float(t.floor), self._inter(t.objects),
         )  # fmt: skip
 
     def stack(self, q: NDArray, t: FrameTargets) -> tuple[NDArray, NDArray, NDArray, NDArray]:

@@ -4,7 +4,9 @@ A robot directory holds ``spec.toml``, ``README.md`` and ``LICENSE``; the model 
 that ships it. The spec names the floating-base frame, the feet (frame + sole corners), the map from
 human joints to robot points (link + offset, the parent joint for limb-length scaling, a weight) and
 the IK weights, and optionally (``[hands]``) the hand embodiment whose retargeting fills each side's
-finger joints (:mod:`rwsdk.embodiments.humanoid.hands`). Every problem raises :class:`rwsdk.errors.FileFormatError`
+finger joints (:mod:`rwsdk.embodiments.humanoid.hands`), and optionally (``[interaction]``) each hand's contact
+point (a link + offset + radius: the sphere that touches a carried object) and the object scale policy
+(:mod:`rwsdk.embodiments.humanoid.interaction`). Every problem raises :class:`rwsdk.errors.FileFormatError`
 naming the file and the key.
 """
 
@@ -28,8 +30,9 @@ HUMAN_JOINTS = (
 )  # fmt: skip
 RETARGET_KEYS = (
     "pelvis_rot_weight", "torso_rot_weight", "foot_weight", "foot_flat", "ground_weight", "posture_weight",
-    "smooth_weight", "max_iters", "self_collision_weight", "damping",
+    "smooth_weight", "max_iters", "self_collision_weight", "damping", "contact_weight", "penetration_weight",
 )  # fmt: skip
+OBJECT_SCALES = ("keep", "robot")
 
 
 @dataclass(frozen=True)
@@ -41,6 +44,16 @@ class BodyPoint:
     offset: NDArray[np.float64]
     parent: str | None
     weight: float
+
+
+@dataclass(frozen=True)
+class HandPoint:
+    """A hand's contact sphere: ``link`` frame + ``offset`` (3,) [m] in it (the palm centre) and ``radius`` [m]."""
+
+    side: str
+    link: str
+    offset: NDArray[np.float64]
+    radius: float
 
 
 @dataclass(frozen=True)
@@ -73,6 +86,8 @@ class HumanoidSpec:
     joints: tuple[str, ...] = ()
     collision_srdf: str | None = None
     hands: dict[str, str] = field(default_factory=dict)
+    hand_points: tuple[HandPoint, ...] = ()
+    object_scale: str = "keep"
     kind: str = "humanoid"
 
     @property
@@ -85,6 +100,14 @@ class HumanoidSpec:
             if p.human == human:
                 return p
         raise KeyError(human)
+
+    def hand_point(self, side: str) -> HandPoint:
+        """The ``[interaction]`` contact sphere of hand ``side``; without one, the body map's wrist point, radius 0."""
+        for h in self.hand_points:
+            if h.side == side:
+                return h
+        wrist = self.point(f"{side}_wrist")
+        return HandPoint(side, wrist.link, wrist.offset, 0.0)
 
 
 def _point(t: Table, human: str) -> BodyPoint:
@@ -130,6 +153,31 @@ def _hands(top: Table) -> dict[str, str]:
             )  # fmt: skip
         out[side] = ref
     return out
+
+
+def _interaction(top: Table) -> tuple[tuple[HandPoint, ...], str]:
+    """The optional ``[interaction]`` table: ``left_hand`` / ``right_hand`` = ``{link, offset, radius}`` and
+    ``object_scale`` (one of :data:`OBJECT_SCALES`)."""
+    if "interaction" not in top.data:
+        return (), "keep"
+    t = top.sub("interaction")
+    unknown = sorted(set(t.data) - {"left_hand", "right_hand", "object_scale"})
+    if unknown:
+        raise FileFormatError(t.path, f"[interaction].{unknown[0]}: unknown key (expected left_hand, right_hand, object_scale)")
+    scale = req(t, "object_scale", str) if "object_scale" in t.data else "keep"
+    if scale not in OBJECT_SCALES:
+        raise FileFormatError(t.path, f"[interaction].object_scale must be one of {', '.join(OBJECT_SCALES)}, got {scale!r}")
+    points = []
+    for side in ("left", "right"):
+        if f"{side}_hand" not in t.data:
+            continue
+        sub = t.sub(f"{side}_hand")
+        offset = np.array(req_floats(sub, "offset", 3)) if "offset" in sub.data else np.zeros(3)
+        radius = req(sub, "radius", float) if "radius" in sub.data else 0.0
+        if not np.isfinite(radius) or radius < 0:
+            raise FileFormatError(t.path, f"[interaction].{side}_hand.radius must be a finite number >= 0, got {radius!r}")
+        points.append(HandPoint(side, req(sub, "link", str), offset, float(radius)))
+    return tuple(points), scale
 
 
 def _srdf(kin: Table, model: ModelSource) -> str | None:
@@ -183,6 +231,7 @@ def from_tables(top: Table, header: RobotHeader) -> HumanoidSpec:
         body_map=body_map,
         retarget=retarget_weights(top.sub("retarget"), RETARGET_KEYS),
         hands=_hands(top),
+        **dict(zip(("hand_points", "object_scale"), _interaction(top), strict=True)),
     )
     _refuse_placeholders(spec)
     return spec
