@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -9,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rwsdk.core.object import ObjectTrack
+from rwsdk.core.resample import check_source_time, resample_poses
 from rwsdk.core.validation import as_array, check_finite, check_poses, check_timestamps
 from rwsdk.errors import ValidationError
 
@@ -134,8 +136,6 @@ def objects_on_clock(traj: RobotTrajectory, objects: Any) -> tuple[ObjectTrack, 
     Raises:
         ValidationError: a source time outside a track's clock, or objects that are not ObjectTracks.
     """
-    from rwsdk.core.resample import check_source_time, resample_poses
-
     out = []
     src = traj.metadata.get("source_time")
     for i, o in enumerate(tuple(objects)):
@@ -154,6 +154,4 @@ def objects_on_clock(traj: RobotTrajectory, objects: Any) -> tuple[ObjectTrack, 
 
 def with_objects(traj: RobotTrajectory, objects: Any) -> RobotTrajectory:
     """``traj`` carrying ``objects`` on its own clock (:func:`objects_on_clock`)."""
-    import dataclasses
-
     return dataclasses.replace(traj, objects=objects_on_clock(traj, objects))
