@@ -188,3 +188,19 @@ def test_interaction_rows_match_finite_differences() -> None:
         dv[i] = h
         e1, _, _, _ = stack(s0 + dv[:3], exp3(dv[3:6]) @ R0, qj + dv[6:], *ik._args(t), ik._W)
         np.testing.assert_allclose((e1 - e0) / h, J[:, i], atol=2e-4 * max(1.0, np.abs(J[:, i]).max()))
+
+
+def test_interaction_table_errors_name_the_key(tmp_path: Path) -> None:
+    from rwsdk.embodiments.spec import load_spec
+    from rwsdk.errors import FileFormatError
+
+    from humanoid_helpers import edited_robot_dir
+
+    d = edited_robot_dir(tmp_path / "a", "g1", 'object_scale = "keep"', 'object_scale = "huge"')
+    with pytest.raises(FileFormatError, match=r"\[interaction\].object_scale"):
+        load_spec(d)
+    d = edited_robot_dir(tmp_path / "b", "g1", "radius = 0.025 }", "radius = -1.0 }")
+    with pytest.raises(FileFormatError, match=r"left_hand.radius"):
+        load_spec(d)
+    spec = load_spec(edited_robot_dir(tmp_path / "c", "g1", 'object_scale = "keep"', 'object_scale = "robot"'))
+    assert spec.object_scale == "robot" and spec.hand_point("left").radius == pytest.approx(0.025)
