@@ -99,7 +99,7 @@ def _snap(R: NDArray[np.float64]) -> tuple[NDArray[np.float64], float | None]:
         S[i, c] = np.sign(R[i, c])
     if sorted(np.abs(S).argmax(axis=0).tolist()) != [0, 1, 2] or np.linalg.det(S) < 0.5:
         return R, None
-    angle = float(np.degrees(np.arccos(np.clip((np.trace(S.T @ R) - 1.0) / 2.0, -1.0, 1.0))))
+    angle = _angle(S, R)
     return (S, angle) if angle <= SNAP_DEG else (R, None)
 
 
@@ -114,6 +114,7 @@ def _rigid_ancestors(scan: HandScan) -> list[str]:
 
 
 def _angle(A: NDArray[np.float64], B: NDArray[np.float64]) -> float:
+    """[deg] the angle of the rotation between rotation matrices ``A`` and ``B``."""
     return float(np.degrees(np.arccos(np.clip((np.trace(A.T @ B) - 1.0) / 2.0, -1.0, 1.0))))
 
 
@@ -154,7 +155,7 @@ def calibrate(scan: HandScan, side: str) -> Calibration:
     cands = _rigid_ancestors(scan)
     residual = {c: _snap(tree.pose[c][:3, :3].T @ R_w) for c in cands}
     snapped = [c for c in cands if residual[c][1] is not None]
-    palm = min(snapped, key=lambda c: residual[c][1] + 0.5 * cands.index(c)) if snapped else scan.palm
+    palm = min(snapped, key=lambda c: (residual[c][1] or 0.0) + 0.5 * cands.index(c)) if snapped else scan.palm
     P = np.linalg.inv(tree.pose[palm])
     R, snap = residual[palm]
     y, z = R[:, 1], R[:, 2]
