@@ -215,6 +215,19 @@ def test_joints_above_the_palm_are_locked(tmp_path: Path) -> None:
     assert "wrist_flex" not in emb.kinematics.names and len(emb.kinematics.names) == 10
 
 
+def test_mjcf_names_reach_the_spec_only_through_the_serializer(tmp_path: Path) -> None:
+    """A body name holding a newline and a TOML table header stays one string value (frames, comments, README)."""
+    from rwsdk.templates import new_embodiment
+
+    xml = tmp_path / "evil_hand.xml"
+    xml.write_text(five_finger_mjcf().replace('"index_distal"', '"index_distal&#10;[evil]&#10;x = &quot;1&quot;"'))
+    dest = new_embodiment("evil", xml, tmp_path / "out", kind="hand")
+    spec = tomllib.loads((dest / "rwsdk_evil" / "robots" / "evil" / "spec.toml").read_text())
+    assert "evil" not in spec and "x" not in spec
+    frames = [p["frame"] for p in spec["right"]["points"]]
+    assert 'index_distal\n[evil]\nx = "1"' in frames
+
+
 def test_mjcf_hand_refusals(tmp_path: Path) -> None:
     from rwsdk.templates import new_embodiment
 
