@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         emb.retarget(mp, objective="vector")  # JIT warm-up
         emb.retarget(taco, objective="vector", contact=True)
         w_mp, c_mp, _ = best(lambda e=emb: e.retarget(mp, objective="vector"), args.repeats)
-        w_pl, c_pl, plain = best(lambda e=emb: e.retarget(taco, objective="vector"), args.repeats)
+        w_pl, c_pl, plain = best(lambda e=emb: e.retarget(taco, objective="vector", contact=False), args.repeats)
         w_ct, c_ct, kept = best(lambda e=emb: e.retarget(taco, objective="vector", contact=True), args.repeats)
         sd = emb.side_spec
         human = taco.hands[0].keypoints[:, [sd.points[i].keypoint for i in emb.tip_indices]]

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from rwsdk.core.object import ObjectTrack
+from rwsdk.errors import ValidationError
 
 from hands_testlib import embodiment, sample_demo
 
@@ -62,7 +63,7 @@ def test_contact_tips_stay_on_the_ball() -> None:
     demo = _demo_with_ball()
     human = demo.hands[0].keypoints[:, 8] - demo.objects[0].poses[:, :3, 3]
     np.testing.assert_allclose(np.linalg.norm(human, axis=1), RADIUS, atol=1e-12)  # the human index tip touches
-    plain = emb.retarget(demo, objective="vector")
+    plain = emb.retarget(demo, objective="vector", contact=False)
     kept = emb.retarget(demo, objective="vector", contact=True)
     mask = _human_mask(emb, demo)
     assert mask[:, 1].all()  # the index tip at every frame (tips: thumb, index, middle, ring)
@@ -88,6 +89,18 @@ def test_object_half_spaces_keep_tips_out_of_the_object() -> None:
     assert depth_kept < 0.002, depth_kept
     for traj, depth in ((free, depth_free), (kept, depth_kept)):  # the solver's own number agrees (icosphere facets)
         assert abs(traj.metadata["hand_metrics"]["object_penetration_max_m"] - depth) < 5e-4
+
+
+def test_contact_is_on_by_default_where_a_mesh_is() -> None:
+    emb = embodiment("inspire-right")
+    demo = _demo_with_ball()
+    auto = emb.retarget(demo, objective="vector")
+    on = emb.retarget(demo, objective="vector", contact=True)
+    np.testing.assert_array_equal(auto.q, on.q)
+    assert "tip_surface_max_m" in auto.metadata["hand_metrics"]
+    assert "tip_surface_max_m" not in emb.retarget(sample_demo(), objective="vector").metadata["hand_metrics"]  # no mesh
+    with pytest.raises(ValidationError, match="contact"):
+        emb.retarget(demo, contact="yes")
 
 
 def test_no_mesh_no_contact() -> None:

@@ -82,7 +82,7 @@ def test_contact_tips_stay_on_the_roller_and_out_of_it(demo, name: str) -> None:
     human = d.hands[0].keypoints[:, [sd.points[i].keypoint for i in emb.tip_indices]]
     mask = _hysteresis(_signed(d.objects[0].load_mesh(), d.objects[0].poses, human))
     assert 90 <= mask.any(axis=1).sum() <= 110  # the hold: frames ~19-117 of 135
-    plain = emb.retarget(d, objective="vector")
+    plain = emb.retarget(d, objective="vector", contact=False)
     kept = emb.retarget(d, objective="vector", contact=True)
     g_plain, g_kept = _robot_gaps(emb, plain, d), _robot_gaps(emb, kept, d)
     # without the term the robot hand misses the roller or enters it; with it every contact tip is on the surface

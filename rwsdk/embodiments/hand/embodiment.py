@@ -328,7 +328,8 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
             wrist: ``"floating"``: ``ee_poses`` = the palm frame in the demo's frame at every frame;
                 ``"fixed"``: ``ee_poses`` = the palm frame in the human wrist frame (constant).
             options: see :meth:`solve_keypoints` (scaling, max_iter, tol, penetration, weights), and
-                ``contact=True`` for contact-aware retargeting on the demo's object meshes
+                ``contact`` (``"auto"``: on when an object of the demo has a mesh; True; False) for contact-aware
+                retargeting on the demo's object meshes
                 (:mod:`rwsdk.embodiments.hand.contact_solve`) with ``contact_threshold`` [m] (0.010: a human tip enters
                 contact below it), ``contact_release`` [m] (0.015: and leaves above it), ``contact_weight`` (50),
                 ``contact_passes`` (8: at most that many cutting-plane passes of object half-spaces at the reached tips) and
@@ -359,7 +360,11 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
         kp = np.where(valid[:, None, None], track.keypoints, np.nan)
         frames = wrist_frames(kp, self.side)
         valid &= np.isfinite(frames).all(axis=(1, 2))
-        contact = options.pop("contact", False)
+        contact = options.pop("contact", "auto")
+        if contact not in (True, False, "auto"):
+            raise ValidationError("contact", "True, False or 'auto'", repr(contact))
+        if contact == "auto":  # on where the demo gives an object mesh: the pipeline's hands and composites get it
+            contact = any(o.mesh is not None for o in demo.objects)
         copt = ContactOptions.pop(options)
         local = in_wrist_frame(kp, frames)
         if not contact:
