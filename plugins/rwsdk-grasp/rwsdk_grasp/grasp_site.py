@@ -25,10 +25,11 @@ outside the plate and the fingers would close along its 10 cm width. For each ``
   by the object (``T_obj(t) @ S``); before that, a straight approach of ``standoff`` [m] along ``a`` during
   the ``approach`` [s] before closing, blended (smoothstep, position and rotation) from the human's path over
   the ``blend`` [s] before that; after the release the same path mirrored (leaving along ``-a``);
-- *closing*: ``close_lead`` [s] (default 0) moves the closing ramp that much earlier (the gripper reaches the
+- *closing*: ``close_lead`` [s] (default 0.3) moves the closing ramp that much earlier (the gripper reaches the
   site that much earlier), so the fingers have closed on the still object before the human starts lifting it
-  (a linkage gripper takes 0.2-0.5 s to close). On the TACO take 0.3 s changed no arm's outcome but iiwa7's,
-  which it cost (final pose 2.8 -> 3.1 cm), so it is off.
+  (a linkage gripper takes 0.2-0.5 s to close). On the TACO take, with the replay's closed-loop set-down
+  (rwsdk_mujoco.setdown), 0.3 s is what keeps xarm7's grip through the carry (without it the roller slides out of
+  the jaws at lift-off) and costs no other arm (7/7 with it, 6/7 without; docs/simulation.md, "Real captures").
 
 What was chosen is returned per segment (:class:`GraspSite`) and recorded by ``robowheel_grasp`` in the
 canonical actions' metadata (``grasp_site``).
@@ -154,7 +155,7 @@ def _approach_path(
 def grasp_site(
     demo: HOIDemo, side: str, poses: NDArray[np.float64], closure: NDArray[np.float64], segments: tuple[Segment, ...],
     object_name: str, *, contact: float = 0.012, patch: float = 0.03, depth: float = 0.01, standoff: float = 0.10,
-    approach_s: float = 1.0, blend_s: float = 1.0, close_lead: float = 0.0, approach: str = "human",
+    approach_s: float = 1.0, blend_s: float = 1.0, close_lead: float = 0.3, approach: str = "human",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], list[GraspSite]]:  # fmt: skip
     """Gripper poses ``poses`` (T, 4, 4) (z approach, y closing) moved onto a grasp site of the object's mesh in every
     ``hold`` segment of ``object_name`` (see the module doc); returns the new poses, the closure (T,) with each

@@ -6,8 +6,12 @@ closure >= 0.5). A grasp is *established* at the first frame of a hold segment w
 command has reached ``closed_at``, in physics mode the driven finger joints have stopped closing (all
 slower than ``settle_speed``: a linkage gripper takes a few tenths of a second to close on the object and
 pulls it into place meanwhile) and the object is within ``grasp_radius`` of the TCP; from then on,
-until the segment ends, the object must stay within ``drop_tol`` of its TCP-relative position at
-establishment, else it was dropped. In ``weld`` mode the weld constraint of the object is switched on
+until the segment ends and while the gripper command stays closed (>= ``closed_at``), the object must stay within
+``drop_tol`` of its TCP-relative position at establishment, else it was dropped (once the command opens, the
+object leaving the jaws is the release: a trajectory may open a frame or two before the demo's hold ends). In
+physics mode a carried object is set down in closed loop (:mod:`rwsdk_mujoco.setdown`; ``setdown_speed=0``
+plays the set-down open loop, as planned; a scene without ``finger_dofs``, whose arm columns it cannot tell
+apart, is played open loop too). In ``weld`` mode the weld constraint of the object is switched on
 at establishment (relative pose = the current one) and off at the end of the segment.
 """
 
@@ -36,6 +40,11 @@ class Tolerances:
     grasp_extra: float = 0.02  # grasp radius = object half extent + this
     settle_speed: float = 0.5  # [rad/s or m/s] the fingers count as closed when every driven one moves slower
     # (they close at 1-4 rad/s; a held box still lets the Robotiq's massless linkage jitter at 0.05-0.3 rad/s)
+    setdown_speed: float = 0.03  # [m/s] closed-loop set-down (rwsdk_mujoco.setdown): lowering speed while waiting at a
+    # release for the carried object to touch down; 0: the set-down is played open loop, as planned
+    setdown_depth: float = 0.05  # [m] the most the set-down lowers the TCP below the plan while waiting
+    setdown_touch: float = 0.25  # normal force on a support, as a fraction of the object's weight, that counts as resting
+    setdown_ramp: float = 1.0  # [s] the set-down's in-jaw correction blends in over this long after the carry's peak
 
 
 @dataclass
@@ -50,6 +59,7 @@ class Trace:
     dropped_at: int | None
     grasp_frames: list[int]
     others: dict[str, np.ndarray] = field(default_factory=dict)  # free bystander objects: name -> (T, 3) positions
+    setdown: list[dict[str, float | int]] = field(default_factory=list)  # rwsdk_mujoco.setdown.SetDownEvent per carry
 
 
 def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:
@@ -133,10 +143,30 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
     touch = None if obj_body is None else _touch_masks(scene, obj_body)
     d_ctrl = d.ctrl  # a view of MjData's buffer, taken once: the step loop below is the replay's hot path
     fingers = list(scene.finger_dofs)
+    sd = None
+    if not weld and obj_body is not None and fingers and tol.setdown_speed > 0.0:  # fingers: tells arm columns apart
+        from rwsdk_mujoco.setdown import SetDown
+
+        sd = SetDown(scene, q, t, hold, gripper, cols, obj_body, tol.setdown_speed, tol.setdown_depth, tol.setdown_touch,
+                     tol.setdown_ramp)  # fmt: skip
+    prev = q[0, cols]  # the servo targets the last frame ended on (the trajectory's, or the set-down's correction)
+
+    def wait_step(target: np.ndarray, steps: int) -> None:  # the set-down waiting at a release
+        nonlocal prev
+        d_ctrl[acts] = target
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+        prev = target
+
     for k in range(n):
         if k > 0:
+            q1 = q[k, cols]
+            if sd is not None:
+                sd.wait_before(k, wait_step)
+                row = sd.target_row(k)
+                q1 = q1 if row is None else row
             steps = max(1, round((t[k] - t[k - 1]) / m.opt.timestep))
-            q0, q1 = q[k - 1, cols], q[k, cols]
+            q0, prev = prev, q1
             a = (np.arange(1, steps + 1) / steps)[:, None]
             ctrl = np.tile(d.ctrl, (steps, 1))
             ctrl[:, acts] = (1 - a) * q0 + a * q1 + tau * (q1 - q0) / (t[k] - t[k - 1])
@@ -146,6 +176,8 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
                 d_ctrl[:] = row
                 mujoco.mj_step(m, d)
         tcp[k] = tcp_pose(scene)
+        if sd is not None:
+            sd.after_frame(k)
         if on_frame is not None:
             on_frame(k)
         if obj_body is None:
@@ -166,16 +198,19 @@ def run_physics(scene: Scene, q: np.ndarray, t: np.ndarray, hold: np.ndarray, gr
             if np.linalg.norm(rel) <= half_extent + tol.grasp_extra:
                 held_rel, prev_rel = rel, rel
                 grasps.append(k)
+                if sd is not None:
+                    sd.grasped(k)
                 if weld:
                     _activate_weld(scene, eq, obj_body)
         elif held_rel is not None:
             slips += int(np.linalg.norm(rel - prev_rel) > tol.slip_tol)
             prev_rel = rel
-            if dropped is None and np.linalg.norm(rel - held_rel) > tol.drop_tol:
+            if dropped is None and gripper[k] >= tol.closed_at and np.linalg.norm(rel - held_rel) > tol.drop_tol:
                 dropped = k
     if weld and eq >= 0:
         d.eq_active[eq] = 0
-    return Trace(tcp, obj, pen, events, slips, dropped, grasps, other_pos)
+    record = [] if sd is None else [e.as_dict() for e in sd.events()]
+    return Trace(tcp, obj, pen, events, slips, dropped, grasps, other_pos, record)
 
 
 def _activate_weld(scene: Scene, eq: int, obj_body: int) -> None:

@@ -43,6 +43,9 @@ class ReplayReport:
         hand: physical replay of a hand or arm + hand (:mod:`rwsdk_mujoco.hand_physics`): the wrist, where the hold
             frames came from, the grasp-closure step added (``squeeze_rad``, ``squeeze_max_rad``, ``squeezed_frames``
             per finger) and the servo limits; empty for arms.
+        setdown: physics mode, per hold run, :meth:`rwsdk_mujoco.setdown.SetDownEvent.as_dict` (the closed-loop
+            set-down: where the descent started, the largest TCP correction, the touch-down and release frames, how
+            long it waited and how much lower it went; ``reason`` when the run was left open loop).
     """
 
     embodiment: str
@@ -69,6 +72,7 @@ class ReplayReport:
     omitted_objects: tuple[str, ...] = ()
     holds: tuple[dict[str, Any], ...] = ()
     hand: dict[str, Any] = field(default_factory=dict)
+    setdown: tuple[dict[str, Any], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict."""
@@ -76,4 +80,5 @@ class ReplayReport:
         d["grasp_frames"] = list(self.grasp_frames)
         d["omitted_objects"] = list(self.omitted_objects)
         d["holds"] = [dict(h) for h in self.holds]
+        d["setdown"] = [dict(e) for e in self.setdown]
         return d

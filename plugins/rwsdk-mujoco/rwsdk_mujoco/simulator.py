@@ -311,7 +311,9 @@ class MujocoSimulator:
                 moved = 0.0 if adr < 0 else float(np.linalg.norm(tr.others[name] - tr.others[name][0], axis=1).max())
                 others[name] = {"body": "free" if adr >= 0 else "fixed", "displacement": moved}
             omitted = tuple(o.name for o in demo.objects if o.name not in sc.objects)
-            rep = dataclasses.replace(rep, object=sc.target, other_objects=others, omitted_objects=omitted)
+            rep = dataclasses.replace(
+                rep, object=sc.target, other_objects=others, omitted_objects=omitted, setdown=tuple(tr.setdown)
+            )
         fingers = [n for n in names if n not in model.joint_names]
         source = sc.composed_gripper or (
             "model file" if fingers and all(names.index(n) in sc.columns for n in fingers) else "none"

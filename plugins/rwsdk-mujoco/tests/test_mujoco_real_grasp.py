@@ -1,11 +1,12 @@
 """Physical replay of the real TACO grasp (issue 16 item 5) and the follow-the-human success criterion.
 
-The full table (seven arms, TACO and HOT3D) is produced by the command in docs/simulation.md ("Real captures");
-here one arm keeps the runtime down (~15 s).
+The full table (seven arms, TACO and HOT3D) is produced by benchmarks/replay_real.py (docs/simulation.md, "Real
+captures"); here six arms (so100's 5-DoF retarget is the slowest and is left to the benchmark).
 """
 
 from __future__ import annotations
 
+import functools
 import warnings
 from pathlib import Path
 
@@ -72,20 +73,27 @@ def test_taco_replay_on_panda_is_judged_by_whether_the_roller_followed_the_hand(
     assert rep.object_pos_error < rep.tolerances["pos_tol"]  # what the final-pose check alone would have accepted
 
 
-@pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
-@pytest.mark.parametrize("arm", ["ur5e", "iiwa7", "panda"])
-def test_taco_replay_with_the_mesh_grasp_site_follows_the_human(arm):
-    """With robowheel_grasp's grasp_site the gripper closes across the roller's handle where the hand holds it, and
-    the roller, a free body from its mesh (no weld), follows the human's: lifted by at least half the human's 0.186 m
-    while held, within 3 cm and 0.3 rad of it at the end of the hold, no drop, set down within 3 cm. Measured
-    2026-12-24: ur5e lift 0.205 m, end of hold 1.4 cm / 0.11 rad; iiwa7 0.199 m, 1.7 cm / 0.14 rad; panda (its slide
-    fingers gripping with their force limit, rwsdk_mujoco.scene.FINGER_KP) 0.198 m, 2.2 cm / 0.15 rad (4 of 7 arms
-    pass: benchmarks/replay_real.py, docs/simulation.md "Real captures")."""
+@functools.cache
+def _site_trajectory(arm: str):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # robowheel_grasp's palm-normal flip note on this take
         demo = rwsdk.canonicalize(rwsdk.load_demo(TACO))[0]
         emb = rwsdk.get_embodiment(arm)
-        traj = rwsdk.retarget(demo, emb, retime=True, estimator_options={"grasp_site": True})
+        return demo, emb, rwsdk.retarget(demo, emb, retime=True, estimator_options={"grasp_site": True})
+
+
+@pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
+@pytest.mark.parametrize("arm", ["ur5e", "iiwa7", "panda", "kinova_gen3", "sawyer", "xarm7"])
+def test_taco_replay_with_the_mesh_grasp_site_follows_the_human(arm):
+    """With robowheel_grasp's grasp_site the gripper closes across the roller's handle where the hand holds it, and
+    the roller, a free body from its mesh (no weld), follows the human's: lifted by at least half the human's 0.186 m
+    while held, within 3 cm and 0.3 rad of it at the end of the hold, no drop, set down within 3 cm. The replay sets
+    it down in closed loop (rwsdk_mujoco.setdown: the roller as it sits in the jaws goes where the plan put it, the
+    TCP stops at the touch-down). Measured 2026-12-24 (benchmarks/replay_real.py, 7 of 7 arms): end of hold / final
+    ur5e 0.4 / 0.6 cm, iiwa7 0.4 / 0.4, panda 1.2 / 1.2, kinova_gen3 0.8 / 1.1 (open loop: final 5.0 cm, it rocked
+    flat off its edge), sawyer 0.4 / 0.8 (open loop: pressed 3 cm through the jaws), xarm7 0.5 / 0.9 (the grasp
+    site's 0.3 s close lead keeps it in the jaws at lift-off)."""
+    demo, emb, traj = _site_trajectory(arm)
     (site,) = traj.metadata["grasp"]["grasp_site"]  # what the estimator chose is in the trajectory's metadata
     assert site["reason"] == "" and site["local_width_m"] < 0.03  # across the 2.3-2.7 cm handle, not its 10 cm width
     rep = get_plugin("simulator", "mujoco").replay(emb, traj, demo, mode="physics", hold_rot_tol=0.3)
@@ -95,3 +103,19 @@ def test_taco_replay_with_the_mesh_grasp_site_follows_the_human(arm):
     assert hold["sim_lift"] >= 0.5 * hold["human_lift"] and hold["human_lift"] > 0.15
     assert hold["pos_error"] <= 0.03 and hold["rot_error"] <= 0.3
     assert not rep.dropped and rep.success, rep.reason
+    (sd,) = rep.setdown  # the closed-loop set-down ran and the roller touched the table before the fingers opened
+    assert sd["reason"] == "" and 0 <= sd["touch_frame"] <= sd["release_frame"], sd
+
+
+@pytest.mark.skipif(not TACO.exists(), reason="the bundled TACO take (rwsdk-readers test data) is not in this checkout")
+@pytest.mark.parametrize("arm", ["sawyer", "kinova_gen3"])
+def test_taco_open_loop_set_down_is_what_failed(arm):
+    """The same trajectories with the set-down played as planned (``setdown_speed=0``) fail at the set-down, as they
+    did before the closed loop: the roller turned ~0.25 rad in the jaws comes down on an edge (sawyer: pressed on
+    until it slid > 3 cm in the jaws; kinova_gen3: released on its edge, it rocks flat 5 cm from the human's)."""
+    demo, emb, traj = _site_trajectory(arm)
+    sim = get_plugin("simulator", "mujoco")
+    rep = sim.replay(emb, traj, demo, mode="physics", hold_rot_tol=0.3, setdown_speed=0.0)
+    assert not rep.success and rep.setdown == ()
+    assert rep.holds[0]["sim_lift"] >= 0.5 * rep.holds[0]["human_lift"]  # it was carried: the failure is the set-down
+    assert rep.dropped or rep.object_pos_error > rep.tolerances["pos_tol"], rep.reason

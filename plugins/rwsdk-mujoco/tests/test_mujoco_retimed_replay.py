@@ -29,15 +29,20 @@ def _solves():
 
 
 def test_retimed_kinova_places_the_box_it_misplaces_without_retiming() -> None:
+    """Open-loop set-down (``setdown_speed=0``: the trajectory as planned) isolates the retiming: the lagging plain
+    trajectory misplaces the box, the retimed one places it. The closed-loop set-down (rwsdk_mujoco.setdown, the
+    default) puts the box down as it sits in the jaws and rescues the plain one too (measured 2026-12-24)."""
     plain, timed = _solves()
     assert timed.metadata["retime"]["retimed"] and timed.num_frames > plain.num_frames
     emb, demo = embodiment("kinova_gen3"), _fast_demo()
-    before = simulator().replay(emb, plain, demo)
-    after = simulator().replay(emb, timed, demo)
+    before = simulator().replay(emb, plain, demo, setdown_speed=0.0)
+    after = simulator().replay(emb, timed, demo, setdown_speed=0.0)
     assert before.mode == after.mode == "physics"
     assert not before.success
     assert after.success, after.reason
     assert after.frames == timed.num_frames and after.object_pos_error < before.object_pos_error
+    closed_loop = simulator().replay(emb, plain, demo)
+    assert closed_loop.success and closed_loop.object_pos_error < before.object_pos_error, closed_loop.reason
 
 
 def test_hold_mask_follows_the_demo_clock_of_a_retimed_trajectory() -> None:
