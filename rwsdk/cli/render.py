@@ -1,7 +1,9 @@
 """``rwsdk render TRAJ --out video.mp4``: replay a saved trajectory in a simulator and write an MP4.
 
 Panels, left to right: the human demo (hand keypoints + object, with ``--demo``), the third-person
-view and the wrist view. Rendering is offscreen (``--gl egl`` or ``osmesa``, MuJoCo's ``MUJOCO_GL``).
+view and the wrist view (a humanoid's: third-person and side). The trajectory's own objects (a native file
+keeps them: ``RobotTrajectory.objects``) are drawn where it carries them, with or without ``--demo``.
+Rendering is offscreen (``--gl egl`` or ``osmesa``, MuJoCo's ``MUJOCO_GL``).
 ``--randomize SEED`` renders the robot panels with seeded visual randomization (``rwsdk_mujoco.randomize``:
 textures, lights, distractors, camera jitter); the replay itself is unchanged.
 """
@@ -21,7 +23,8 @@ def register(sub: Any) -> None:
     p = sub.add_parser("render", help="replay a trajectory offscreen and write an MP4 video")
     p.add_argument("trajectory", type=Path, help="native trajectory file (.npz, from rwsdk retarget --out)")
     p.add_argument("--out", "-o", type=Path, required=True, help="output video (.mp4)")
-    p.add_argument("--demo", type=Path, default=None, help="the demo it was retargeted from (adds the object and the demo panel)")
+    p.add_argument("--demo", type=Path, default=None,
+                   help="the demo it was retargeted from (demo panel; its objects where the trajectory has none)")  # fmt: skip
     p.add_argument("--reader", default=None, help="reader plugin for --demo (default: sniffed)")
     p.add_argument("--simulator", default="mujoco", help="simulator plugin (default mujoco)")
     p.add_argument("--mode", default="auto", help="simulator mode (mujoco: auto, physics, weld, kinematic)")
