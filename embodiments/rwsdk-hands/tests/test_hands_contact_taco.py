@@ -94,3 +94,4 @@ def test_contact_tips_stay_on_the_roller_and_out_of_it(demo, name: str) -> None:
     assert abs(m["object_penetration_max_m"] - max(0.0, -float(g_kept.min()))) < 2e-4
     assert m["tip_surface_max_m"] <= 0.005 and m["palm_offset_max_m"] <= np.sqrt(3) * 0.04 + 1e-9
     np.testing.assert_array_equal(kept.q.shape, plain.q.shape)
+    assert kept.converged.sum() >= 0.9 * plain.converged.sum()  # the stiffer problem still converges (max_iter 100)

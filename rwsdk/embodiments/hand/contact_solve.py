@@ -43,6 +43,7 @@ class ContactOptions:
     tolerance: float = 0.0005
     touch: float = 0.001
     surface_factor: float = 10.0
+    max_iter: int = 100
     near: float = 0.03
     palm: PalmFreedom | None = field(default_factory=PalmFreedom)
     ramp: int = 10
@@ -106,6 +107,9 @@ def solve_with_contact(self, demo, kp, local, frames, valid, objective, copt: Co
     extra = (idx, np.full(len(tips), -1, dtype=np.int64), np.nan_to_num(ct.targets), ct.mask * copt.weight)
     free = copt.palm if ct.mask.any() else None  # no contact anywhere: the palm stays the human's
     kw = dict(options)
+    # the stiff contact and half-space terms need more LM iterations: at the plain 30, 15-22 % of TACO's frames
+    # stopped unconverged (allegro 115, dex3 105 of 135 converged; 127 and 133 at 100)
+    kw.setdefault("max_iter", copt.max_iter)
     if free is not None:
         kw["palm"] = free
         kw["palm_weights"] = palm_weights(ct.mask, free, copt.ramp, copt.stiff)
