@@ -13,7 +13,10 @@ The small public vocabulary::
 ``import rwsdk`` imports numpy and scipy's rotations only; solvers and simulators load when used.
 """
 
+from rwsdk._numba_cache import configure as _configure_numba_cache
 from rwsdk._version import __version__
+
+_configure_numba_cache()  # before any kernel compiles: a cache folder keyed by the kernels' source (stale-kernel guard)
 from rwsdk.actions import CanonicalActions, canonical_actions
 from rwsdk.canonical import build_canonical_frame, canonicalize, decanonicalize, lift_to_world
 from rwsdk.core import (

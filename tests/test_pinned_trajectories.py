@@ -28,6 +28,14 @@ minimum to rounding. Measured against the previous pins on the machine that wrot
   2.64 -> 2.49 mm), self-colliding frames 3 -> 0, converged frames 925 -> 933, jitter 134.0 -> 131.2 rad/s^2,
   5123 -> 4859 iterations; the deepest sole-corner penetration is 0.34 -> 0.63 mm (still under the 1 mm the
   solver's foot check allows).
+
+Re-pinned: g1 again, same code: the pin above was written by a stale numba kernel (the humanoid kernels had
+inlined the solver core's box_step before c0a447f made it damp H in place, and numba's per-file cache did not see
+the change; rwsdk._numba_cache now keys the cache by every kernel's source). Compiled afresh, as on every clean
+clone, 283 of 994 frames differ from frame 244 on (max 0.48 rad, right_wrist_roll_joint: a nearly unconstrained
+direction, where one different rounding moves the warm-started solve), with the same quality: keypoint error mean
+17.33 mm both, max 231.3 (was 231.0) mm, foot sliding 0.026 (was 0.029) mm per contact frame, jitter 132.4 (was
+131.2) rad/s^2, 933 converged frames and 0 self-colliding frames both.
 """
 
 from __future__ import annotations
