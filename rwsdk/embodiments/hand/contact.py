@@ -125,7 +125,7 @@ def half_spaces(
     palm_poses: NDArray[np.float64],
     radii: NDArray[np.float64],
     near: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
     """Tangent planes (palm frame) at the surface points nearest ``points_demo`` (T, F, 3), pushed out by ``radii``.
 
     Returns plane points (T, F, 3), unit normals (T, F, 3), active (T, F): points within ``near`` [m] or inside, and

@@ -85,8 +85,8 @@ class ContactOptions:
 def palm_weights(mask: NDArray[np.bool_], palm: PalmFreedom, ramp: int, stiff: float) -> NDArray[np.float64]:
     """(T, 6) base posture weights: the palm's own on frames with a tip in contact, x ``stiff`` from ``ramp`` frames
     away, geometric in between."""
-    touching = mask.any(axis=1)
-    T = len(touching)
+    touching = np.asarray(mask.any(axis=1), dtype=bool)
+    T = touching.shape[0]
     far = np.full(T, float(ramp))
     where = np.flatnonzero(touching)
     if where.size:
