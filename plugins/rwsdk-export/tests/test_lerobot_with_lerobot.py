@@ -116,3 +116,29 @@ def test_the_environment_keeps_its_folder_and_refuses_another_python(lerobot_env
         with pytest.raises(IsolatedEnvironmentError, match=r"needs CPython 3\.12") as info:
             ensure_environment(cache_dir=tmp_path, base_python=sys.executable)
         assert info.value.step == "probe the base interpreter" and list(tmp_path.iterdir()) == []
+
+
+def test_lerobot_loads_the_trajectory_objects(episodes, lerobot_env, tmp_path):
+    """Trajectories carrying objects of their own (the box 0.1 m further in x than the demo's, as a robot carrying it
+    elsewhere would): LeRobot's rows of observation.environment_state are those poses, named and sourced in info."""
+    import dataclasses
+
+    from rwsdk_export import Episode
+
+    moved = []
+    for ep in episodes:
+        box = ep.trajectory.objects[0]  # rwsdk.retarget gave the arm the demo's box on its frames
+        poses = box.poses.copy()
+        poses[:, 0, 3] += 0.1
+        traj = dataclasses.replace(ep.trajectory, objects=(dataclasses.replace(box, poses=poses),))
+        moved.append(Episode(ep.episode_id, ep.demo, traj, ep.report, ep.frames, replay_state=ep.replay_state))
+    out, got = _export_and_load(moved, tmp_path / "ds", "h264", lerobot_env, stride=3)
+    assert got.report["errors"] == []
+    feat = json.loads((out / "meta/info.json").read_text())["features"]["observation.environment_state"]
+    assert feat["names"][:3] == ["box.x", "box.y", "box.z"] and feat["info"]["objects"] == ["box"]
+    assert feat["info"]["source"].startswith("the trajectory's objects") and feat["info"]["frame"].startswith("canonical")
+    want = np.concatenate([ep.trajectory.objects[0].poses[:, :3, 3] for ep in moved])[got.items["_index"]]
+    env = got.items["observation.environment_state"]
+    np.testing.assert_allclose(env[:, :3], want, atol=1e-6)
+    demo = np.concatenate([ep.demo.objects[0].poses[:, :3, 3] for ep in moved])[got.items["_index"]]
+    assert np.abs(env[:, 0] - demo[:, 0]).min() > 0.09  # the trajectory's box, not the demo's
