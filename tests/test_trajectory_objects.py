@@ -85,3 +85,11 @@ def test_retarget_gives_an_arm_trajectory_the_demo_objects_in_its_frame(rng):
     np.testing.assert_array_equal(traj.objects[0].poses, canon.objects[0].poses)  # the arm works in the canonical frame
     np.testing.assert_array_equal(traj.objects[0].timestamps, traj.timestamps)
     assert rwsdk.retarget(canon.replace(objects=()), "panda").objects == ()
+
+
+def test_a_hand_gets_the_objects_in_its_floating_frame_only():
+    canon = rwsdk.canonicalize(rwsdk.generate_pick_and_place(seed=0))[0]
+    floating = rwsdk.retarget(canon, "allegro-right")
+    assert [o.name for o in floating.objects] == [o.name for o in canon.objects]  # palm poses in the demo's frame
+    fixed = rwsdk.retarget(canon, "allegro-right", wrist="fixed")  # palm in the human wrist frame: no canonical poses
+    assert fixed.objects == ()
