@@ -95,3 +95,10 @@ def test_contact_tips_stay_on_the_roller_and_out_of_it(demo, name: str) -> None:
     assert m["tip_surface_max_m"] <= 0.005 and m["palm_offset_max_m"] <= np.sqrt(3) * 0.04 + 1e-9
     np.testing.assert_array_equal(kept.q.shape, plain.q.shape)
     assert kept.converged.sum() >= 0.9 * plain.converged.sum()  # the stiffer problem still converges (max_iter 100)
+    fingers = [sd.points[i].finger for i in emb.tip_indices]
+    assert list(m["contact_runs"]) == fingers
+    assert sum(b - a for f in fingers for a, b in m["contact_runs"][f]) == m["contact_tips"]
+    for j, f in enumerate(fingers):  # the runs are the hold's, as the human's own contact says (within 3 frames)
+        if mask[:, j].any():
+            first, last = np.flatnonzero(mask[:, j])[[0, -1]]
+            assert abs(m["contact_runs"][f][0][0] - first) <= 3 and abs(m["contact_runs"][f][-1][1] - 1 - last) <= 3

@@ -96,6 +96,12 @@ def palm_weights(mask: NDArray[np.bool_], palm: PalmFreedom, ramp: int, stiff: f
     return np.ascontiguousarray(scale[:, None] * wb[None, :])
 
 
+def runs(flags: NDArray[np.bool_]) -> list[list[int]]:
+    """[start, end) index runs where ``flags`` (T,) is True."""
+    d = np.diff(np.concatenate([[0], np.asarray(flags, dtype=np.int8), [0]]))
+    return [[int(a), int(b)] for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True)]
+
+
 def solve_with_contact(self, demo, kp, local, frames, valid, objective, copt: ContactOptions, options):
     """(KeypointSolve, ContactTargets, Surfaces): contact targets, movable palm, object half-spaces."""
     sd, tips = self.side_spec, self.tip_indices
@@ -139,7 +145,8 @@ def contact_metrics(self, res: KeypointSolve, frames, valid, ct: ContactTargets,
     robot tip sphere's distance to the surface (``tip_surface_*``, 0 when touching or inside) and to its contact target
     (``contact_err_*``); ``object_penetration_max_m`` the deepest any robot tip sphere enters an object on any valid frame
     (``object_penetration_mean_m`` over the contact pairs); ``palm_offset_*`` how far the palm's wrist point moved from
-    the human's, and the largest palm turn [rad].
+    the human's, and the largest palm turn [rad]; ``contact_runs``: per finger the [start, end) frame runs in contact
+    (what a physical replay needs to know when each finger should touch).
     """
     sd = self.side_spec
     palm = np.where(valid[:, None, None], frames, np.eye(4)) @ np.linalg.inv(sd.wrist)
@@ -163,6 +170,8 @@ def contact_metrics(self, res: KeypointSolve, frames, valid, ct: ContactTargets,
         "palm_offset_max_m": 0.0,
         "palm_turn_max_rad": 0.0,
     }
+    fingers = [sd.points[i].finger for i in self.tip_indices]
+    out["contact_runs"] = {f: runs(m[:, j]) for j, f in enumerate(fingers)}
     if res.base is not None:
         c = sd.wrist[:3, 3]
         moved = np.linalg.norm(np.einsum("tij,j->ti", res.base[:, :3, :3], c) + res.base[:, :3, 3] - c, axis=1)[valid]
