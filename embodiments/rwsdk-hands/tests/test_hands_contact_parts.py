@@ -67,3 +67,19 @@ def test_contact_options_are_checked() -> None:
         emb.retarget(demo, contact=True, contact_palm="yes")
     with pytest.raises(ValidationError, match="PalmFreedom"):
         emb.retarget(demo, contact=True, contact_palm={"translate": 0.1})
+
+
+def test_reflected_takes_a_demo_and_keeps_the_sides() -> None:
+    from rwsdk.embodiments.hand.reflect import reflected
+    from rwsdk.errors import ValidationError
+
+    from hands_testlib import sample_demo
+
+    with pytest.raises(ValidationError, match="HOIDemo"):
+        reflected(np.zeros((3, 21, 3)))
+    demo = sample_demo()
+    ref = reflected(demo)
+    assert [h.side for h in ref.hands] == [h.side for h in demo.hands]
+    np.testing.assert_allclose(ref.hands[0].keypoints[..., 0], -demo.hands[0].keypoints[..., 0])
+    np.testing.assert_allclose(ref.hands[0].keypoints[..., 1:], demo.hands[0].keypoints[..., 1:])
+    assert "reflected about x = 0" in ref.provenance["conversions"][-1]
