@@ -59,7 +59,7 @@ class Trace:
     dropped_at: int | None
     grasp_frames: list[int]
     others: dict[str, np.ndarray] = field(default_factory=dict)  # free bystander objects: name -> (T, 3) positions
-    setdown: list[dict[str, float | int]] = field(default_factory=list)  # rwsdk_mujoco.setdown.SetDownEvent per carry
+    setdown: list[dict[str, float | int | str]] = field(default_factory=list)  # rwsdk_mujoco.setdown.SetDownEvent per carry
 
 
 def _pose(xpos: np.ndarray, xmat: np.ndarray) -> np.ndarray:

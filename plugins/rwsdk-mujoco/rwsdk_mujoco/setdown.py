@@ -232,6 +232,8 @@ class SetDown:
         about its closing axis lets the object pivot in the pads, which asks for more turn)."""
         if r.frozen is not None:
             return r.frozen
+        if r.rel0 is None:  # no grasp in this run: nothing to correct (_run_at never asks)
+            return np.eye(4)
         if r.rel is None:
             r.rel = self._rel()
         P = self.planned(k)
