@@ -4,8 +4,8 @@ MuJoCo with the trajectory's objects (``RobotTrajectory.objects``) as mocap bodi
 the scene's two cameras written to one PNG.
 
 The OMOMO take's own terms are not verified, so it is read from where it lies and never copied into the project;
-only the rendered image is kept (docs/embodiments/img/). The smplh_joints reader gives the box's poses without a
-mesh; the mesh beside the take (``largebox.obj``) is attached here.
+only the rendered image is kept (docs/embodiments/img/). The box mesh is the one beside the take (``largebox.obj``;
+the smplh_joints reader also finds it there).
 
 Also prints, over the frames where the human's wrists are on the box, the median distance from the midpoint of the
 robot's wrists to the box centre (and the human's), the number the humanoid object retargeting is judged by.
@@ -29,7 +29,7 @@ import rwsdk
 
 REPO = Path(__file__).resolve().parents[1]
 TAKE = REPO.parent / "shared" / "data" / "body_omomo"
-FRAMES = (60, 150)  # the box being lifted, the box carried (222 frames at 30 fps)
+FRAMES = (100, 160)  # the box being lifted (z 0.5 m), the box carried (z 1.3 m); 222 frames at 30 fps
 WIDTH, HEIGHT = 480, 360
 
 
