@@ -50,12 +50,13 @@ def _hysteresis(gap: np.ndarray, on: float = 0.010, off: float = 0.015) -> np.nd
     return mask
 
 
-def _robot_gaps(emb, traj, demo) -> np.ndarray:
-    """(T, F) [m] robot fingertip sphere to the roller: centre distance minus radius (negative: inside)."""
-    local = emb.points(np.asarray(traj.q))[:, emb.tip_indices]
+def _robot_gaps(emb, traj, demo, points: list[int] | None = None) -> np.ndarray:
+    """(T, F) [m] robot fingertip (or ``points``') sphere to the roller: centre distance minus radius (< 0: inside)."""
+    which = emb.tip_indices if points is None else points
+    local = emb.points(np.asarray(traj.q))[:, which]
     ee = np.asarray(traj.ee_poses)
     tips = np.einsum("tij,tkj->tki", ee[:, :3, :3], local) + ee[:, None, :3, 3]
-    radii = np.array([emb.side_spec.points[i].radius for i in emb.tip_indices])
+    radii = np.array([emb.side_spec.points[i].radius for i in which])
     obj = demo.objects[0]
     return _signed(obj.load_mesh(), obj.poses, tips) - radii
 
@@ -89,6 +90,9 @@ def test_contact_tips_stay_on_the_roller_and_out_of_it(demo, name: str) -> None:
     assert max(float(g_plain[mask].max()), -float(g_plain.min())) > 0.005
     assert float(g_kept[mask].max()) <= 0.005, float(g_kept[mask].max())
     assert -float(g_kept.min()) <= 0.002, -float(g_kept.min())  # penetration, every tip, every frame
+    links = [i for i in range(len(sd.points)) if i not in emb.tip_indices]  # the intermediate finger points
+    if links:  # (half-spaces on the tips alone left them 9-14 mm inside the roller on all five hands)
+        assert -float(_robot_gaps(emb, kept, d, links).min()) <= 0.002
     m = kept.metadata["hand_metrics"]
     assert abs(m["contact_tips"] - int(mask.sum())) <= 0.02 * mask.sum()  # the solver's surface query vs trimesh's
     assert abs(m["object_penetration_max_m"] - max(0.0, -float(g_kept.min()))) < 2e-4

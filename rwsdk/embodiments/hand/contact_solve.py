@@ -5,7 +5,9 @@
 2. The palm may move (:mod:`rwsdk.embodiments.hand.palm_base`, bounded) where the hand is in contact: free on contact
    frames, stiffening geometrically over ``ramp`` frames away from them to ``stiff`` x its weight, so the palm
    follows the human's wrist outside contact and blends in and out smoothly.
-3. Object half-spaces (tangent planes at the reached tips, pushed out by the tip radius) keep the tip spheres out:
+3. Object half-spaces (tangent planes at the reached points, pushed out by the point's radius) keep every spec
+   point's sphere out (fingertips and the intermediate finger points: without the latter the finger links entered
+   the TACO roller 9-14 mm while the tips stayed out):
    up to ``passes`` cutting-plane passes (stopping once no tip sphere enters deeper than ``tolerance`` and every
    contact tip is within ``touch``), each adding the planes at the tips the previous solve reached (keeping only
    the latest planes oscillated on TACO: a tip pushed out of one plane went back in through the old one).
@@ -121,19 +123,22 @@ def solve_with_contact(self, demo, kp, local, frames, valid, objective, copt: Co
         kw["palm_weights"] = palm_weights(ct.mask, free, copt.ramp, copt.stiff)
     res = self.solve_keypoints(local, valid, objective=objective, extra_terms=extra, **kw)
     w_h = 100.0 * max(copt.weight, 1.0) * float(self.spec.retarget["penetration_weight"])
+    every = np.arange(len(sd.points), dtype=np.int64)  # half-spaces keep every spec point's sphere out, tips and links
+    r_all = np.array([p.radius for p in sd.points])
     planes: list[tuple] = []
-    for _ in range(copt.passes):  # cutting planes: each pass adds the tangent planes at the tips it reached
-        reached = np.einsum("tij,tkj->tki", palm[:, :3, :3], res.tips) + palm[:, None, :3, 3]
-        c, n, active, gap = half_spaces(surfaces, reached, valid, palm, radii, near=copt.near)
-        sphere_gap = np.where(valid[:, None], gap - radii, np.inf)
-        far = np.where(ct.mask, sphere_gap, -np.inf)
+    for _ in range(copt.passes):  # cutting planes: each pass adds the tangent planes at the points it reached
+        reached = np.einsum("tij,tkj->tki", palm[:, :3, :3], res.points) + palm[:, None, :3, 3]
+        c, n, active, gap = half_spaces(surfaces, reached, valid, palm, r_all, near=copt.near)
+        sphere_gap = np.where(valid[:, None], gap - r_all, np.inf)
+        far = np.where(ct.mask, sphere_gap[:, idx], -np.inf)
         if -np.min(sphere_gap, initial=0.0) <= copt.tolerance and np.max(far, initial=0.0) <= copt.touch:
-            break  # no tip sphere enters an object, and every contact tip touches, within the tolerance
-        planes.append((c, n, active * w_h))
+            break  # no point sphere enters an object, and every contact tip touches, within the tolerance
+        used = active.any(axis=0)  # a point near no object on any frame adds no plane (the kernel's cost is per plane)
+        planes.append((every[used], c[:, used], n[:, used], active[:, used] * w_h))
         # the contact tips' own tangent planes, facing in: with the plane above, n . (p - c) = 0 two-sided (latest only)
-        pull = (c, -n, ct.mask * copt.weight * copt.surface_factor)
-        c, n, w = (np.concatenate(x, axis=1) for x in zip(*planes, pull, strict=True))
-        h = (np.tile(idx, len(planes) + 1), np.ascontiguousarray(c), np.ascontiguousarray(n), np.ascontiguousarray(w))
+        pull = (idx, c[:, idx], -n[:, idx], ct.mask * copt.weight * copt.surface_factor)
+        h_idx, c, n, w = (np.concatenate(x, axis=-1 if k == 0 else 1) for k, x in enumerate(zip(*planes, pull, strict=True)))
+        h = (h_idx.astype(np.int64), np.ascontiguousarray(c), np.ascontiguousarray(n), np.ascontiguousarray(w))
         res = self.solve_keypoints(local, valid, objective=objective, extra_terms=extra, half_space_terms=h, **kw)
     return res, ct, surfaces
 
@@ -144,7 +149,8 @@ def contact_metrics(self, res: KeypointSolve, frames, valid, ct: ContactTargets,
     ``contact_frames`` frames with a human tip in contact, ``contact_tips`` (frame, tip) pairs; over those pairs the
     robot tip sphere's distance to the surface (``tip_surface_*``, 0 when touching or inside) and to its contact target
     (``contact_err_*``); ``object_penetration_max_m`` the deepest any robot tip sphere enters an object on any valid frame
-    (``object_penetration_mean_m`` over the contact pairs); ``palm_offset_*`` how far the palm's wrist point moved from
+    (``object_penetration_mean_m`` over the contact pairs), ``points_penetration_max_m`` the same over every spec point's
+    sphere (fingertips and the intermediate finger points); ``palm_offset_*`` how far the palm's wrist point moved from
     the human's, and the largest palm turn [rad]; ``contact_runs``: per finger the [start, end) frame runs in contact
     (what a physical replay needs to know when each finger should touch).
     """
@@ -157,6 +163,9 @@ def contact_metrics(self, res: KeypointSolve, frames, valid, ct: ContactTargets,
     dist = np.maximum(gap[m], 0.0)
     err = np.linalg.norm(res.tips - np.nan_to_num(ct.targets), axis=-1)[m]
     inside = np.maximum(-gap[valid & np.isfinite(gap).all(axis=1)], 0.0) if valid.any() else np.zeros(0)
+    every = np.einsum("tij,tkj->tki", palm[:, :3, :3], res.points) + palm[:, None, :3, 3]
+    g_all = tip_gaps(surfaces, every, valid, np.array([p.radius for p in sd.points]))
+    links = np.maximum(-g_all[valid & np.isfinite(g_all).all(axis=1)], 0.0) if valid.any() else np.zeros(0)
     out: dict[str, Any] = {
         "contact_frames": int(m.any(axis=1).sum()),
         "contact_tips": int(m.sum()),
@@ -166,6 +175,7 @@ def contact_metrics(self, res: KeypointSolve, frames, valid, ct: ContactTargets,
         "contact_err_max_m": float(err.max()) if err.size else None,
         "object_penetration_max_m": float(np.max(inside, initial=0.0)),
         "object_penetration_mean_m": float(np.maximum(-gap[m], 0.0).mean()) if m.any() else None,
+        "points_penetration_max_m": float(np.max(links, initial=0.0)),
         "palm_offset_mean_m": 0.0,
         "palm_offset_max_m": 0.0,
         "palm_turn_max_rad": 0.0,

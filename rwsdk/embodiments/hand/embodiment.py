@@ -39,6 +39,7 @@ class KeypointSolve:
     tips: NDArray[np.float64]
     tip_targets: NDArray[np.float64]
     base: NDArray[np.float64] | None = None  # (T, 4, 4) movable-palm displacement (palm frame), None: palm fixed
+    points: NDArray[np.float64] | None = None  # (T, P, 3) [m] every spec point reached, palm frame (displacement in)
 
 
 class HandEmbodiment(RobotDirectoryEmbodiment):
@@ -308,7 +309,7 @@ class HandEmbodiment(RobotDirectoryEmbodiment):
 
             base = np.array([base_matrix(qb, center) for qb in Q[:, k.n :]])
             Q = np.ascontiguousarray(Q[:, : k.n])
-        return KeypointSolve(Q, cost, iters, conv & valid, tips[:, tip_idx], tgt, base)
+        return KeypointSolve(Q, cost, iters, conv & valid, tips[:, tip_idx], tgt, base, tips)
 
     def retarget(
         self,
