@@ -134,3 +134,23 @@ def test_lerobot_refuses_mixed_embodiments(episodes, tmp_path):
     assert joint_units(other) == ["rad"] * 7  # the Robotiq finger_joint is a hinge of the gripper MJCF
     with pytest.raises(ValidationError, match="one embodiment per dataset"):
         rwsdk.get_plugin("exporter", "lerobot").export([episodes[0], other], tmp_path / "x")
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_every_exported_file_and_folder_takes_the_umask(episodes, tmp_path, umask):
+    """Exports are staged in private temporary folders and renamed into place; what lands must have the modes
+    the user's umask gives (issue 22: files were 0600 and folders 0700 whatever the umask)."""
+    import stat
+
+    old = os.umask(umask)
+    try:
+        outs = [rwsdk.get_plugin("exporter", "npz").export(episodes, tmp_path / "npz"),
+                rwsdk.get_plugin("exporter", "hdf5").export(episodes, tmp_path / "d.hdf5"),
+                rwsdk.get_plugin("exporter", "lerobot").export(episodes, tmp_path / "ds")]  # fmt: skip
+    finally:
+        os.umask(old)
+    paths = [p for out in outs for p in ([out, *out.rglob("*")] if out.is_dir() else [out])]
+    assert len(paths) > 10  # npz episodes + index, the HDF5 file, LeRobot's meta / data / videos
+    for p in paths:
+        want = (0o777 if p.is_dir() else 0o666) & ~umask
+        assert stat.S_IMODE(p.stat().st_mode) == want, (p, oct(stat.S_IMODE(p.stat().st_mode)))
