@@ -167,3 +167,18 @@ def test_bad_inputs_are_typed_errors(tmp_path, cl):
     drop = ("right_mano_verts", "right_mano_faces", "right_mano_pose", "right_mano_trans", "right_mano_betas")
     with pytest.raises(FileFormatError, match="mano_verts"):
         contact_labels(take_copy(tmp_path, drop=drop, right_joints=joints))
+
+
+def test_rule_on_every_combination_of_touching_segments():
+    """All 2**11 sets of touching segments, on contact and non-contact frames, against the rule written out above
+    (TACO exercises only whole_hand and other; this reaches finger_only too)."""
+    from rwsdk_grasp.contact_labels import LABELS, SEGMENTS, label_touching
+
+    n = len(SEGMENTS)
+    touching = ((np.arange(2**n)[:, None] >> np.arange(n)[None, :]) & 1).astype(bool)
+    names = {v: k for k, v in LABELS.items()}
+    got = label_touching(touching, np.ones(len(touching), bool))
+    want = [rule({s for s, on in zip(SEGMENTS, row) if on}) for row in touching]
+    assert [names[int(c)] for c in got] == want
+    assert {w: want.count(w) for w in set(want)}["finger_only"] == 3 * 2**3  # tips: thumb + (index|middle|both); free: 3 proximal
+    assert (label_touching(touching, np.zeros(len(touching), bool)) == LABELS["none"]).all()
