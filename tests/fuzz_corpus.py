@@ -444,6 +444,10 @@ class Corpus:
             argv += ["--generate", "0"]
         if cmd == "retarget" and len(argv) > 1 and argv[1] == str(self.work / "case.bvh"):
             argv[1] = str(garbage)  # a valid BVH would run a real retarget (seconds)
+        valid = cmd == "retarget" and rng.random() < 0.5
+        if valid:  # a real retarget of the 1 s generated demo (~0.1 s warm), hostile options after it
+            out_dir = self.work / f"valid_{int(rng.integers(1 << 30))}"
+            argv = ["retarget", str(self.work / "demo0.npz"), "-e", "panda", "--out", str(out_dir), *argv[2:]]
 
         def run() -> None:
             out, err = io.StringIO(), io.StringIO()
@@ -458,8 +462,28 @@ class Corpus:
                 from rwsdk.errors import RwsdkError
 
                 raise RwsdkError(err.getvalue())
+            if valid:  # exit 0 must mean a usable trajectory was written where the last --out points
+                outs = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--out"]
+                _accepted_retarget(Path(outs[-1]), argv)
 
         return run
+
+
+def _accepted_retarget(out: Path, argv: list[str]) -> None:
+    """An accepted ``rwsdk retarget``: every embodiment folder under ``out`` holds a trajectory that loads, with
+    finite joints inside the arm's limits (WrongAccept otherwise)."""
+    from rwsdk.io.native import load
+    from rwsdk.retargeting import get_embodiment
+
+    files = sorted(out.glob("*/trajectory.npz"))
+    if not files:
+        raise WrongAccept(f"exit 0 and no trajectory under {out}: {argv}")
+    for f in files:
+        traj = load(f)
+        lo, hi = get_embodiment(traj.embodiment).joint_limits()
+        q = traj.q[:, : len(lo)]  # the arm columns (the gripper's follow its stroke mapping)
+        if not (np.isfinite(traj.q).all() and (q >= lo - 1e-9).all() and (q <= hi + 1e-9).all()):
+            raise WrongAccept(f"{f}: joints not finite or outside the limits: {argv}")
 
 
 def _x(s: str) -> str:

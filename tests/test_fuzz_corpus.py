@@ -19,3 +19,4 @@ def test_ten_thousand_hostile_inputs_give_no_internal_error_and_no_hang(capsys, 
     assert tally.counts["internal"] == 0 and tally.counts["hang"] == 0, "\n".join(tally.failures)
     for family, c in tally.by_family.items():  # every family reaches the code: some inputs are refused
         assert c["clean"] > 0, (family, c)
+    assert tally.by_family["cli"]["accepted"] > 0  # real retargets ran under hostile options and wrote what they said
