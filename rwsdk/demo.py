@@ -46,6 +46,9 @@ SAMPLE_DIR = "samples/taco_20231104_010"
 """The bundled recording, a folder of package data of ``rwsdk`` (npz, the roller's mesh, LICENSE, PROVENANCE)."""
 SAMPLE_FILE = "taco_20231104_010.npz"
 RECORDING = "TACO take 20231104_010 (Liu et al., CVPR 2024, CC BY 4.0): a right hand picks up a roller and puts it down"
+TASK = "pick up the roller, carry it and put it down"
+"""The take's task sentence (the episodes' ``task``, LeRobot's ``meta/tasks.parquet``): the recording carries no
+instruction, so the demo's PIPELINE.toml gives it (``[input] task``), as the take's README describes it."""
 DEFAULT_EMBODIMENTS = ("all-arms", "allegro-right", "inspire-right")
 """Seven arms and two hands."""
 AUGMENT: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -108,7 +111,7 @@ def pipeline_toml(out: Path, embodiments: list[str], render: bool = True) -> str
 
     sample = sample_path()
     doc: dict[str, Any] = {
-        "input": {"folder": str(sample.parent), "pattern": sample.name, "reader": "hoi_npz"},
+        "input": {"folder": str(sample.parent), "pattern": sample.name, "reader": "hoi_npz", "task": TASK},
         "retarget": {"embodiments": list(embodiments), "estimator_options": dict(ESTIMATOR_OPTIONS)},
         "augment": [{"name": name, **({"options": options} if options else {})} for name, options in AUGMENT],
         # keep_failed: the original episode is exported, flagged (next.success), when its replay fails

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 import rwsdk
-from rwsdk.demo import NEEDED, missing_plugins, pipeline_toml, run_demo, sample_path
+from rwsdk.demo import NEEDED, TASK, missing_plugins, pipeline_toml, run_demo, sample_path
 from rwsdk.plugins.registry import Registry
 
 TAKE = "taco_20231104_010"
@@ -38,6 +38,7 @@ def test_the_pipeline_toml_is_what_rwsdk_run_reads(tmp_path: Path) -> None:
     cfg = load_config(tmp_path / "PIPELINE.toml")
     assert cfg.folder == sample_path().parent and cfg.pattern == f"{TAKE}.npz" and cfg.reader == "hoi_npz"
     assert cfg.embodiments == ("panda", "allegro-right") and cfg.out == tmp_path.resolve()
+    assert cfg.task == TASK and cfg.to_dict()["task"] == TASK  # the take has no instruction: the demo names it
     assert [a for a, _ in cfg.augment] == ["hand_mirror", "trajectory", "object_swap"]
     assert cfg.render is not None and set(cfg.formats) == {"lerobot", "hdf5"} and cfg.keep_failed
     assert cfg.estimator_options == {"grasp_site": True}  # the arms grasp the roller from its mesh
@@ -68,6 +69,10 @@ def test_demo_runs_the_real_chain_and_its_outputs_read_back(tmp_path: Path) -> N
     assert info["total_frames"] >= 135 * row["episodes_exported"]
     eps = pq.read_table(sorted((ds / "meta" / "episodes").glob("*/*.parquet"))[0]).to_pydict()
     assert all(e.startswith(f"{TAKE}__allegro-right__") for e in eps["rwsdk/episode_id"])
+    assert {t for ts in eps["tasks"] for t in ts} == {TASK}  # the sentence, not an empty task
+    tasks = pq.read_table(ds / "meta" / "tasks.parquet")  # LeRobot reads the sentence from the pandas index
+    assert json.loads(tasks.schema.metadata[b"pandas"])["index_columns"] == ["task"]
+    assert tasks.to_pydict() == {"task_index": [0], "task": [TASK]}
     success = dict(zip(eps["rwsdk/episode_id"], eps["rwsdk/success"]))
     assert success.pop(f"{TAKE}__allegro-right__orig") == row["replay_success"]  # kept, flagged, either way
     assert list(success.values()) == [True] * row["augmented_kept"]  # an augmented episode only when it replayed

@@ -6,6 +6,7 @@ Example::
     folder = "demos"              # relative to the TOML file
     pattern = "*.npz"
     reader = ""                   # reader plugin; empty: sniffed
+    task = ""                     # optional: the task sentence of inputs whose reader gives none (a real take)
     [retarget]
     embodiments = ["panda", "ur5e"]   # names or groups such as "all-arms"
     retime = true                 # slow arms down where their joint velocity limits bind (default; as rwsdk replay)
@@ -65,12 +66,14 @@ class PipelineConfig:
     estimator_options: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
     export_options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    task: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """Picklable, JSON-ready form handed to the workers."""
         return {
             "folder": str(self.folder),
             "reader": self.reader,
+            "task": self.task,
             "augment": [list(a) for a in self.augment],
             "simulator": self.simulator,
             "mode": self.mode,
@@ -164,6 +167,7 @@ def load_config(path: str | Path) -> PipelineConfig:
         folder=(base / _get(path, inp, "folder", str)).resolve(),
         pattern=_get(path, inp, "pattern", str, "*.npz"),
         reader=_get(path, inp, "reader", str, "") or None,
+        task=_get(path, inp, "task", str, "").strip(),
         embodiments=tuple(expand_embodiments(names)),
         augment=tuple(augs),
         simulator=_get(path, rep, "simulator", str, "mujoco"),

@@ -106,6 +106,8 @@ def _process(
 
     stage.name = "read"
     demo = load_demo(path, reader=cfg["reader"])
+    if cfg.get("task") and not demo.task:  # [input] task: a recording carries no instruction
+        demo = demo.replace(task=cfg["task"])
     if shown != str(path):  # a shipped copy: the provenance names the driver's input
         prov = {k: v.replace(str(path), shown) if isinstance(v, str) else v for k, v in demo.provenance.items()}
         demo = demo.replace(provenance=prov)
