@@ -1,6 +1,7 @@
 """Humanoid retargeting benchmark: rwsdk-humanoids vs a GMR-style two-stage mink loop, one run.
 
     python benchmarks/humanoid_retarget.py [--robot g1] [--bvh tests/data/bvh_cmu/131_01.bvh] [--out results.json]
+    python benchmarks/humanoid_retarget.py --robot g1 --carry ../shared/data/body_omomo   # a carry take with its object
 
 Both get the same real CMU BVH sequence, canonicalized by rwsdk, and the same scaled targets (rwsdk's
 limb-length scaling; :func:`rwsdk.embodiments.humanoid.pipeline.build_targets`). The mink loop is written here the
@@ -10,6 +11,12 @@ torso orientation; each stage repeats ``mink.solve_ik`` (daqp, damping 0.5, conf
 integrates until the task error stops improving by 1 mm or 10 iterations. Its MuJoCo model is compiled
 from the same URDF (mesh paths resolved, a free joint added; the MJCF's own free joint for H1), with one
 site per body point at the spec's offsets. It has no contact handling: like GMR it follows the human feet.
+
+``--carry DIR``: the sequence is a whole-body carry in the ``smplh_joints`` layout (the OMOMO take: the one
+``.npz`` in DIR and its object's mesh ``<object_name>.obj`` beside it) instead of the BVH. Every row then also
+gets the ``interaction`` metrics (:func:`rwsdk.embodiments.humanoid.metrics.interaction_metrics`) against the same
+retargeted object trajectory (rwsdk's scale policy, built once from the human): the mink loop has no
+interaction term (it follows the scaled wrists), ``rwsdk-free`` has its interaction rows off too.
 
 Three rows: ``rwsdk`` (the default: feet locked during contact, floor, self-collision avoided),
 ``rwsdk-free`` (the same solver with those three and the joint velocity limits off, i.e. the same problem
@@ -32,7 +39,8 @@ from pathlib import Path
 import numpy as np
 
 import rwsdk
-from rwsdk.embodiments.humanoid.metrics import humanoid_metrics
+from rwsdk.embodiments.humanoid.metrics import humanoid_metrics, interaction_metrics
+from rwsdk.embodiments.humanoid.objects import build_interactions
 from rwsdk.embodiments.humanoid.pipeline import build_targets
 from rwsdk.embodiments.humanoid.sources import body_keypoints
 
@@ -107,16 +115,26 @@ def mink_loop(emb, targets, fps: float) -> tuple[np.ndarray, float]:
     return out, time.perf_counter() - start
 
 
+def carry_demo(folder: Path) -> rwsdk.HOIDemo:
+    """The smplh_joints carry take in ``folder`` (the reader attaches ``<object_name>.obj`` beside it as the mesh)."""
+    (take,) = sorted(folder.glob("*.npz"))
+    demo = rwsdk.load_demo(take, reader="smplh_joints")
+    if not demo.objects or any(o.mesh is None for o in demo.objects):
+        raise SystemExit(f"{take}: a carry take needs an object with its mesh (<object_name>.obj beside it)")
+    return demo
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--robot", default="g1")
     ap.add_argument("--bvh", type=Path, default=REPO / "tests" / "data" / "bvh_cmu" / "131_01.bvh")
+    ap.add_argument("--carry", type=Path, help="a folder with a smplh_joints carry take (.npz) and its object's mesh")
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--out", type=Path)
     args = ap.parse_args()
     from rwsdk.embodiments.humanoid.model import configurations
 
-    canon, _ = rwsdk.canonicalize(rwsdk.load_demo(args.bvh, reader="bvh"))
+    canon, _ = rwsdk.canonicalize(carry_demo(args.carry) if args.carry else rwsdk.load_demo(args.bvh, reader="bvh"))
     emb = rwsdk.get_embodiment(args.robot)
     hm = emb.model
     ts = canon.body.timestamps
@@ -126,10 +144,25 @@ def main() -> None:
         traj = emb.retarget(canon)
         best = min(best, traj.metadata["solver_ms_per_frame"])
     ours = configurations(hm, traj.q)
-    free = emb.retarget(canon, foot_contacts=False, ground_weight=0.0, self_collision_weight=0.0, velocity_limits=False)
+    free = emb.retarget(
+        canon,
+        foot_contacts=False,
+        ground_weight=0.0,
+        self_collision_weight=0.0,
+        velocity_limits=False,
+        contact_weight=0.0,
+        penetration_weight=0.0,
+    )
     unconstrained = configurations(hm, free.q)
     kp = body_keypoints(canon.body, tuple(p.human for p in emb.spec.body_map))
-    targets, _ = build_targets(emb.spec, hm, kp, ts)
+    targets, scales = build_targets(emb.spec, hm, kp, ts)
+    interactions = ()
+    if canon.objects:
+        names = [p.human for p in emb.spec.body_map]
+        wrists = [names.index(f"{s}_wrist") for s in ("left", "right")]
+        interactions = build_interactions(canon.objects, canon.body, kp[:, wrists], targets.points[:, wrists], targets.floor,
+                                          scales["leg"], object_scale=emb.spec.object_scale)  # fmt: skip
+        arm = tuple(i for i, n in enumerate(names) if n in ("left_wrist", "right_wrist", "left_elbow", "right_elbow"))
     active = np.array([p.weight > 0 for p in emb.spec.body_map])
     mink_best, q_mink = np.inf, None
     for _ in range(args.repeats):
@@ -140,9 +173,11 @@ def main() -> None:
                          ("mink-2stage", q_mink, mink_best)):  # fmt: skip
         m, _ = humanoid_metrics(hm, qs, targets.points, active, targets.contact, ts, targets.floor)
         rows[name] = {"ms_per_frame": ms, **m}
+        if interactions:
+            rows[name]["interaction"] = interaction_metrics(hm, qs, interactions, arm, kp[:, 0])
     r, f, k = rows["rwsdk"], rows["rwsdk-free"], rows["mink-2stage"]
     result = {
-        "robot": args.robot, "sequence": str(args.bvh.name), "frames": len(ts), "rows": rows,
+        "robot": args.robot, "sequence": str(args.carry.name if args.carry else args.bvh.name), "frames": len(ts), "rows": rows,
         "speedup": k["ms_per_frame"] / r["ms_per_frame"],
         "keypoint_error_ratio": r["keypoint_error_mean_m"] / k["keypoint_error_mean_m"],
         "foot_sliding_ratio": r["foot_sliding_m_per_contact_frame"] / max(k["foot_sliding_m_per_contact_frame"], 1e-12),
@@ -161,6 +196,12 @@ def main() -> None:
           f"foot sliding ratio {result['foot_sliding_ratio']:.3f}")  # fmt: skip
     print(f"rwsdk-free vs mink: speedup {result['free_speedup']:.2f}x, keypoint error ratio "
           f"{result['free_keypoint_error_ratio']:.2f}, foot sliding ratio {result['free_foot_sliding_ratio']:.3f}")  # fmt: skip
+    for name, row in rows.items():
+        for obj, im in row.get("interaction", {}).items():
+            print(f"{name:12s} {obj}: contact frames {im['contact_frames']}, hand-surface mean/max "
+                  f"{1e3 * im['hand_to_surface_mean_m']:.1f}/{1e3 * im['hand_to_surface_max_m']:.1f} mm, <= 2 cm "
+                  f"{100 * im['within_2cm_fraction']:.0f} %, penetration {1e3 * im['max_penetration_m']:.1f} mm, "
+                  f"object deviation mean {1e3 * im['object_deviation_mean_m']:.0f} mm")  # fmt: skip
     if args.out:
         args.out.write_text(json.dumps(result, indent=2))
 

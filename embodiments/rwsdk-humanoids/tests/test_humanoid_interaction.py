@@ -74,6 +74,10 @@ def test_geometry_signed_distance_on_a_box() -> None:
     assert len(g.planes) == 6
     d = g.signed_distance(np.array([[0.3, 0.0, 0.0], [0.0, 0.0, 0.1], [0.2, 0.0, 0.0]]))
     np.testing.assert_allclose(d, [0.1, -0.1, 0.0], atol=1e-9)
+    far = np.array([[0.4, 0.4, 0.0], [0.22, 0.0, 0.0], [0.0, 0.05, 0.0]])  # off a corner edge, near a face, inside
+    np.testing.assert_allclose(g.signed_distance(far), [np.hypot(0.2, 0.2), 0.02, -0.15], atol=1e-9)
+    # with a reach the far point is not queried: its hull-plane bound (0.2 < 0.283) stands in; the others are exact
+    np.testing.assert_allclose(g.signed_distance(far, reach=0.05), [0.2, 0.02, -0.15], atol=1e-9)
 
 
 def test_a_resting_object_stays_still_and_follows_the_robot_hands_when_lifted() -> None:
@@ -88,7 +92,8 @@ def test_a_resting_object_stays_still_and_follows_the_robot_hands_when_lifted() 
     contact = np.zeros((2, T), bool)
     contact[:, 15:] = True
     out = place_object(poses, human, robot, contact, 0.0, 1.0, 0.7)
-    np.testing.assert_allclose(out[:21, :3, 3], np.broadcast_to(out[0, :3, 3], (21, 3)))  # still until it is lifted (resting: z kept)
+    # still until it is lifted (resting: z kept)
+    np.testing.assert_allclose(out[:21, :3, 3], np.broadcast_to(out[0, :3, 3], (21, 3)))
     assert out[0, 2, 3] == pytest.approx(0.2)
     mid = robot.mean(axis=1)
     np.testing.assert_allclose(out[45:, :3, 3], mid[45:], atol=1e-9)  # lifted: carried where the robot's hands are
@@ -142,17 +147,39 @@ def test_object_scale_robot_scales_the_box(tmp_path: Path) -> None:
         embodiment("g1").retarget(demo, object_scale="huge")
 
 
-@pytest.mark.skipif(not (OMOMO / "largebox.obj").is_file(), reason="the OMOMO take is not on this machine")
-@pytest.mark.parametrize("rid", ["g1"])
-def test_omomo_carry_meets_the_interaction_targets(rid: str) -> None:
-    demo = rwsdk.load_demo(OMOMO / "omomo_sub10_largebox_049.npz", reader="smplh_joints")
+def test_an_object_without_a_mesh_is_carried_without_contact(tmp_path: Path) -> None:
+    demo = carry_take(tmp_path, frames=30)
     b = demo.objects[0]
-    demo = demo.replace(objects=(rwsdk.ObjectTrack(b.name, b.timestamps, b.poses, mesh=OMOMO / "largebox.obj"),))
+    bare = demo.replace(objects=(rwsdk.ObjectTrack(b.name, b.timestamps, b.poses),))
+    with pytest.warns(UserWarning, match="has no mesh"):
+        traj = embodiment("g1").retarget(bare)
+    assert "box" not in traj.metadata["humanoid_metrics"].get("interaction", {})  # no contact kept, no metrics
+    (box,) = traj.objects
+    assert box.mesh is None and np.isfinite(box.poses).all()
+    np.testing.assert_allclose(box.poses[:, :3, :3], b.poses[:, :3, :3], atol=1e-12)  # rotations are the human's
+    assert not np.allclose(box.poses[:, :2, 3], b.poses[:, :2, 3], atol=0.05)  # moved into the smaller robot's world
+    free = embodiment("g1").retarget(demo.replace(objects=()))
+    np.testing.assert_array_equal(traj.q, free.q)  # no rows for it in the solve
+
+
+@pytest.mark.skipif(not (OMOMO / "largebox.obj").is_file(), reason="the OMOMO take is not on this machine")
+@pytest.mark.parametrize("rid", ["g1", "h1", "talos"])
+def test_omomo_carry_meets_the_interaction_targets(rid: str) -> None:
+    demo = rwsdk.load_demo(OMOMO / "omomo_sub10_largebox_049.npz", reader="smplh_joints")  # the mesh beside it
     traj = embodiment(rid).retarget(rwsdk.canonicalize(demo)[0])
-    inter = traj.metadata["humanoid_metrics"]["interaction"]["largebox"]
+    m = traj.metadata["humanoid_metrics"]
+    inter = m["interaction"]["largebox"]
     assert min(inter["contact_frames"]) > 100
     assert inter["within_2cm_fraction"] >= 0.9
     assert inter["max_penetration_m"] <= 0.01
+    # no jump: the box steps at most as far as the human's, times the robot's own scale where it is larger (a robot
+    # with longer arms and legs moves the box it carries farther; G1 is smaller: the human's step itself)
+    sc = traj.metadata["scales"]
+    grow = max(1.0, sc["leg"], sc["left_wrist"], sc["right_wrist"])
+    assert inter["object_step_max_m"] <= grow * inter["human_object_step_max_m"] + 1e-6
+    assert m["foot_sliding_m_per_contact_frame"] <= 0.001 and m["max_ground_penetration_m"] <= 0.002
+    (box,) = traj.objects
+    assert box.mesh is not None and np.isfinite(box.poses).all() and box.poses[:, 2, 3].max() > 1.0  # lifted
 
 
 def test_interaction_rows_match_finite_differences() -> None:
@@ -174,7 +201,7 @@ def test_interaction_rows_match_finite_differences() -> None:
     box = ObjectGeometry.of(trimesh.creation.box((0.3, 0.3, 0.3)))
     R = pin.exp3(np.array([0.1, -0.2, 0.3]))
     p = hands[0] + np.array([0.02, 0.05, -0.03])  # the left hand sphere deep inside the box
-    fo = FrameObjects(hands + [[0.05, 0.0, 0.0], [0.0, -0.05, 0.02]], np.array([True, True]), R[None], p[None],
+    fo = FrameObjects(hands + np.array([[0.05, 0.0, 0.0], [0.0, -0.05, 0.02]]), np.array([True, True]), R[None], p[None],
                       box.planes, np.array([[0, len(box.planes)]]))  # fmt: skip
     K = len(hm.point_ids)
     t = FrameTargets(frame_positions(hm, q, hm.point_ids), np.ones(K), None, None, (None, None), objects=fo)

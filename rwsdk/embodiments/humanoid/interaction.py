@@ -14,8 +14,10 @@ Scale policy (``object_scale``, the spec's ``[interaction]`` or a retarget optio
   offset between the robot's scaled wrist targets and the human wrists (their mid-point when both hands
   touch it). ``D`` changes only while a hand touches the object (held before, after and between contacts,
   so a resting object stays still); its vertical part is blended in with the lift
-  ``w = clip((z - z_rest) / lift, 0, 1)`` over the contact run's resting height, so an object on the floor
-  stays on the floor until the hands raise it. The hands then adapt: the interaction rows of the solver
+  ``w = clip((z - z_rest) / span, 0, 1)`` over the contact run's resting height, so an object on the floor
+  stays on the floor until the hands raise it; ``span`` is ``lift`` (0.2 m) or, when the robot's hands are
+  farther above or below the human's, 4 x that offset (at most 0.9 x the run's rise), so blending it in never makes
+  the object rise more than ~1.25 x as fast as the human lifts it. The hands then adapt: the interaction rows of the solver
   pull the robot's hand contact points to the contact points on the object.
 - ``"robot"``: the object is scaled by the robot's leg scale (mesh and contact points about the object's
   origin) and placed the same way, its resting height scaled about the floor.
@@ -68,19 +70,34 @@ class ObjectGeometry:
         planes = np.unique(np.round(np.c_[n, d], 9), axis=0)  # coplanar triangles: one plane
         return cls(mesh, np.ascontiguousarray(planes), bool(mesh.is_watertight))
 
-    def signed_distance(self, local: NDArray[np.float64]) -> NDArray[np.float64]:
+    def hull_bound(self, local: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(N,) [m] the largest hull-plane distance of points (N, 3) (object frame): < 0 inside the convex hull; for a
+        point outside it, a lower bound of its distance to the hull, so to the mesh (the mesh lies in its hull)."""
+        pts = np.asarray(local, float).reshape(-1, 3)
+        return (pts @ self.planes[:, :3].T - self.planes[:, 3]).max(axis=1)
+
+    def signed_distance(self, local: NDArray[np.float64], reach: float | None = None) -> NDArray[np.float64]:
         """(N,) [m] signed distance of points (N, 3) in the object frame to the mesh surface, > 0 outside.
 
         Magnitude: the distance to the mesh surface; sign: the mesh's inside test when it is watertight, else the
-        convex hull's (a point inside the hull counts as inside)."""
+        convex hull's (a point inside the hull counts as inside). With ``reach`` [m], a point whose
+        :meth:`hull_bound` exceeds it is not queried (trimesh's exact query is slowest for points far from a dense
+        mesh): its value is that bound, > ``reach`` and <= the true distance."""
         import trimesh
 
         pts = np.asarray(local, float).reshape(-1, 3)
+        bound = self.hull_bound(pts)
+        out = bound.copy()
+        near = np.ones(len(pts), bool) if reach is None else bound <= reach
+        if not near.any():
+            return out
+        q = pts[near]
         if self.watertight:
-            return -np.asarray(trimesh.proximity.signed_distance(self.mesh, pts), float)
-        _, dist, _ = trimesh.proximity.closest_point(self.mesh, pts)
-        inside = (pts @ self.planes[:, :3].T - self.planes[:, 3]).max(axis=1) < 0.0
-        return np.where(inside, -dist, dist)
+            out[near] = -np.asarray(trimesh.proximity.signed_distance(self.mesh, q), float)
+        else:
+            _, dist, _ = trimesh.proximity.closest_point(self.mesh, q)
+            out[near] = np.where(bound[near] < 0.0, -dist, dist)
+        return out
 
     def closest(self, local: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Closest surface points (N, 3) to ``local`` (N, 3) and the outward normals there (N, 3), object frame."""
@@ -121,11 +138,12 @@ def hand_contacts(
     joints: NDArray[np.float64], poses: NDArray[np.float64], geom: ObjectGeometry, *, on: float = 0.03,
     off: float = 0.05, min_frames: int = 5, gap: int = 3,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:  # fmt: skip
-    """(T,) contact mask of one hand and its distance (T,) [m] (the nearest of its joints (T, H, 3), world)."""
+    """(T,) contact mask of one hand and its distance (T,) [m] (the nearest of its joints (T, H, 3), world; a frame
+    whose joints are all farther than ``off`` from the object's hull gets a lower bound above ``off``)."""
     if not 0 <= on <= off:
         raise ValidationError("interaction contact thresholds", "0 <= on <= off [m]", f"on={on}, off={off}")
     local = to_local(poses, joints)
-    d = geom.signed_distance(local.reshape(-1, 3)).reshape(local.shape[:2]).min(axis=1)
+    d = geom.signed_distance(local.reshape(-1, 3), reach=off).reshape(local.shape[:2]).min(axis=1)
     return hysteresis(np.maximum(d, 0.0), on, off, min_frames, gap), d
 
 
@@ -162,8 +180,10 @@ def place_object(
     Args:
         poses: (T, 4, 4) the human's object poses; human_hands, robot_hands: (T, 2, 3) [m] the human wrists and the
             robot's scaled wrist targets; contact: (2, T) left / right hand contact; floor: [m] floor height;
-        scale: the object's scale (1 keeps its size); leg_scale: the body's leg scale; lift: [m] the lift over
-            which the vertical offset is blended in.
+        scale: the object's scale (1 keeps its size); leg_scale: the body's leg scale; lift: [m] the shortest lift
+            over which the vertical offset is blended in (per contact run: 4 x the largest offset to blend, so the
+            object rises at most ~1.25 x as fast as the human's, but at most 0.9 x the run's rise, so a lifted
+            object ends up where the robot's hands hold it).
     """
     T = len(poses)
     out = poses.copy()
@@ -186,14 +206,15 @@ def place_object(
                 cur = cur + w_hand[t - 1] @ (robot_hands[t] - human_hands[t] - robot_hands[t - 1] + human_hands[t - 1])
         d[t] = d_hands[int(np.argmax(anyc))] if cur is None else cur
     z = poses[:, 2, 3]
-    rest = np.empty(T)
-    r = z[int(np.argmax(anyc))]
-    for t in range(T):
-        if anyc[t] and (t == 0 or not anyc[t - 1]):
-            r = z[t]  # each contact run starts from where the object rests
-        rest[t] = r
-    w = np.clip((z - rest) / lift, 0.0, 1.0)
+    runs = true_runs(anyc)
+    rest, span = np.empty(T), np.empty(T)
+    for k, (a, _) in enumerate(runs):  # each contact run starts from where the object rests (held until the next)
+        rest[0 if k == 0 else a :] = z[a]
     d_rest = (scale - 1.0) * (rest - floor)  # "robot": the resting height scaled about the floor
+    for k, (a, b) in enumerate(runs):  # the blend's span: >= 4 x the offset it blends in, within the run's rise
+        need = max(lift, 4.0 * float(np.abs(d[a:b, 2] - d_rest[a:b]).max()))
+        span[0 if k == 0 else a :] = max(lift, min(need, 0.9 * float(z[a:b].max() - z[a])))
+    w = np.clip((z - rest) / span, 0.0, 1.0)
     out[:, :2, 3] += d[:, :2]
     out[:, 2, 3] += (1.0 - w) * d_rest + w * d[:, 2]
     return out

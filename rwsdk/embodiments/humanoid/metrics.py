@@ -101,8 +101,13 @@ def interaction_metrics(
     for o in interactions:
         if o.geometry is None:
             continue
-        sd_h = o.geometry.signed_distance(to_local(o.poses, hands).reshape(-1, 3)).reshape(T, 2) - radius
-        sd_a = o.geometry.signed_distance(to_local(o.poses, arms).reshape(-1, 3)).reshape(T, -1)
+        local_h = to_local(o.poses, hands)
+        # exact where a point may be inside (the penetration) and for the hands on their contact frames (the gap)
+        sd_h = o.geometry.signed_distance(local_h.reshape(-1, 3), reach=0.0).reshape(T, 2) - radius
+        on = o.contact.T
+        if on.any():
+            sd_h[on] = o.geometry.signed_distance(local_h[on]) - radius[np.nonzero(on)[1]]
+        sd_a = o.geometry.signed_distance(to_local(o.poses, arms).reshape(-1, 3), reach=0.0).reshape(T, -1)
         gap = np.abs(sd_h.T[o.contact])
         body_r, body_h = base.copy(), human_pelvis.astype(float).copy()
         body_r[:, 2] = body_h[:, 2] = 0.0

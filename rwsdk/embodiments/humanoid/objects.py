@@ -78,16 +78,20 @@ def build_interactions(
     out = []
     for obj in objects:
         if obj.num_frames != T or np.abs(obj.timestamps - body.timestamps).max() > 1e-6:
-            raise ValidationError(f"demo.objects[{obj.name}].timestamps", f"the body's {T} frames", f"{obj.num_frames} other frames")
+            raise ValidationError(
+                f"demo.objects[{obj.name}].timestamps", f"the body's {T} frames", f"{obj.num_frames} other frames"
+            )
         poses = np.where(np.asarray(obj.valid, bool)[:, None, None], obj.poses, np.nan)
         if not np.isfinite(poses).all():
             poses = _fill_invalid(poses)
         scale = leg_scale if object_scale == "robot" else 1.0
         if obj.mesh is None:
             warnings.warn(f"object {obj.name!r} has no mesh: no hand contact is kept with it", UserWarning, stacklevel=3)
-            placed = place_object(poses, human_wrists, robot_wrists, np.zeros((2, T), bool), floor, 1.0, leg_scale)
-            out.append(ObjectInteraction(obj.name, 1.0, None, placed, poses, np.zeros((2, T), bool),  # type: ignore[arg-type]
-                                         np.full((2, T, 3), np.nan), np.full((2, T, 3), np.nan), np.full((2, T), np.inf)))  # fmt: skip
+            none = np.zeros((2, T), bool)
+            placed = place_object(poses, human_wrists, robot_wrists, none, floor, 1.0, leg_scale)
+            nan3 = np.full((2, T, 3), np.nan)
+            far = np.full((2, T), np.inf)
+            out.append(ObjectInteraction(obj.name, 1.0, None, placed, poses, none, nan3, nan3.copy(), far))  # type: ignore[arg-type]
             continue
         mesh = obj.load_mesh()
         geom = ObjectGeometry.of(mesh)
@@ -135,7 +139,8 @@ def sequence_objects(interactions: tuple[ObjectInteraction, ...], hand_radius: N
     ranges = np.stack([sizes[:-1], sizes[1:]], axis=1).astype(np.int64)
     R = np.stack([o.poses[:, :3, :3] for o in used], axis=1)  # (T, N, 3, 3)
     p = np.stack([o.poses[:, :3, 3] for o in used], axis=1)
-    return [FrameObjects(targets[:, t], on[:, t], R[t], p[t], planes, ranges) for t in range(T)]
+    targets, on = np.ascontiguousarray(targets.transpose(1, 0, 2)), np.ascontiguousarray(on.T)  # per frame: contiguous rows
+    return [FrameObjects(targets[t], on[t], R[t], p[t], planes, ranges) for t in range(T)]
 
 
 def object_tracks_for(

@@ -127,7 +127,7 @@ class WholeBodyIK:
         if o.hand_on.any() and len(self.flat.hand_frames) != 2:
             raise ValidationError("FrameObjects.hand_on", "a model with hand contact frames (build_model adds them)", "none")
         return (
-            np.ascontiguousarray(o.hand_targets, float), np.asarray(o.hand_on, np.bool_),
+            np.ascontiguousarray(o.hand_targets, float), np.ascontiguousarray(o.hand_on, np.bool_),
             np.ascontiguousarray(o.rotations, float), np.ascontiguousarray(o.positions, float),
             np.ascontiguousarray(o.planes, float), np.ascontiguousarray(o.ranges, np.int64),
             self._hand_f, self._checks, self._check_r,
