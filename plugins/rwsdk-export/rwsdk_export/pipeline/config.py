@@ -24,6 +24,7 @@ Example::
     width = 64
     height = 48
     randomize = 7                 # optional: visual randomization, base seed (or a table of options with seed)
+    mesh_cell = 0.004             # optional [m]: render from a copy whose visual meshes are clustered on this grid
     [export]
     formats = ["npz", "hdf5", "lerobot"]
     out = "out"
@@ -113,6 +114,17 @@ def _randomize(path: Path, value: int | dict[str, Any] | None) -> int | dict[str
     return value
 
 
+def _mesh_cell(path: Path, value: float | None) -> float | None:
+    """``render.mesh_cell`` [m]: None, or a cell in (0, ``rwsdk_export.render.MAX_MESH_CELL``]."""
+    from rwsdk_export.render import MAX_MESH_CELL
+
+    if value is None:
+        return None
+    if isinstance(value, bool) or not 0 < value <= MAX_MESH_CELL:
+        raise FileFormatError(path, f"key 'mesh_cell': expected a cell in (0, {MAX_MESH_CELL}] m, got {value!r}")
+    return float(value)
+
+
 def load_config(path: str | Path) -> PipelineConfig:
     """Parse and validate ``path``; FileFormatError naming the key for anything wrong."""
     from rwsdk.io.input_files import read_text
@@ -153,6 +165,7 @@ def load_config(path: str | Path) -> PipelineConfig:
             "width": _get(path, render, "width", int, 64),
             "height": _get(path, render, "height", int, 48),
             "randomize": _randomize(path, _get(path, render, "randomize", (int, dict), None)),
+            "mesh_cell": _mesh_cell(path, _get(path, render, "mesh_cell", (int, float), None)),
         }
     if render is None and any(name == "visual" for name, _ in augs):
         raise FileFormatError(path, "augment 'visual' needs a [render] section (it changes rendered frames only)")

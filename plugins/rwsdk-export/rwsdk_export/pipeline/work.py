@@ -164,6 +164,7 @@ def _process(
             rep, frames = replay_with_frames(
                 sim, emb, traj, d, cameras=tuple(r["cameras"]), width=r["width"], height=r["height"], mode=cfg["mode"],
                 randomize=visual, after_frame=recorder,
+                mesh_cell=None if visual is not None else r.get("mesh_cell"),  # a randomized view renders its own copy
             )  # fmt: skip
         else:
             rep, frames = sim.replay(emb, traj, d, mode=cfg["mode"], on_frame=recorder), {}
