@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import time
 import warnings
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -116,8 +117,10 @@ def _run_locked(
     n = workers or cfg.workers
     shared = cfg.to_dict()
     bar = tqdm(total=len(todo), desc="rwsdk run", unit="unit", disable=not progress)
+    t0 = time.perf_counter()
     records = []
     ray_info = None
+    warmed, warm_s = [], 0.0
 
     def finish(rec: dict[str, Any]) -> None:
         manifest.append(log, rec)
@@ -134,15 +137,27 @@ def _run_locked(
             for p, e in todo:
                 finish(run_unit(shared, str(p), e, str(work)))
         else:
+            from rwsdk_export.pipeline.prepare import prewarm
+
+            # the demo stages of the inputs the workers start with, the imports and the objects' convex pieces, made
+            # here once and inherited by every forked worker (each made its own copy: 2 V-HACD runs per worker)
+            warm_t = time.perf_counter()
+            warmed = prewarm(shared, todo, n)
+            warm_s = time.perf_counter() - warm_t
             with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork")) as pool:
                 futs = [pool.submit(run_unit, shared, str(p), e, str(work)) for p, e in todo]
                 for f in as_completed(futs):
                     finish(f.result())
     finally:
         bar.close()
+    t1 = time.perf_counter()
     exported = export_all(cfg)
     summary = summarize(cfg, units, records, skipped, exported)
     summary["staging_cleaned"] = cleaned
+    summary["timing"] = {
+        "prewarm_wall_s": round(warm_s, 3), "prewarmed": warmed, "units_wall_s": round(t1 - t0, 3),
+        "export_wall_s": round(time.perf_counter() - t1, 3),
+    }  # fmt: skip
     if ray_info is not None:  # units per node, tasks, batch size, the units re-submitted after a lost node
         summary["ray"] = ray_info
         summary["retried"] = sorted({r["unit"] for r in ray_info["retried"]})

@@ -50,9 +50,35 @@ def unit_id(demo_path: Path, embodiment: str, folder: Path | None = None) -> str
 
 
 class _Stage:
-    """Remembers the stage a failure happened in."""
+    """Remembers the stage a failure happened in, and the time spent in each stage (:attr:`timing`).
 
-    name = "read"
+    Setting :attr:`name` closes the previous stage: its wall and CPU seconds (``time.perf_counter``,
+    ``time.process_time``: this process alone, so a loaded machine shows in wall, not CPU) are added under its name.
+    """
+
+    def __init__(self) -> None:
+        import time
+
+        self._name, self._clock = "read", time
+        self._t0 = (time.perf_counter(), time.process_time())
+        self.timing: dict[str, dict[str, float]] = {}
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+    @name.setter
+    def name(self, value: str) -> None:
+        self.close()
+        self._name = value
+
+    def close(self) -> None:
+        """Add the time since the last stage change to the current stage."""
+        now = (self._clock.perf_counter(), self._clock.process_time())
+        t = self.timing.setdefault(self._name, {"wall_s": 0.0, "cpu_s": 0.0})
+        t["wall_s"] += now[0] - self._t0[0]
+        t["cpu_s"] += now[1] - self._t0[1]
+        self._t0 = now
 
 
 def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str, source: str | None = None) -> dict[str, Any]:
@@ -94,28 +120,25 @@ def run_unit(cfg: dict[str, Any], demo_path: str, embodiment: str, work_dir: str
 def _process(
     cfg: dict[str, Any], path: Path, embodiment: str, work: Path, uid: str, stage: _Stage, shown: str
 ) -> tuple[dict, list, Path]:
-    from rwsdk_augment import AugmentationRejected, acting_hand
-
-    from rwsdk.actions import penetration_stage
-    from rwsdk.canonical import canonicalize
-    from rwsdk.io.native import save
-    from rwsdk.loading import load_demo
     from rwsdk.plugins import has_capability
     from rwsdk.plugins.registry import get_plugin
-    from rwsdk.retargeting import get_embodiment, retarget
+    from rwsdk.retargeting import get_embodiment
+    from rwsdk_export.pipeline.prepare import applies, augmented, canonical_demo, read_demo
 
-    stage.name = "read"
-    demo = load_demo(path, reader=cfg["reader"])
-    if cfg.get("task") and not demo.task:  # [input] task: a recording carries no instruction
-        demo = demo.replace(task=cfg["task"])
-    if shown != str(path):  # a shipped copy: the provenance names the driver's input
-        prov = {k: v.replace(str(path), shown) if isinstance(v, str) else v for k, v in demo.provenance.items()}
-        demo = demo.replace(provenance=prov)
+    def named(d: Any) -> Any:  # a shipped copy: the provenance names the driver's input
+        if shown == str(path):
+            return d
+        prov = {k: v.replace(str(path), shown) if isinstance(v, str) else v for k, v in d.provenance.items()}
+        return d.replace(provenance=prov)
+
+    stage.name = "read"  # read, canonicalize and augment are cached per demo (rwsdk_export.pipeline.prepare)
+    read_demo(cfg, path)
     stage.name = "canonicalize"
-    demo = demo if demo.frame == "canonical" else canonicalize(demo)[0]
+    demo = canonical_demo(cfg, path, resolve=False)
     if cfg.get("resolve_penetration", False):
         stage.name = "resolve_penetration"
-        demo = penetration_stage(demo)  # once per demo; every candidate's trajectory records it (canonical_actions)
+        demo = canonical_demo(cfg, path)
+    demo = named(demo)
     emb = get_embodiment(embodiment)
     sim = get_plugin("simulator", cfg["simulator"])
     candidates = [("orig", demo)]
@@ -125,56 +148,69 @@ def _process(
     stage.name = "augment"
     for name, options in cfg["augment"]:
         aug = get_plugin("augmenter", name)
-        kinds = getattr(type(aug), "embodiment_kinds", None)  # declared: the kinds its demos are meant for
-        if kinds is not None and kind not in kinds:
+        if not applies(aug, kind):  # declared: the kinds its demos are meant for
+            kinds = type(aug).embodiment_kinds
             counts["skipped"] += 1
             counts["reasons"][f"{name}: skipped"] = f"applies to {', '.join(sorted(kinds))} embodiments, not {kind!r}"
             continue
-        try:
-            out = aug.augment(demo, **options)
-        except AugmentationRejected as exc:
+        out = augmented(cfg, path, name, options)
+        if isinstance(out, str):  # AugmentationRejected's reason
             counts["rejected"] += 1
-            counts["reasons"][f"{name}: rejected"] = exc.reason
+            counts["reasons"][f"{name}: rejected"] = out
             continue
-        candidates += [(f"{name}{i}", d) for i, d in enumerate(out)]
+        candidates += [(f"{name}{i}", named(d)) for i, d in enumerate(out)]
         counts["augmented"] += len(out)
     work.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{uid}.", dir=work))
+    try:
+        episodes = _episodes(cfg, candidates, emb, sim, retime, uid, tmp, counts, stage)
+    except BaseException:  # a failed unit leaves no staging folder behind (it is recorded as failed, not resumed)
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    stage.close()
+    seconds = {k: {kk: round(vv, 3) for kk, vv in v.items()} for k, v in stage.timing.items()}
+    (tmp / "unit.json").write_text(
+        json.dumps(
+            {"unit": uid, "demo": shown, "embodiment": embodiment, "episodes": episodes, "counts": counts, "timing": seconds},
+            indent=2,
+            default=str,
+        )
+    )
+    return counts, [e["episode_id"] for e in episodes], tmp
+
+
+def _episodes(
+    cfg: dict[str, Any], candidates: list[tuple[str, Any]], emb: Any, sim: Any, retime: dict[str, Any], uid: str, tmp: Path,
+    counts: dict[str, Any], stage: _Stage,
+) -> list[dict[str, Any]]:  # fmt: skip
+    """Retarget, replay (and render) each candidate; write the kept episodes' files to ``tmp``; their records."""
+    from rwsdk_augment import acting_hand
+
+    from rwsdk.io.native import save
+    from rwsdk.retargeting import retarget
+
     episodes = []
     for tag, d in candidates:
         stage.name = "retarget"
         hand = {"hand": acting_hand(d)} if d.hands else {}  # a body-only demo (BVH) has no acting hand
         traj = retarget(d, emb, estimator_options=cfg.get("estimator_options") or None, **hand, **retime)
         stage.name = "replay"
-        from rwsdk_export.replay_state import ReplayRecorder
-
-        r = cfg.get("render") or {}
-        cams, size = tuple(r.get("cameras", ())), (r.get("width", 0), r.get("height", 0))
-        recorder = ReplayRecorder(sim, len(traj.joint_names), cams, *size)  # the simulated state for observation.state
-        visual = None
-        if cfg.get("render"):
-            from rwsdk_augment import render_randomization
-
-            from rwsdk_export.render import episode_randomization, replay_with_frames
-
-            r = cfg["render"]
-            visual = render_randomization(d)
-            if visual is None and r.get("randomize") is not None:
-                visual = episode_randomization(r["randomize"], f"{uid}__{tag}")
-            rep, frames = replay_with_frames(
-                sim, emb, traj, d, cameras=tuple(r["cameras"]), width=r["width"], height=r["height"], mode=cfg["mode"],
-                randomize=visual, after_frame=recorder,
-                mesh_cell=None if visual is not None else r.get("mesh_cell"),  # a randomized view renders its own copy
-            )  # fmt: skip
-        else:
-            rep, frames = sim.replay(emb, traj, d, mode=cfg["mode"], on_frame=recorder), {}
-        report = rep.to_dict()
+        # frames are rendered only for an episode that is exported: in the same pass for the original when it is kept
+        # whatever its replay does, else after a successful replay, by a second replay with the camera (the replay is
+        # deterministic: the same report, state and frames as one pass with the camera; a failed augmented episode, the
+        # common case on a real take, costs no rendering)
+        keep_anyway = bool(cfg["keep_failed"]) and tag == "orig"
+        report, frames, recorder, visual = _replay(cfg, sim, emb, traj, d, f"{uid}__{tag}", render=keep_anyway)
+        if report["success"] and cfg.get("render") and not frames:
+            stage.name = "render"
+            report, frames, recorder, visual = _replay(cfg, sim, emb, traj, d, f"{uid}__{tag}", render=True)
         if not report["success"]:
             counts["replay_failed"] += 1
             counts["reasons"][f"{tag}: replay failed"] = report.get("reason", "")
-            if not (cfg["keep_failed"] and tag == "orig"):
+            if not keep_anyway:
                 continue
         eid = f"{uid}__{tag}"
+        stage.name = "save"
         save(d, tmp / f"{eid}.demo.npz")
         save(traj, tmp / f"{eid}.traj.npz")
         if recorder.arrays():
@@ -190,11 +226,33 @@ def _process(
                          "render_randomization": visual, "retime": timing})  # fmt: skip
         counts["kept"] += 1
         counts["retimed"] += int(bool(timing and timing.get("retimed")))
-    (tmp / "unit.json").write_text(
-        json.dumps(
-            {"unit": uid, "demo": shown, "embodiment": embodiment, "episodes": episodes, "counts": counts},
-            indent=2,
-            default=str,
-        )
-    )
-    return counts, [e["episode_id"] for e in episodes], tmp
+    return episodes
+
+
+def _replay(
+    cfg: dict[str, Any], sim: Any, emb: Any, traj: Any, demo: Any, eid: str, render: bool
+) -> tuple[dict[str, Any], dict[str, Any], Any, dict[str, Any] | None]:
+    """Replay one episode; with ``render`` and a ``[render]`` section, grab its cameras on every frame. Returns the
+    report (dict), the frames (camera -> (T, H, W, 3) uint8; empty without rendering), the
+    :class:`rwsdk_export.replay_state.ReplayRecorder` of the simulated state and the visual randomization used."""
+    from rwsdk_export.replay_state import ReplayRecorder
+
+    r = cfg.get("render") or {}
+    cams, size = tuple(r.get("cameras", ())), (r.get("width", 0), r.get("height", 0))
+    recorder = ReplayRecorder(sim, len(traj.joint_names), cams, *size)  # the simulated state for observation.state
+    visual = None
+    if not (render and r):
+        return sim.replay(emb, traj, demo, mode=cfg["mode"], on_frame=recorder).to_dict(), {}, recorder, None
+    from rwsdk_augment import render_randomization
+
+    from rwsdk_export.render import episode_randomization, replay_with_frames
+
+    visual = render_randomization(demo)
+    if visual is None and r.get("randomize") is not None:
+        visual = episode_randomization(r["randomize"], eid)
+    cell = None if visual is not None else r.get("mesh_cell")  # a randomized view renders its own copy
+    rep, frames = replay_with_frames(
+        sim, emb, traj, demo, cameras=cams, width=r["width"], height=r["height"], mode=cfg["mode"], randomize=visual,
+        after_frame=recorder, mesh_cell=cell,
+    )  # fmt: skip
+    return rep.to_dict(), frames, recorder, visual
