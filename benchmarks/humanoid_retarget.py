@@ -23,7 +23,8 @@ Three rows: ``rwsdk`` (the default: feet locked during contact, floor, self-coll
 the mink loop solves: track the points within the position limits) and ``mink-2stage``.
 
 Measured here with one Pinocchio FK for every output (:func:`rwsdk.embodiments.humanoid.metrics.humanoid_metrics`):
-ms/frame (fastest of ``--repeats`` passes), keypoint error against the scaled targets, foot sliding on
+ms/frame of the solve (fastest of ``--repeats`` passes; for rwsdk also ``call_ms_per_frame``, its whole
+``retarget`` call), keypoint error against the scaled targets, foot sliding on
 the contact frames detected from the human, ground penetration. Nothing is hard-coded: every number comes
 from this run.
 """
@@ -139,9 +140,11 @@ def main() -> None:
     hm = emb.model
     ts = canon.body.timestamps
     fps = 1.0 / float(np.median(np.diff(ts)))
-    best = np.inf
+    best, call = np.inf, np.inf
     for _ in range(args.repeats):
+        start = time.perf_counter()
         traj = emb.retarget(canon)
+        call = min(call, 1e3 * (time.perf_counter() - start) / len(ts))
         best = min(best, traj.metadata["solver_ms_per_frame"])
     ours = configurations(hm, traj.q)
     free = emb.retarget(
@@ -175,6 +178,7 @@ def main() -> None:
         rows[name] = {"ms_per_frame": ms, **m}
         if interactions:
             rows[name]["interaction"] = interaction_metrics(hm, qs, interactions, arm, kp[:, 0])
+    rows["rwsdk"]["call_ms_per_frame"] = call  # the whole rwsdk retarget call: contacts, objects, solve, metrics
     r, f, k = rows["rwsdk"], rows["rwsdk-free"], rows["mink-2stage"]
     result = {
         "robot": args.robot, "sequence": str(args.carry.name if args.carry else args.bvh.name), "frames": len(ts), "rows": rows,
@@ -196,6 +200,7 @@ def main() -> None:
           f"foot sliding ratio {result['foot_sliding_ratio']:.3f}")  # fmt: skip
     print(f"rwsdk-free vs mink: speedup {result['free_speedup']:.2f}x, keypoint error ratio "
           f"{result['free_keypoint_error_ratio']:.2f}, foot sliding ratio {result['free_foot_sliding_ratio']:.3f}")  # fmt: skip
+    print(f"rwsdk's whole retarget call (contacts, objects, solve, metrics): {call:.2f} ms/frame")
     for name, row in rows.items():
         for obj, im in row.get("interaction", {}).items():
             print(f"{name:12s} {obj}: contact frames {im['contact_frames']}, hand-surface mean/max "
