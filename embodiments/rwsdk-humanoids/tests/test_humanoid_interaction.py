@@ -137,6 +137,47 @@ def test_g1_hands_stay_on_the_carried_box(tmp_path: Path) -> None:
     assert m["max_ground_penetration_m"] <= 0.002
 
 
+def _box_distance(local: np.ndarray, half: float) -> np.ndarray:
+    """Signed distance of points (N, 3) to the surface of an axis-aligned cube of half-size ``half`` at the origin."""
+    q = np.abs(local) - half
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+def test_g1_hands_fingers_close_on_the_carried_box(tmp_path: Path) -> None:
+    import pinocchio as pin
+
+    from rwsdk.embodiments.humanoid.model import configurations
+
+    demo = carry_take(tmp_path)
+    emb = embodiment("g1_hands")
+    traj = emb.retarget(demo)
+    opened = emb.retarget(demo, grip=False)
+    hands = {s: [traj.joint_names.index(j) for j in traj.metadata["hands"][s]["columns"]] for s in ("left", "right")}
+    fingers = hands["left"] + hands["right"]
+    body = [i for i in range(traj.q.shape[1]) if i not in fingers]
+    np.testing.assert_array_equal(traj.q[:, body], opened.q[:, body])  # the body solve is untouched
+    np.testing.assert_allclose(opened.q[:, fingers], np.broadcast_to(emb.model.q_home[7:][fingers], (60, 14)))  # open
+    box = traj.objects[0]
+    hm = emb.model
+    contact = traj.metadata["humanoid_metrics"]["interaction"]["box"]["contact_frames"]
+    for i, s in enumerate(("left", "right")):
+        g = traj.metadata["hands"][s]["grip"]
+        assert g["frames"] == contact[i]
+        assert g["tip_gap_mean_m"] <= 0.02 and g["tip_gap_mean_m"] <= 0.6 * g["tip_gap_open_mean_m"]
+        assert g["points_penetration_max_m"] <= g["points_penetration_open_max_m"]
+        # the fingertips by FK against the cube itself (not the solver's hull distance), on a mid-carry frame
+        tips = [p for p in emb.hands[s].embodiment.side_spec.points if p.is_tip]
+        gaps = []
+        for q_cols in (traj.q, opened.q):
+            pin.framesForwardKinematics(hm.model, hm.data, configurations(hm, q_cols)[30])
+            world = np.array([hm.data.oMf[hm.model.getFrameId(p.frame)].act(p.xyz) for p in tips])
+            local = (world - box.poses[30, :3, 3]) @ box.poses[30, :3, :3]
+            gaps.append(np.abs(_box_distance(local, HALF) - np.array([p.radius for p in tips])).mean())
+        assert gaps[0] < 0.02 and gaps[1] > gaps[0] + 0.005, (s, gaps)
+    with pytest.raises(rwsdk.errors.ValidationError, match="grip"):
+        emb.retarget(demo, grip="yes")
+
+
 def test_object_scale_robot_scales_the_box(tmp_path: Path) -> None:
     demo = carry_take(tmp_path, frames=30)
     traj = embodiment("g1").retarget(demo, object_scale="robot")

@@ -171,14 +171,15 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str = "right", **options: Any
     ) -> RobotTrajectory:
         """Retarget canonical human keypoints (T, K, 3) [m], z up, in ``spec.body_map`` order (hand columns: standing posture)."""
-        return self._with_hands(self._solve_keypoints(keypoints, timestamps, hand=hand, **options), None)
+        return self._with_hands(self._solve_keypoints(keypoints, timestamps, hand=hand, **options)[0], None)
 
     def _solve_keypoints(
         self, keypoints: np.ndarray, timestamps: np.ndarray, *, hand: str, demo: HOIDemo | None = None, **options: Any
-    ) -> RobotTrajectory:
+    ) -> tuple[RobotTrajectory, tuple]:
         """The body solve; with a ``demo`` that has objects, their interaction with the hands is solved too and the
         trajectory carries them (options ``interaction`` (default True), ``object_scale``, ``contact_on``,
-        ``contact_off``, ``contact_min_frames``: :func:`rwsdk.embodiments.humanoid.objects.build_interactions`)."""
+        ``contact_off``, ``contact_min_frames``: :func:`rwsdk.embodiments.humanoid.objects.build_interactions`).
+        Returns the trajectory and the solve's object interactions."""
         from rwsdk.embodiments.humanoid.objects import INTERACTION_OPTIONS, object_tracks_for
         from rwsdk.embodiments.humanoid.pipeline import solve_sequence
 
@@ -188,13 +189,14 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         if not isinstance(use, bool):
             raise ValidationError(f"{self.name}.retarget interaction", "True or False", repr(use))
         objects = tuple(demo.objects) if demo is not None and use else ()
+        body = None if demo is None else demo.body
         res = solve_sequence(self.spec, self.body_model, np.asarray(keypoints, float), np.asarray(timestamps, float),
-                             self.solver_weights(**options), self.self_spheres, objects=objects,
-                             body=None if demo is None else demo.body, interaction_options=inter_opts, **contact_opts)  # fmt: skip
+                             self.solver_weights(**options), self.self_spheres, objects=objects, body=body,
+                             interaction_options=inter_opts, object_points=self._finger_points, **contact_opts)  # fmt: skip
         traj = self._trajectory(res, np.asarray(timestamps, float), hand, human_pelvis=np.asarray(keypoints, float)[:, 0])
         if demo is not None and demo.objects:
             traj = dataclasses.replace(traj, objects=object_tracks_for(demo, traj, res.interactions))
-        return traj
+        return traj, res.interactions
 
     def retarget(
         self, demo: CanonicalActions | HOIDemo, *, hand: str = "right", ik_backend: str = "builtin", **options: Any
@@ -227,7 +229,11 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
                 f"{self.name}.retarget demo.body.valid", "every frame valid", f"{int((~demo.body.valid).sum())} invalid"
             )
         objective = options.pop("hand_objective", "vector")
-        traj = self._with_hands(self._solve_keypoints(kp, demo.body.timestamps, hand=hand, demo=demo, **options), demo, objective)
+        grip = options.pop("grip", True)
+        if not isinstance(grip, bool):
+            raise ValidationError(f"{self.name}.retarget grip", "True or False", repr(grip))
+        traj, interactions = self._solve_keypoints(kp, demo.body.timestamps, hand=hand, demo=demo, **options)
+        traj = self._with_hands(traj, demo, objective, interactions if grip else ())
         return traj if traj.objects else self._with_objects(traj, demo)
 
     def retarget_upper_body(self, demo: HOIDemo, *, hand: str = "right", **options: Any) -> RobotTrajectory:
@@ -260,6 +266,16 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return resolve_hands(self.spec, self.model)
 
     @functools.cached_property
+    def _finger_points(self) -> tuple[tuple[int, np.ndarray, float], ...]:
+        """Every ``[hands]`` spec point as (frame id, offset, radius): the body solve keeps them out of objects too."""
+        m = self.model.model
+        return tuple(
+            (m.getFrameId(p.frame), np.asarray(p.xyz, float), float(p.radius))
+            for hc in self.hands.values()
+            for p in hc.embodiment.side_spec.points
+        )
+
+    @functools.cached_property
     def body_model(self) -> HumanoidModel:
         """:attr:`model` as the body solve sees it: the ``[hands]`` joints held at the standing posture (their
         bounds pinned there), so the arms avoid self-collision with the hands as posed; :attr:`model` itself."""
@@ -267,16 +283,27 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
 
         return pinned_hands(self.model, self.hands) if self.spec.hands else self.model
 
-    def _with_hands(self, traj: RobotTrajectory, demo: HOIDemo | None, objective: str = "vector") -> RobotTrajectory:
-        """``traj`` with its hand columns filled (:func:`rwsdk.embodiments.humanoid.hands.fill_hands`); unchanged
-        without ``[hands]``."""
+    def _with_hands(
+        self, traj: RobotTrajectory, demo: HOIDemo | None, objective: str = "vector", interactions: tuple = ()
+    ) -> RobotTrajectory:
+        """``traj`` with its hand columns filled (:func:`rwsdk.embodiments.humanoid.hands.fill_hands`) and closed on
+        the objects the hands touch (:func:`rwsdk.embodiments.humanoid.grip.close_fingers`; ``meta[side]["grip"]``);
+        unchanged without ``[hands]``."""
         if not self.spec.hands:
             return traj
+        from rwsdk.embodiments.humanoid.grip import close_fingers
         from rwsdk.embodiments.humanoid.hands import fill_hands
         from rwsdk.embodiments.humanoid.model import configurations
 
         hm = self.model
         out, meta = fill_hands(traj, self.hands, hm, demo, objective)
+        if any(o.geometry is not None for o in interactions):
+            closed, grip = close_fingers(hm, configurations(hm, out.q), self.hands, interactions, out.timestamps)
+            q = out.q.copy()
+            q[:, : hm.dof] = closed[:, 7:]
+            out = dataclasses.replace(out, q=q)
+            for side, g in grip.items():
+                meta[side]["grip"] = g
         qj = out.q[:, : hm.dof]
         limit = ((qj < hm.lower - 1e-9) | (qj > hm.upper + 1e-9)).any(axis=1)
         collide = self._self_collisions(configurations(hm, out.q))
@@ -285,7 +312,11 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return dataclasses.replace(out, limit_violation=limit, self_collision=collide, metadata=metadata)
 
     def _trajectory(
-        self, res: SequenceResult, timestamps: np.ndarray, hand: str, active: np.ndarray | None = None,
+        self,
+        res: SequenceResult,
+        timestamps: np.ndarray,
+        hand: str,
+        active: np.ndarray | None = None,
         human_pelvis: np.ndarray | None = None,
     ) -> RobotTrajectory:
         import pinocchio as pin

@@ -38,13 +38,15 @@ class FlatHumanoid:
             phase: geometry bounding-sphere pairs (Q, 2) as frame indices, their distances (Q,) [m]
             and each one's [start, stop) range of sphere pairs (Q, 2)): the tuple every kernel takes.
         K: body points; C: corners per sole.
-        hand_frames: (2,) frame indices of the left / right hand contact points (the last two frames).
+        hand_frames: (2,) frame indices of the left / right hand contact points (after the spheres).
+        extra_frames: frame indices of the ``extra`` points (the last frames).
     """
 
     kin: tuple[NDArray, ...]
     K: int
     C: int
     hand_frames: NDArray[np.int64]
+    extra_frames: NDArray[np.int64]
 
 
 def _axis(joint, name: str) -> NDArray[np.float64]:
@@ -57,9 +59,12 @@ def _axis(joint, name: str) -> NDArray[np.float64]:
     raise UnsupportedJointError(name, short, "the humanoid solver handles 1-DoF revolute joints")
 
 
-def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumanoid:
+def flatten(
+    hm: HumanoidModel, spheres: SelfSpheres | None = None, extra: tuple[tuple[int, NDArray[np.float64]], ...] = ()
+) -> FlatHumanoid:
     """Flatten ``hm``: joints 2.. of its Pinocchio model (joint 1 is the free-flyer root), plus the
-    self-collision ``spheres`` as frames after the torso (none: no self-collision rows)."""
+    self-collision ``spheres`` as frames after the torso (none: no self-collision rows), the hand contact points and
+    the ``extra`` points ((Pinocchio frame id, offset [m] in that frame) each; positions only) last."""
     m = hm.model
     J = m.njoints - 2
     parents = np.array([m.parents[j] - 2 for j in range(2, m.njoints)], dtype=np.int64)
@@ -95,6 +100,12 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
     fjoint += [m.frames[int(f)].parentJoint - 2 for f in hm.hand_ids]  # last: no index above moves
     frot += [m.frames[int(f)].placement.rotation for f in hm.hand_ids]
     ftrans += [m.frames[int(f)].placement.translation for f in hm.hand_ids]
+    extra_frames = np.arange(len(fjoint), len(fjoint) + len(extra), dtype=np.int64)
+    for f, offset in extra:
+        M = m.frames[int(f)].placement
+        fjoint.append(m.frames[int(f)].parentJoint - 2)
+        frot.append(np.eye(3))
+        ftrans.append(M.translation + M.rotation @ np.asarray(offset, float))
     kin = tuple(
         np.ascontiguousarray(a)
         for a in (parents, placements, axes, anc, np.array(fjoint, np.int64), np.array(frot), np.array(ftrans),
@@ -102,7 +113,7 @@ def flatten(hm: HumanoidModel, spheres: SelfSpheres | None = None) -> FlatHumano
                   np.asarray(gpairs, np.int64).reshape(-1, 2), np.asarray(gpair_d, float),
                   np.asarray(granges, np.int64).reshape(-1, 2))
     )  # fmt: skip
-    return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1], hand_frames)
+    return FlatHumanoid(kin, len(hm.point_ids), hm.corner_ids.shape[1], hand_frames, extra_frames)
 
 
 def to_state(q: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:

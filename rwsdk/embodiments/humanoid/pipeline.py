@@ -120,12 +120,14 @@ def solve_sequence(
     objects: tuple = (),
     body: Any = None,
     interaction_options: dict[str, Any] | None = None,
+    object_points: tuple = (),
     **contact_options: Any,
 ) -> SequenceResult:
     """Retarget the whole sequence; ``human`` (T, K, 3) [m] canonical keypoints in ``spec.body_map`` order;
     ``spheres``: self-collision proxies kept apart by the IK (None: self-collision not avoided); ``objects``: the
     demo's object tracks, with ``body`` its BodyTrack (finger joints) and ``interaction_options`` the keyword
-    arguments of :func:`rwsdk.embodiments.humanoid.objects.build_interactions`."""
+    arguments of :func:`rwsdk.embodiments.humanoid.objects.build_interactions`; ``object_points``: more spheres kept
+    out of the objects (:class:`rwsdk.embodiments.humanoid.solver.WholeBodyIK`)."""
     targets, scales = build_targets(spec, hm, human, timestamps, **contact_options)
     w = np.tile([p.weight for p in spec.body_map], (len(timestamps), 1))
     interactions: tuple = ()
@@ -136,7 +138,8 @@ def solve_sequence(
         interactions = build_interactions(
             tuple(objects), body, human[:, wrists], targets.points[:, wrists], targets.floor, scales["leg"], **opts
         )
-    return solve_targets(spec, hm, targets, w, timestamps, weights, scales, spheres=spheres, interactions=interactions)
+    return solve_targets(spec, hm, targets, w, timestamps, weights, scales, spheres=spheres, interactions=interactions,
+                         object_points=object_points if interactions else ())  # fmt: skip
 
 
 def solve_targets(
@@ -150,12 +153,13 @@ def solve_targets(
     use_torso: bool = True,
     spheres: SelfSpheres | None = None,
     interactions: tuple = (),
+    object_points: tuple = (),
 ) -> SequenceResult:
     """Solve prepared targets frame by frame; ``point_weights`` (T, K) per-frame position-task weights;
     ``interactions``: :class:`rwsdk.embodiments.humanoid.interaction.ObjectInteraction` of the demo's objects."""  # fmt: skip
     names = tuple(p.human for p in spec.body_map)
     arm = tuple(i for i, n in enumerate(names) if n in ("left_wrist", "right_wrist", "left_elbow", "right_elbow"))
-    ik = WholeBodyIK(hm, weights, spheres, arm)
+    ik = WholeBodyIK(hm, weights, spheres, arm, object_points)
     per_frame = sequence_objects(interactions, np.asarray(hm.hand_radius, float)) if interactions else None
     wrist = [names.index(f"{s}_wrist") if f"{s}_wrist" in names else -1 for s in ("left", "right")]
     foot_pts = {i for i, n in enumerate(names) if n.endswith(("_ankle", "_toe"))}

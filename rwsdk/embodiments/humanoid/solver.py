@@ -105,19 +105,28 @@ class WholeBodyIK:
     """
 
     def __init__(
-        self, hm: HumanoidModel, weights: SolverWeights, spheres: SelfSpheres | None = None, arm_points: tuple[int, ...] = ()
+        self,
+        hm: HumanoidModel,
+        weights: SolverWeights,
+        spheres: SelfSpheres | None = None,
+        arm_points: tuple[int, ...] = (),
+        object_points: tuple[tuple[int, NDArray[np.float64], float], ...] = (),
     ):
-        """``arm_points``: body-point indices kept out of objects with the hand spheres (the wrists and elbows)."""
+        """``arm_points``: body-point indices kept out of objects with the hand spheres (the wrists and elbows);
+        ``object_points``: more spheres kept out of objects, (Pinocchio frame id, offset [m] in it, radius [m]) each
+        (the fingers of a ``[hands]`` robot)."""
         from rwsdk.embodiments.humanoid.flat import WEIGHT_FIELDS, flatten
 
         self.hm, self.w = hm, weights
-        self.flat = flatten(hm, spheres if weights.self_collision > 0 else None)  # weight 0: no sphere frames to move
+        extra = tuple((f, off) for f, off, _ in object_points)
+        self.flat = flatten(hm, spheres if weights.self_collision > 0 else None, extra)  # weight 0: no sphere frames
         self.nv = hm.model.nv
         self._W = np.array([float(getattr(weights, f)) for f in WEIGHT_FIELDS])
         hands = self.flat.hand_frames if len(self.flat.hand_frames) == 2 else np.zeros(2, np.int64)
         self._hand_f = np.ascontiguousarray(hands, np.int64)
-        self._checks = np.array([*self.flat.hand_frames.tolist(), *arm_points], np.int64)
-        self._check_r = np.array([*hm.hand_radius[: len(self.flat.hand_frames)], *[0.0] * len(arm_points)], float)
+        self._checks = np.array([*self.flat.hand_frames.tolist(), *arm_points, *self.flat.extra_frames.tolist()], np.int64)
+        radii = [*hm.hand_radius[: len(self.flat.hand_frames)], *[0.0] * len(arm_points), *(r for _, _, r in object_points)]
+        self._check_r = np.array(radii, float)
         self._no_objects = (np.zeros((2, 3)), np.zeros(2, np.bool_), np.zeros((0, 3, 3)), np.zeros((0, 3)),
                             np.zeros((0, 4)), np.zeros((0, 2), np.int64), self._hand_f, self._checks, self._check_r)  # fmt: skip
 
