@@ -41,7 +41,7 @@ class CoarseView:
 
     def __init__(self, scene: Any, cell: float):
         import mujoco
-        from rwsdk_mujoco.visual_copy import visual_copy
+        from rwsdk_mujoco import visual_copy
 
         m = scene.model
         self._copy = visual_copy(m)

@@ -2,19 +2,24 @@
 
 from rwsdk_mujoco.frame_grabber import FrameGrabber
 from rwsdk_mujoco.gripper_mjcf import attach_gripper, gripper_file
+from rwsdk_mujoco.objects import ObjectGeometry, object_geometry
 from rwsdk_mujoco.randomize import RandomizedView, VisualRandomization
 from rwsdk_mujoco.render import offscreen_renderer, shadow_size
 from rwsdk_mujoco.report import ReplayReport
 from rwsdk_mujoco.simulator import MujocoSimulator
+from rwsdk_mujoco.visual_copy import visual_copy
 
 __all__ = [
     "FrameGrabber",
     "MujocoSimulator",
+    "ObjectGeometry",
     "RandomizedView",
     "ReplayReport",
     "VisualRandomization",
     "attach_gripper",
     "gripper_file",
+    "object_geometry",
     "offscreen_renderer",
     "shadow_size",
+    "visual_copy",
 ]

@@ -135,7 +135,7 @@ def prewarm(cfg: dict[str, Any], units: list[tuple[Path, str]], count: int) -> l
 
 def _warm_geometry(demos: list[Any]) -> None:
     try:
-        from rwsdk_mujoco.objects import object_geometry
+        from rwsdk_mujoco import object_geometry
     except ImportError:
         return
     import numpy as np
