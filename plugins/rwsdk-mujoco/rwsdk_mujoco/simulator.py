@@ -144,6 +144,8 @@ class MujocoSimulator:
     object, ``mode="auto"`` is ``"physics"`` when every gripper joint of the trajectory is a joint of the
     scene (fingers really close on the object) and ``"weld"`` otherwise or when the arm's spec declares
     ``[gripper].sim_grasp = "weld"``; without objects it is ``"kinematic"``. The mode used is in every report.
+    Dexterous hands and arm + hand composites replay kinematically with ``"auto"`` / ``"kinematic"`` and physically
+    with ``mode="physics"`` (or ``"weld"``): :mod:`rwsdk_mujoco.hand_physics`.
     """
 
     name = "mujoco"
@@ -241,6 +243,10 @@ class MujocoSimulator:
         if demo is not None and demo.frame != "canonical":
             raise FrameMismatchError("canonical", demo.frame, "MujocoSimulator.replay (call rwsdk.canonicalize(demo) first)")
         if not has_capability(embodiment, "model_file"):
+            from rwsdk_mujoco.hand_physics import is_composite, is_hand, replay_hand
+
+            if mode in ("physics", "weld") and (is_hand(embodiment) or is_composite(embodiment)):
+                return replay_hand(self, embodiment, trajectory, demo, mode, on_frame, object, tol)
             if has_capability(embodiment, "posed_model"):
                 return self._replay_posed(embodiment, trajectory, demo, mode, on_frame)
             self.scene(embodiment, ())  # raises the typed error

@@ -36,7 +36,7 @@ class HandSimSettings:
     """
 
     finger_kp: float = 20.0
-    finger_force: float = 1.0
+    finger_force: float = 2.0
     base_force: float = 100.0
     base_torque: float = 10.0
     squeeze: float = 0.3
