@@ -42,7 +42,9 @@ def test_spec_is_g1_on_the_with_hand_model() -> None:
     g1, gh = load_spec(robots_dir() / "g1"), load_spec(robots_dir() / "g1_hands")
     assert gh.dof == 43 and gh.model.path.endswith("g1_29dof_with_hand_rev_1_0.urdf")
     assert gh.hands == {"left": "rwsdk_hands:dex3", "right": "rwsdk_hands:dex3"}
-    assert gh.home == g1.home and gh.retarget == g1.retarget and g1.hands == {}
+    assert gh.home == g1.home and g1.hands == {}
+    # g1's weights; more iterations: the finger joints move in the solve on contact frames
+    assert {**gh.retarget, "max_iters": g1.retarget["max_iters"]} == g1.retarget and gh.retarget["max_iters"] == 10
     assert [(p.human, p.link, p.parent, p.weight, tuple(p.offset)) for p in gh.body_map] == [
         (p.human, p.link, p.parent, p.weight, tuple(p.offset)) for p in g1.body_map
     ]

@@ -46,7 +46,7 @@ _WEIGHTS = {"pelvis_rot_weight": "base_rot", "torso_rot_weight": "torso_rot", "f
             "ground_weight": "ground", "posture_weight": "posture", "smooth_weight": "smooth",
             "max_iters": "max_iters", "self_collision_weight": "self_collision",
             "velocity_limits": "velocity_limits", "damping": "damping", "contact_weight": "contact",
-            "penetration_weight": "penetration"}  # fmt: skip
+            "penetration_weight": "penetration", "grip_weight": "grip"}  # fmt: skip
 
 
 class HumanoidEmbodiment(RobotDirectoryEmbodiment):
@@ -192,7 +192,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         body = None if demo is None else demo.body
         res = solve_sequence(self.spec, self.body_model, np.asarray(keypoints, float), np.asarray(timestamps, float),
                              self.solver_weights(**options), self.self_spheres, objects=objects, body=body,
-                             interaction_options=inter_opts, object_points=self._finger_points, **contact_opts)  # fmt: skip
+                             interaction_options=inter_opts, object_points=self._finger_points,
+                             free_joints=self._free_fingers, **contact_opts)  # fmt: skip
         traj = self._trajectory(res, np.asarray(timestamps, float), hand, human_pelvis=np.asarray(keypoints, float)[:, 0])
         if demo is not None and demo.objects:
             traj = dataclasses.replace(traj, objects=object_tracks_for(demo, traj, res.interactions))
@@ -266,14 +267,27 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return resolve_hands(self.spec, self.model)
 
     @functools.cached_property
-    def _finger_points(self) -> tuple[tuple[int, np.ndarray, float], ...]:
-        """Every ``[hands]`` spec point as (frame id, offset, radius): the body solve keeps them out of objects too."""
+    def _finger_points(self) -> tuple[tuple[int, np.ndarray, float, int], ...]:
+        """Every ``[hands]`` spec point as (frame id, offset, radius, side): the body solve keeps them out of objects
+        too and pulls the fingertips (side 0 left / 1 right; -1 for the other points) onto the surface while that
+        hand is in contact."""
+        from rwsdk.embodiments.humanoid.interaction import SIDES
+
         m = self.model.model
         return tuple(
-            (m.getFrameId(p.frame), np.asarray(p.xyz, float), float(p.radius))
-            for hc in self.hands.values()
+            (m.getFrameId(p.frame), np.asarray(p.xyz, float), float(p.radius), SIDES.index(side) if p.is_tip else -1)
+            for side, hc in self.hands.items()
             for p in hc.embodiment.side_spec.points
         )
+
+    @functools.cached_property
+    def _free_fingers(self) -> tuple:
+        """``(side, columns, lower, upper)`` per ``[hands]`` side: the finger joints the body solve moves within
+        their limits while that hand is in contact (:func:`rwsdk.embodiments.humanoid.pipeline.solve_targets`)."""
+        from rwsdk.embodiments.humanoid.interaction import SIDES
+
+        hm = self.model
+        return tuple((SIDES.index(s), hc.columns, hm.lower[hc.columns], hm.upper[hc.columns]) for s, hc in self.hands.items())
 
     @functools.cached_property
     def body_model(self) -> HumanoidModel:
@@ -298,7 +312,8 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         hm = self.model
         out, meta = fill_hands(traj, self.hands, hm, demo, objective)
         if any(o.geometry is not None for o in interactions):
-            closed, grip = close_fingers(hm, configurations(hm, out.q), self.hands, interactions, out.timestamps)
+            closed, grip = close_fingers(hm, configurations(hm, out.q), self.hands, interactions, out.timestamps,
+                                         start=configurations(hm, traj.q), iterations=0)  # fmt: skip
             q = out.q.copy()
             q[:, : hm.dof] = closed[:, 7:]
             out = dataclasses.replace(out, q=q)
@@ -308,6 +323,15 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         limit = ((qj < hm.lower - 1e-9) | (qj > hm.upper + 1e-9)).any(axis=1)
         collide = self._self_collisions(configurations(hm, out.q))
         metrics = {**out.metadata["humanoid_metrics"], "self_collision_frames": None if collide is None else int(collide.sum())}
+        if "interaction" in metrics:  # every finger point counted too, on the final joints (the fingers as returned)
+            from rwsdk.embodiments.humanoid.metrics import points_penetration
+
+            fingers = points_penetration(hm, configurations(hm, out.q), interactions, self._finger_points)
+            metrics["interaction"] = {
+                name: {**m, "finger_penetration_max_m": fingers.get(name),
+                       "max_penetration_all_m": max(m["max_penetration_m"], fingers.get(name) or 0.0)}
+                for name, m in metrics["interaction"].items()
+            }  # fmt: skip
         metadata = {**out.metadata, "hands": meta, "humanoid_metrics": metrics}
         return dataclasses.replace(out, limit_violation=limit, self_collision=collide, metadata=metadata)
 

@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # only the annotation: spheres.py builds spheres with flatten
     from rwsdk.embodiments.humanoid.spheres import SelfSpheres
 
 WEIGHT_FIELDS = ("base_rot", "torso_rot", "foot", "ground", "posture", "smooth", "flat", "ground_margin",
-                 "damping", "error_damping", "max_step", "tol", "self_collision", "contact", "penetration")  # fmt: skip
+                 "damping", "error_damping", "max_step", "tol", "self_collision", "contact", "penetration", "grip")  # fmt: skip
 _AXES = {"RX": (1.0, 0.0, 0.0), "RY": (0.0, 1.0, 0.0), "RZ": (0.0, 0.0, 1.0)}
 
 

@@ -1,14 +1,17 @@
 """Fingers that close on a carried object: the ``[hands]`` finger joints during hand-object contact.
 
-After the body solve (the hands' contact spheres on the object, :mod:`rwsdk.embodiments.humanoid.interaction`)
-and the finger columns from the hand retargeting (or the standing posture, :mod:`rwsdk.embodiments.humanoid.hands`),
-each side with a hand embodiment is closed on the object on the frames its human hand touches it: with the body
-joints fixed, a damped Gauss-Newton over that hand's finger joints pulls every fingertip sphere of the hand spec
-(``[[<side>.points]]`` tips: frame, offset, radius) onto the object's surface and keeps every spec point's sphere
-out of it. The distance is the object's convex hull's (the largest plane distance: exact inside and against a face).
-The previous frame's fingers are the smoothness reference and the finger joints move at most their URDF velocity
-limit x dt per frame, so the hand closes over a few frames when the contact starts and opens again after it ends
-(back to the hand retargeting's, or the standing, posture). The body joints, so every body metric, are unchanged.
+The fingers close in the body solve itself (:mod:`rwsdk.embodiments.humanoid.pipeline`, ``free_joints``): on the
+frames a hand is in contact its finger joints move within their limits (and velocity limits), its fingertip
+spheres (``[[<side>.points]]`` tips of the hand spec) are pulled onto the object's surface (the solver's ``grip``
+rows, weak against the palm's ``contact``) and every spec point's sphere is kept out of the object (the
+``penetration`` rows); out of contact they go back to the standing posture within their velocity limits.
+:func:`close_fingers` then writes those fingers into the returned trajectory on the contact frames (``start``:
+the body solve's configurations) and, with no ``start``, closes them itself: with the body joints fixed, a damped
+Gauss-Newton over the finger joints pulls the fingertip spheres onto the object's convex hull (the largest plane
+distance: exact inside and against a face) and keeps every spec point's sphere out of it. The previous frame's
+fingers are the smoothness reference and the finger joints move at most their URDF velocity limit x dt per
+frame, so after a contact the hand opens again over a few frames (back to the hand retargeting's, or the
+standing, posture). The body joints, so every body metric, are unchanged.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ def close_fingers(
     interactions: tuple[ObjectInteraction, ...],
     timestamps: NDArray[np.float64],
     *,
+    start: NDArray[np.float64] | None = None,
     iterations: int = 20,
     smooth: float = 0.05,
     inside: float = 5.0,
@@ -63,14 +67,19 @@ def close_fingers(
     Args:
         hands: ``{side: HandColumns}`` (:func:`rwsdk.embodiments.humanoid.hands.resolve_hands`).
         interactions: the solve's objects (the first one a hand touches on a frame is the one it closes on).
+        start: (T, nq) the body solve's configurations, whose finger joints closed on the object in the solve (free on
+            the contact frames, fingertips pulled onto the surface): the start on contact frames (None: the previous
+            frame's fingers); with ``iterations=0`` they are the result there (within the velocity window).
         smooth: weight [m/rad] of the step from the previous frame's fingers; inside: weight of a sphere inside the
             object against a fingertip's pull onto it (1); damping: Levenberg-Marquardt damping.
 
     Returns:
         The new configurations and per side ``{"frames", "tip_gap_mean_m", "tip_gap_open_mean_m",
-        "points_penetration_max_m", "points_penetration_open_max_m"}``: the contact frames, the mean |hull distance -
-        radius| of the fingertip spheres on them with the fingers closed and as they were, the deepest spec-point
-        sphere inside the object closed and as they were (a finger base the body solve put inside stays there).
+        "points_penetration_max_m", "points_penetration_open_max_m", "tip_gap_solve_mean_m",
+        "points_penetration_solve_max_m"}``: the contact frames, the mean |hull distance - radius| of the fingertip
+        spheres on them with the fingers closed and as they were (``qs``), the deepest spec-point sphere inside the
+        object closed and as they were (a finger base the body solve put inside stays there), and both as the body
+        solve left them (``start``; None without it).
     """
     used = [o for o in interactions if o.geometry is not None]
     out = qs.copy()
@@ -87,7 +96,7 @@ def close_fingers(
         tips = np.array([p.is_tip for p in pts])
         cols = np.asarray(hc.columns, np.int64)
         lo, hi, vel = hm.lower[cols], hm.upper[cols], hm.velocity[cols]
-        gaps, gaps_open, deepest, deepest_open, n = [], [], 0.0, 0.0, 0
+        gaps, gaps_open, gaps_solve, deepest, deepest_open, deepest_solve, n = [], [], [], 0.0, 0.0, 0.0, 0
         for t in range(len(qs)):
             source = qs[t, 7 + cols]
             prev = source if t == 0 else out[t - 1, 7 + cols]
@@ -99,11 +108,16 @@ def close_fingers(
                 continue
             planes, R, p = obj.geometry.planes, obj.poses[t, :3, :3], obj.poses[t, :3, 3]
             q = out[t].copy()
-            q[7 + cols] = np.clip(prev, box_lo, box_hi)
+            q[7 + cols] = np.clip(prev if start is None else start[t, 7 + cols], box_lo, box_hi)
             x, _ = _points(hm, qs[t], frames, offsets, cols)  # the fingers as they were
             d0, _ = _hull(planes, R, p, x)
             gaps_open.append(np.abs(d0 - radii)[tips].mean())
             deepest_open = max(deepest_open, float(-(d0 - radii).min()))
+            if start is not None:
+                x, _ = _points(hm, start[t], frames, offsets, cols)  # as the body solve closed them
+                d0, _ = _hull(planes, R, p, x)
+                gaps_solve.append(np.abs(d0 - radii)[tips].mean())
+                deepest_solve = max(deepest_solve, float(-(d0 - radii).min()))
             for _ in range(iterations):
                 x, J = _points(hm, q, frames, offsets, cols)
                 d, g = _hull(planes, R, p, x)
@@ -131,5 +145,7 @@ def close_fingers(
             "tip_gap_open_mean_m": float(np.mean(gaps_open)) if gaps_open else None,
             "points_penetration_max_m": max(0.0, deepest),
             "points_penetration_open_max_m": max(0.0, deepest_open),
+            "tip_gap_solve_mean_m": float(np.mean(gaps_solve)) if gaps_solve else None,
+            "points_penetration_solve_max_m": max(0.0, deepest_solve) if start is not None else None,
         }
     return out, report

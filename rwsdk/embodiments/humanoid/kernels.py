@@ -12,15 +12,17 @@ then the S self-collision sphere centres.
 
 Weights vector ``W`` (see :data:`rwsdk.embodiments.humanoid.flat.WEIGHT_FIELDS` for the order): base_rot,
 torso_rot, foot, ground, posture, smooth, flat, ground_margin, damping, error_damping, max_step, tol,
-self_collision, contact, penetration.
+self_collision, contact, penetration, grip.
 
 Interaction (a carried object, :mod:`rwsdk.embodiments.humanoid.interaction`): the tuple ``inter`` = (hand
 targets (2, 3) [m], hand in contact (2,) bool, object rotations (N, 3, 3) and positions (N, 3) in the world,
 the objects' convex-hull planes (P, 4) ``[n, d]`` in their own frames (inside: ``n . y - d < 0``) and each
 object's [start, stop) plane range (N, 2), the hand contact-point frames (2,), the frames checked against
-penetration (M,) and their radii (M,) [m]). A hand in contact gives 3 rows ``contact * (x_hand - target)``;
+penetration (M,), their radii (M,) [m] and which of them are pulled onto the surface this frame (M,) bool: the
+fingertips of a hand in contact). A hand in contact gives 3 rows ``contact * (x_hand - target)``;
 a checked point whose sphere is inside an object's hull gives the one-sided row ``penetration * sd`` with
-``sd = max_i (n_i . R^T (x - p) - d_i) - radius`` (exact inside a convex hull). No object and no contact:
+``sd = max_i (n_i . R^T (x - p) - d_i) - radius`` (exact inside a convex hull); a pulled point outside every hull
+gives ``grip * sd`` against the nearest one (the fingertip onto the surface). No object and no contact:
 no rows, so object-free solves are unchanged.
 
 Self-collision: the frames after the torso are sphere centres (S of them) bounding the model's
@@ -40,7 +42,7 @@ from rwsdk.kinematics.rotation_kernels import exp3, jr_inv, log3
 from rwsdk.kinematics.tree_kernels import joint_frames
 
 _BASE_ROT, _TORSO_ROT, _FOOT, _GROUND, _POSTURE, _SMOOTH, _FLAT, _MARGIN, _DAMP, _EDAMP, _MAX_STEP, _TOL, _SELF = range(13)
-_CONTACT, _PEN = 13, 14
+_CONTACT, _PEN, _GRIP = 13, 14, 15
 
 
 @njit(cache=True)
@@ -180,7 +182,7 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
     posture are diagonal and added by the solve.
     """
     parents, placements, axes, anc, fjoint, frot, ftrans, pairs, pair_d, gpairs, gpair_d, granges = kin
-    hand_t, hand_on, obj_R, obj_p, planes, prange, hand_f, checks, check_r = inter
+    hand_t, hand_on, obj_R, obj_p, planes, prange, hand_f, checks, check_r, check_pull = inter
     J = q.shape[0]
     nv = 6 + J
     _Rj, pj, zj, Rf, pf = forward(p0, R0, q, parents, placements, axes, fjoint, frot, ftrans, K + 2 * C + 4)
@@ -210,10 +212,31 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
                 if sd < 0.0:
                     pen_sd[o * n_chk + c], pen_arg[o * n_chk + c] = sd, arg
                     n_pen += 1
+    pull_sd = np.zeros(n_chk)
+    pull_o = np.full(n_chk, -1, np.int64)
+    pull_arg = np.zeros(n_chk, np.int64)
+    n_pull = 0
+    if W[_GRIP] > 0.0 and n_obj > 0:
+        for c in range(n_chk):
+            if check_pull[c]:
+                best = np.inf
+                for o in range(n_obj):
+                    sd, arg = _hull_depth(pf[checks[c]], obj_R[o], obj_p[o], planes, prange[o, 0], prange[o, 1])
+                    sd -= check_r[c]
+                    if sd < 0.0:  # inside one: the penetration row pushes it out
+                        best = np.inf
+                        break
+                    if sd < best:
+                        best, pull_o[c], pull_arg[c] = sd, o, arg
+                if best < np.inf:
+                    pull_sd[c] = best
+                    n_pull += 1
+                else:
+                    pull_o[c] = -1
     n_hand = 0
     if W[_CONTACT] > 0.0:
         n_hand = int(hand_on[0]) + int(hand_on[1])
-    m = n_close + n_pen + 3 * n_hand
+    m = n_close + n_pen + n_pull + 3 * n_hand
     for k in range(K):
         if wts[k] > 0.0:
             m += 3
@@ -295,6 +318,19 @@ def stack(p0, R0, q, kin, K, C, pts, wts, base_R, has_base, torso_R, has_torso, 
                     for i in range(nv):
                         Jm[row, i] = W[_PEN] * (nw[0] * lin[0, i] + nw[1] * lin[1, i] + nw[2] * lin[2, i])
                     row += 1
+    if n_pull:
+        for c in range(n_chk):
+            o = pull_o[c]
+            if o >= 0:
+                nw = np.zeros(3)  # the plane normal in the world
+                for r in range(3):
+                    for k in range(3):
+                        nw[r] += obj_R[o, r, k] * planes[pull_arg[c], k]
+                _jac(checks[c], pf, p0, pj, zj, fjoint, anc, nv, lin, ang)
+                e[row] = W[_GRIP] * pull_sd[c]
+                for i in range(nv):
+                    Jm[row, i] = W[_GRIP] * (nw[0] * lin[0, i] + nw[1] * lin[1, i] + nw[2] * lin[2, i])
+                row += 1
     return e, Jm, cz, cJ
 
 

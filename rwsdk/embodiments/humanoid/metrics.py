@@ -127,3 +127,28 @@ def interaction_metrics(
             "human_object_step_max_m": float(step_h.max()) if step_h.size else 0.0,
         }
     return out
+
+
+def points_penetration(
+    hm: HumanoidModel, qs: NDArray[np.float64], interactions: tuple, points: tuple[tuple, ...]
+) -> dict[str, float]:
+    """Per object with a mesh, the deepest of the sphere ``points`` ((Pinocchio frame id, offset (3,) [m], radius
+    [m], ...) each: a ``[hands]`` robot's finger points) inside it [m] over all frames of ``qs`` (T, nq) (0: none)."""
+    import pinocchio as pin
+
+    from rwsdk.embodiments.humanoid.interaction import to_local
+
+    if not points:
+        return {}
+    radius = np.array([pt[2] for pt in points], float)
+    x = np.empty((len(qs), len(points), 3))
+    for t, q in enumerate(qs):
+        pin.framesForwardKinematics(hm.model, hm.data, q)
+        x[t] = [hm.data.oMf[int(pt[0])].act(np.asarray(pt[1], float)) for pt in points]
+    out = {}
+    for o in interactions:
+        if o.geometry is None:
+            continue
+        sd = o.geometry.signed_distance(to_local(o.poses, x).reshape(-1, 3), reach=0.0).reshape(len(qs), -1) - radius
+        out[o.name] = float(max(0.0, -sd.min()))
+    return out

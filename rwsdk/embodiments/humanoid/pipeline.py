@@ -121,13 +121,15 @@ def solve_sequence(
     body: Any = None,
     interaction_options: dict[str, Any] | None = None,
     object_points: tuple = (),
+    free_joints: tuple = (),
     **contact_options: Any,
 ) -> SequenceResult:
     """Retarget the whole sequence; ``human`` (T, K, 3) [m] canonical keypoints in ``spec.body_map`` order;
     ``spheres``: self-collision proxies kept apart by the IK (None: self-collision not avoided); ``objects``: the
     demo's object tracks, with ``body`` its BodyTrack (finger joints) and ``interaction_options`` the keyword
     arguments of :func:`rwsdk.embodiments.humanoid.objects.build_interactions`; ``object_points``: more spheres kept
-    out of the objects (:class:`rwsdk.embodiments.humanoid.solver.WholeBodyIK`)."""
+    out of the objects (:class:`rwsdk.embodiments.humanoid.solver.WholeBodyIK`); ``free_joints``: see
+    :func:`solve_targets`."""
     targets, scales = build_targets(spec, hm, human, timestamps, **contact_options)
     w = np.tile([p.weight for p in spec.body_map], (len(timestamps), 1))
     interactions: tuple = ()
@@ -139,7 +141,26 @@ def solve_sequence(
             tuple(objects), body, human[:, wrists], targets.points[:, wrists], targets.floor, scales["leg"], **opts
         )
     return solve_targets(spec, hm, targets, w, timestamps, weights, scales, spheres=spheres, interactions=interactions,
-                         object_points=object_points if interactions else ())  # fmt: skip
+                         object_points=object_points if interactions else (),
+                         free_joints=free_joints if interactions else ())  # fmt: skip
+
+
+def _free_bounds(
+    hm: HumanoidModel, free_joints: tuple, hand_on: NDArray, q_prev: NDArray, dt: float | None
+) -> tuple[NDArray, NDArray]:
+    """Joint bounds (J,) x 2 of one frame: a hand in contact has its ``free_joints`` bounds, one out of contact its
+    standing posture, reached from ``q_prev`` within the velocity limits."""
+    lo, hi = hm.lower.copy(), hm.upper.copy()
+    for side, cols, lower, upper in free_joints:
+        if hand_on[side]:
+            lo[cols], hi[cols] = lower, upper
+        else:
+            home = hm.q_home[7:][cols]
+            if dt is not None:
+                v = hm.velocity[cols] * dt
+                home = np.clip(home, q_prev[7:][cols] - v, q_prev[7:][cols] + v)
+            lo[cols] = hi[cols] = home
+    return lo, hi
 
 
 def solve_targets(
@@ -154,9 +175,13 @@ def solve_targets(
     spheres: SelfSpheres | None = None,
     interactions: tuple = (),
     object_points: tuple = (),
+    free_joints: tuple = (),
 ) -> SequenceResult:
     """Solve prepared targets frame by frame; ``point_weights`` (T, K) per-frame position-task weights;
-    ``interactions``: :class:`rwsdk.embodiments.humanoid.interaction.ObjectInteraction` of the demo's objects."""  # fmt: skip
+    ``interactions``: :class:`rwsdk.embodiments.humanoid.interaction.ObjectInteraction` of the demo's objects;
+    ``free_joints``: ``(side, columns (J,), lower (J,), upper (J,))`` [rad] per hand: joints ``hm`` holds at its
+    standing posture that move within these bounds on the frames that hand is in contact (the fingers close in the
+    solve) and go back to the standing posture within their velocity limits after it."""  # fmt: skip
     names = tuple(p.human for p in spec.body_map)
     arm = tuple(i for i, n in enumerate(names) if n in ("left_wrist", "right_wrist", "left_elbow", "right_elbow"))
     ik = WholeBodyIK(hm, weights, spheres, arm, object_points)
@@ -193,13 +218,14 @@ def solve_targets(
         )  # fmt: skip
         dt = None if t == 0 else float(timestamps[t] - timestamps[t - 1])
         q_prev = q
-        q, it = ik.solve(ft, q_prev, dt, max_iters=60 if t == 0 else None)
+        bounds = None if fo is None or not free_joints else _free_bounds(hm, free_joints, fo.hand_on, q_prev, dt)
+        q, it = ik.solve(ft, q_prev, dt, max_iters=60 if t == 0 else None, bounds=bounds)
         if ik.foot_miss(q, ft):  # not converged in the usual iterations: more, then a fresh start
-            q, more = ik.solve(ft, q, dt, max_iters=40, q_ref=q_prev)
+            q, more = ik.solve(ft, q, dt, max_iters=40, q_ref=q_prev, bounds=bounds)
             it += more
             if ik.foot_miss(q, ft):
                 fresh = _placed_home(hm, ft.points[0], ft.base_rot)
-                q2, more = ik.solve(ft, fresh, None, max_iters=60, q_ref=q_prev)
+                q2, more = ik.solve(ft, fresh, None, max_iters=60, q_ref=q_prev, bounds=bounds)
                 it += more
                 if ik.cost(q2, ft, q_prev) < ik.cost(q, ft, q_prev):
                     q = q2

@@ -11,7 +11,9 @@ Tasks, stacked as weighted residuals with analytic Jacobians (compiled, :mod:`rw
   last iterate does not sink in) gives a residual, handled as an active set within each step,
 - interaction (a carried object, :mod:`rwsdk.embodiments.humanoid.interaction`): a hand in contact pulled to its
   contact point on the object's surface, and the hand spheres, wrists and elbows kept out of every object's
-  convex hull (one-sided rows); absent without objects,
+  convex hull (one-sided rows), and a ``[hands]`` robot's fingertips pulled onto the surface while their hand is in
+  contact (the finger joints free on those frames: the hand closes on the object in the body solve); absent without
+  objects,
 - posture (towards the standing posture) and smoothness (towards the previous frame: root position,
   root rotation log, joint angles).
 
@@ -76,7 +78,8 @@ class SolverWeights:
     ``damping + error_damping * |e|^2``; ``max_step``: largest step norm (trust region);
     ``velocity_limits``: the joint velocity window around the previous frame (False: position limits only);
     ``contact``: a hand in contact pulled to its point on the object; ``penetration``: one-sided, a checked point
-    inside an object's hull."""
+    inside an object's hull; ``grip``: a fingertip of a hand in contact onto the object's surface (weak against the
+    palm's ``contact``: the fingers close, the hand is not pulled off its point)."""
 
     base_rot: float = 2.0
     torso_rot: float = 1.0
@@ -94,6 +97,7 @@ class SolverWeights:
     self_collision: float = 5.0
     contact: float = 20.0
     penetration: float = 200.0
+    grip: float = 2.0
     velocity_limits: bool = True
 
 
@@ -110,25 +114,30 @@ class WholeBodyIK:
         weights: SolverWeights,
         spheres: SelfSpheres | None = None,
         arm_points: tuple[int, ...] = (),
-        object_points: tuple[tuple[int, NDArray[np.float64], float], ...] = (),
+        object_points: tuple[tuple, ...] = (),
     ):
         """``arm_points``: body-point indices kept out of objects with the hand spheres (the wrists and elbows);
         ``object_points``: more spheres kept out of objects, (Pinocchio frame id, offset [m] in it, radius [m]) each
-        (the fingers of a ``[hands]`` robot)."""
+        (the fingers of a ``[hands]`` robot), optionally with a 4th entry: the side (0 left, 1 right) whose contact
+        pulls it onto the object's surface (a fingertip), -1 none."""
         from rwsdk.embodiments.humanoid.flat import WEIGHT_FIELDS, flatten
 
         self.hm, self.w = hm, weights
-        extra = tuple((f, off) for f, off, _ in object_points)
+        extra = tuple((pt[0], pt[1]) for pt in object_points)
         self.flat = flatten(hm, spheres if weights.self_collision > 0 else None, extra)  # weight 0: no sphere frames
         self.nv = hm.model.nv
         self._W = np.array([float(getattr(weights, f)) for f in WEIGHT_FIELDS])
         hands = self.flat.hand_frames if len(self.flat.hand_frames) == 2 else np.zeros(2, np.int64)
         self._hand_f = np.ascontiguousarray(hands, np.int64)
         self._checks = np.array([*self.flat.hand_frames.tolist(), *arm_points, *self.flat.extra_frames.tolist()], np.int64)
-        radii = [*hm.hand_radius[: len(self.flat.hand_frames)], *[0.0] * len(arm_points), *(r for _, _, r in object_points)]
+        radii = [*hm.hand_radius[: len(self.flat.hand_frames)], *[0.0] * len(arm_points), *(pt[2] for pt in object_points)]
         self._check_r = np.array(radii, float)
+        sides = [-1] * (len(self._checks) - len(object_points)) + [int(pt[3]) if len(pt) > 3 else -1 for pt in object_points]
+        self._pull_side = np.array(sides, np.int64)
+        self._no_pull = np.zeros(len(self._checks), np.bool_)
         self._no_objects = (np.zeros((2, 3)), np.zeros(2, np.bool_), np.zeros((0, 3, 3)), np.zeros((0, 3)),
-                            np.zeros((0, 4)), np.zeros((0, 2), np.int64), self._hand_f, self._checks, self._check_r)  # fmt: skip
+                            np.zeros((0, 4)), np.zeros((0, 2), np.int64), self._hand_f, self._checks, self._check_r,
+                            self._no_pull)  # fmt: skip
 
     def _inter(self, o: FrameObjects | None) -> tuple:
         if o is None:
@@ -140,6 +149,7 @@ class WholeBodyIK:
             np.ascontiguousarray(o.rotations, float), np.ascontiguousarray(o.positions, float),
             np.ascontiguousarray(o.planes, float), np.ascontiguousarray(o.ranges, np.int64),
             self._hand_f, self._checks, self._check_r,
+            (self._pull_side >= 0) & np.asarray(o.hand_on, np.bool_)[np.maximum(self._pull_side, 0)],
         )  # fmt: skip
 
     def _args(self, t: FrameTargets) -> tuple:
@@ -185,15 +195,17 @@ class WholeBodyIK:
         dt: float | None,
         max_iters: int | None = None,
         q_ref: NDArray | None = None,
+        bounds: tuple[NDArray, NDArray] | None = None,
     ) -> tuple[NDArray, int]:
         """Solve one frame from warm start ``q_prev`` (nq,); ``dt`` [s] sets the velocity window (None: none)
-        around ``q_ref`` (default ``q_prev``: the previous frame), which is also the smoothness reference."""
+        around ``q_ref`` (default ``q_prev``: the previous frame), which is also the smoothness reference;
+        ``bounds``: this frame's joint position bounds (J,) x 2 [rad] instead of the model's."""
         from rwsdk.embodiments.humanoid.flat import from_state, to_state
         from rwsdk.embodiments.humanoid.kernels import solve_frame
 
         hm = self.hm
         q_ref = q_prev if q_ref is None else q_ref
-        lo, hi = hm.lower, hm.upper
+        lo, hi = (hm.lower, hm.upper) if bounds is None else bounds
         if dt is not None and self.w.velocity_limits:
             lo = np.maximum(lo, q_ref[7:] - hm.velocity * dt)
             hi = np.minimum(hi, q_ref[7:] + hm.velocity * dt)
