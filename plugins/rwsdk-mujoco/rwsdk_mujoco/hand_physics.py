@@ -40,7 +40,13 @@ pose relative to the commanded grasp centre is read at the grasp (once: measured
 is judged drives the wrist (a composite: the arm, warm-started IK) so the object, held that way, goes where the
 human's went, blended in over :data:`FOLLOW_RAMP` frames after the grasp and out over the release; a grasp that
 caught the object more than :data:`FOLLOW_MAX` from the human's is left as it is. This is the set-down correction
-of the arms (:mod:`rwsdk_mujoco.setdown`) over the whole hold. Reported: ``hand["object_following"]``.
+of the arms (:mod:`rwsdk_mujoco.setdown`) over the whole hold. A force-limited grasp lets the object turn and slide
+as the hand carries it, after that one reading (on TACO Ability 1.2 cm / 0.37 rad, Shadow 4.4 cm / 0.31 rad,
+Allegro at 4 N m 4.9 cm / 0.15 rad off the human's roller at the end of the hold), so :data:`FOLLOW_PASSES` - 1
+more followed replays (not judged) each correct the targets by how the object then sat in the grasp, frame by frame
+(:func:`refollow`): 0.4-1.1 cm / 0.04-0.08 rad for the four hands that hold it. The judged replay is open loop
+as before: the wrist servos get the corrected targets, the object is free, the fingers are force-limited.
+Reported: ``hand["object_following"]``.
 
 *Judgement*: as for arms (:mod:`rwsdk_mujoco.follow`: grasp established, no drop, each hold followed within
 ``pos_tol`` / ``hold_rot_tol`` and lifted where the human lifted), with two differences. A drop is the object moving
@@ -72,6 +78,7 @@ CLEARANCE = True  # the palm clearance step (module docstring)
 FOLLOW = True  # the object-following step (module docstring)
 FOLLOW_RAMP = 10  # the object-following step blends in over this many frames after the grasp
 FOLLOW_MAX = (0.05, 0.6)  # [m], [rad] the largest correction at the grasp the object-following step makes
+FOLLOW_PASSES = 2  # the object-following step: the reading at the grasp, then this many - 1 corrections (refollow)
 
 
 def is_composite(embodiment: Any) -> bool:
@@ -309,6 +316,37 @@ def object_following(
     return out, weight
 
 
+def refollow(goal: np.ndarray, sim_obj: np.ndarray, human: np.ndarray, hold: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """The grasp-centre targets ``goal`` (T, 4, 4) of a followed replay corrected by how the object sat in it.
+
+    On each followed hold frame k (``weight`` > 0 and ``hold``, (T,)) the object's pose in the commanded grasp
+    centre, ``rel_k = goal[k]^-1 sim_obj[k]`` (the replay's ``sim_obj``, (T, 4, 4)), gives the target that puts it
+    at the human's ``human[k] rel_k^-1``; the correction (in the grasp-centre frame, smoothed over
+    :data:`RAMP_FRAMES` frames, scaled by ``weight``) is applied, frames after a hold moved as its last frame.
+    The object turns in a force-limited grasp as the hand carries it (Shadow: 0.3-0.4 rad on TACO), so the one
+    reading at the grasp (:func:`object_following`) misses what the fingers let it do later."""
+    from scipy.spatial.transform import Rotation
+
+    out = goal.copy()
+    on = np.flatnonzero((weight > 0) & hold)
+    if not on.size:
+        return out
+    rel = np.linalg.solve(goal[on], sim_obj[on])
+    delta = np.linalg.solve(goal[on], human[on] @ np.linalg.inv(rel))  # new target in the old target's frame
+    kernel = np.ones(RAMP_FRAMES) / RAMP_FRAMES
+    smooth = lambda x: np.stack([np.convolve(np.pad(c, RAMP_FRAMES // 2, mode="edge"), kernel, "valid") for c in x.T], 1)  # noqa: E731
+    shift = smooth(delta[:, :3, 3]) * weight[on, None]
+    turn = smooth(Rotation.from_matrix(delta[:, :3, :3]).as_rotvec()) * weight[on, None]
+    step = np.tile(np.eye(4), (len(on), 1, 1))
+    step[:, :3, :3], step[:, :3, 3] = Rotation.from_rotvec(turn).as_matrix(), shift
+    out[on] = goal[on] @ step
+    for b in np.flatnonzero(np.diff(np.r_[hold.astype(int), 0]) == -1):  # after each hold: moved as its last frame
+        nxt = np.flatnonzero(np.diff(np.r_[0, hold.astype(int)])[b + 1 :] == 1)
+        after = np.arange(b + 1, b + 1 + int(nxt[0]) if nxt.size else len(goal))
+        out[after] = (out[b] @ np.linalg.inv(goal[b]))[None] @ goal[after]
+    return out
+
+
 def palm_clearance(scene: Any, q_run: np.ndarray, human: np.ndarray, valid: np.ndarray, iterations: int = 8) -> np.ndarray:
     """(T, 3) [m] world translation per frame that takes the palm (the bodies welded to it) out of the object placed
     at the human's pose ``human`` (T, 4, 4) relative to the planned hand ``q_run`` (T, n; floating wrist columns
@@ -529,12 +567,18 @@ def replay_hand(
             plan = asked @ grasp_centre(hand)  # the grasp centre the servos were asked for (the arm: its FK)
             goal, follow_w = object_following(plan, first.obj, obj.poses[played], hold, first.grasp_frames)
             palm_goal = goal @ np.linalg.inv(grasp_centre(hand))
-            if not follow_w.any():
-                pass
-            elif composite:
-                q_run[:, :dof] = _arm_follow(embodiment, trajectory, q_run[:, :dof], palm_goal, follow_w > 0)
-            else:
-                q_run[:, :6] = wrist_columns(palm_goal, ref)[1]
+            for p in range(FOLLOW_PASSES if follow_w.any() else 0):
+                if p:  # a followed replay, not judged: how the object sat in the grasp then corrects the targets
+                    sc.data = mujoco.MjData(sc.model)
+                    again = run_physics(sc, q_run, t, hold, g, False, tol, reach, None)
+                    if not again.grasp_frames:
+                        break
+                    goal = refollow(goal, again.obj, obj.poses[played], hold, follow_w)
+                    palm_goal = goal @ np.linalg.inv(grasp_centre(hand))
+                if composite:
+                    q_run[:, :dof] = _arm_follow(embodiment, trajectory, q_run[:, :dof], palm_goal, follow_w > 0)
+                else:
+                    q_run[:, :6] = wrist_columns(palm_goal, ref)[1]
         sc.data = mujoco.MjData(sc.model)
     tr = run_physics(sc, q_run, t, hold, g, mode == "weld", tol, reach, on_frame)
     ref_tcp = _moved(palm, clear) @ grasp_centre(hand) if not follow_w.any() else goal  # what the wrist was asked

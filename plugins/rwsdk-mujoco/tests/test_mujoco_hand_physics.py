@@ -109,25 +109,48 @@ def test_a_hand_spec_sim_table_is_validated(tmp_path) -> None:
             parse_hand_sim(Table({"sim": bad}, path, ""))
 
 
-@pytest.mark.parametrize("name", ["ability-right", "inspire-right"])
-def test_a_hand_lifts_the_real_roller_with_its_fingers(name: str) -> None:
+@pytest.mark.parametrize("name", ["allegro-right", "ability-right", "inspire-right"])
+def test_a_hand_carries_the_real_roller_with_its_fingers(name: str) -> None:
     """The roller is a free body from its mesh, never welded: the fingers close on it (the closure step), it rises with
-    the hand by at least half the human's 0.185 m and ends the hold within 3 cm of the human's roller, and the report
-    fails it exactly when its rotation is off the human's by more than 0.3 rad. Measured 2026-12-24
-    (benchmarks/replay_hands_real.py): ability-right 1.4 cm / 0.31 rad, inspire-right 0.6 cm / 0.37 rad: both follow
-    the roller's position and both turn it in their grip a little more than the 0.3 rad the criterion allows."""
+    the hand by at least half the human's 0.185 m and ends the hold within 3 cm / 0.3 rad of the human's roller
+    (the report's success). Measured 2026-12-24 (benchmarks/replay_hands_real.py, object following with its
+    correction pass): allegro-right 0.6 cm / 0.04 rad (its spec's [sim] finger_force 4 N m; 17 cm off at 2 N m),
+    ability-right 0.4 cm / 0.08 rad, inspire-right 1.1 cm / 0.05 rad (1.2 cm / 0.37 and 1.6 cm / 0.17 rad with the
+    reading at the grasp alone)."""
     emb = rwsdk.get_embodiment(name)
     rep = simulator().replay(emb, trajectory(name), taco(), mode="physics", hold_rot_tol=0.3)
     assert rep.mode == "physics" and rep.object == "roller" and rep.gripper_model == "model file"
     assert rep.hand["hold_source"] == "human fingertip contact" and rep.hand["squeeze_max_rad"] > 0
     assert rep.hand["palm_clearance_max_m"] > 0.005  # the retargeted palm sat in the roller
+    assert rep.hand["finger_force"] == emb.spec.sim.finger_force
     assert len(rep.holds) == 1 and rep.grasp_frames and not rep.dropped
     hold = rep.holds[0]
     assert hold["human_lift"] > 0.15 and hold["sim_lift"] >= 0.5 * hold["human_lift"]
-    assert hold["pos_error"] <= 0.03
-    assert rep.success == (hold["rot_error"] <= 0.3), rep.reason
-    if not rep.success:
-        assert rep.reason.startswith("off the human's object at the end of the hold")
+    assert hold["pos_error"] <= 0.03 and hold["rot_error"] <= 0.3
+    assert rep.success, rep.reason
+
+
+def test_refollow_puts_an_object_that_sat_offset_in_the_grasp_where_the_human_had_it() -> None:
+    """If the object sat at a fixed offset ``off`` in the commanded grasp centre (not the offset the first reading
+    assumed), the corrected targets carry it, so held, onto the human's poses; frames after the hold move as its last."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(3)
+    T = 30
+    hold = np.r_[np.zeros(5), np.ones(20), np.zeros(5)].astype(bool)
+    weight = np.r_[np.zeros(5), np.ones(25)]
+    goal = np.tile(np.eye(4), (T, 1, 1))
+    goal[:, :3, 3] = np.cumsum(rng.normal(0, 0.005, (T, 3)), axis=0)
+    goal[:, :3, :3] = Rotation.from_rotvec(np.outer(np.linspace(0, 0.5, T), [0, 0, 1])).as_matrix()
+    lift = np.eye(4)
+    lift[:3, :3], lift[:3, 3] = Rotation.from_rotvec([0.0, 0.3, 0.0]).as_matrix(), [0.0, 0.0, 0.05]
+    human = goal @ lift  # the human's object a fixed way in the commanded grasp centre (the smoothing keeps it)
+    off = np.eye(4)
+    off[:3, :3], off[:3, 3] = Rotation.from_rotvec([0.2, 0.0, 0.1]).as_matrix(), [0.01, -0.02, 0.03]
+    out = hp.refollow(goal, goal @ off, human, hold, weight)
+    np.testing.assert_allclose((out @ off)[hold], human[hold], atol=1e-9)
+    np.testing.assert_allclose(out[:5], goal[:5])  # nothing before the follow weight rises
+    np.testing.assert_allclose(out[25:], (out[24] @ np.linalg.inv(goal[24]))[None] @ goal[25:], atol=1e-12)
 
 
 def test_the_composite_replays_arm_and_hand_in_one_physics_scene() -> None:
