@@ -165,6 +165,7 @@ def test_g1_hands_fingers_close_on_the_carried_box(tmp_path: Path) -> None:
         assert g["frames"] == contact[i]
         assert g["tip_gap_mean_m"] <= 0.02 and g["tip_gap_mean_m"] <= 0.6 * g["tip_gap_open_mean_m"]
         assert g["points_penetration_max_m"] <= g["points_penetration_open_max_m"]
+        assert g["tip_gap_solve_mean_m"] == g["tip_gap_mean_m"]  # closed in the body solve, returned as solved
         # the fingertips by FK against the cube itself (not the solver's hull distance), on a mid-carry frame
         tips = [p for p in emb.hands[s].embodiment.side_spec.points if p.is_tip]
         gaps = []
@@ -174,6 +175,10 @@ def test_g1_hands_fingers_close_on_the_carried_box(tmp_path: Path) -> None:
             local = (world - box.poses[30, :3, 3]) @ box.poses[30, :3, :3]
             gaps.append(np.abs(_box_distance(local, HALF) - np.array([p.radius for p in tips])).mean())
         assert gaps[0] < 0.02 and gaps[1] > gaps[0] + 0.005, (s, gaps)
+    inter = traj.metadata["humanoid_metrics"]["interaction"]["box"]
+    # every finger point counted: out of the box with the fingers closed, deep inside it with them open
+    assert inter["finger_penetration_max_m"] <= 0.01 and inter["max_penetration_all_m"] <= 0.01
+    assert opened.metadata["humanoid_metrics"]["interaction"]["box"]["finger_penetration_max_m"] > 0.02
     with pytest.raises(rwsdk.errors.ValidationError, match="grip"):
         emb.retarget(demo, grip="yes")
 

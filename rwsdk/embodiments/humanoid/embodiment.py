@@ -234,7 +234,7 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         if not isinstance(grip, bool):
             raise ValidationError(f"{self.name}.retarget grip", "True or False", repr(grip))
         traj, interactions = self._solve_keypoints(kp, demo.body.timestamps, hand=hand, demo=demo, **options)
-        traj = self._with_hands(traj, demo, objective, interactions if grip else ())
+        traj = self._with_hands(traj, demo, objective, interactions, grip)
         return traj if traj.objects else self._with_objects(traj, demo)
 
     def retarget_upper_body(self, demo: HOIDemo, *, hand: str = "right", **options: Any) -> RobotTrajectory:
@@ -298,10 +298,17 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         return pinned_hands(self.model, self.hands) if self.spec.hands else self.model
 
     def _with_hands(
-        self, traj: RobotTrajectory, demo: HOIDemo | None, objective: str = "vector", interactions: tuple = ()
+        self,
+        traj: RobotTrajectory,
+        demo: HOIDemo | None,
+        objective: str = "vector",
+        interactions: tuple = (),
+        grip: bool = True,
     ) -> RobotTrajectory:
-        """``traj`` with its hand columns filled (:func:`rwsdk.embodiments.humanoid.hands.fill_hands`) and closed on
-        the objects the hands touch (:func:`rwsdk.embodiments.humanoid.grip.close_fingers`; ``meta[side]["grip"]``);
+        """``traj`` with its hand columns filled (:func:`rwsdk.embodiments.humanoid.hands.fill_hands`) and, with
+        ``grip``, on the contact frames the fingers as the body solve closed them on the objects
+        (:func:`rwsdk.embodiments.humanoid.grip.close_fingers`; ``meta[side]["grip"]``); the interaction metrics gain
+        the deepest finger point of the returned fingers (``finger_penetration_max_m``, ``max_penetration_all_m``);
         unchanged without ``[hands]``."""
         if not self.spec.hands:
             return traj
@@ -311,13 +318,13 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
 
         hm = self.model
         out, meta = fill_hands(traj, self.hands, hm, demo, objective)
-        if any(o.geometry is not None for o in interactions):
-            closed, grip = close_fingers(hm, configurations(hm, out.q), self.hands, interactions, out.timestamps,
-                                         start=configurations(hm, traj.q), iterations=0)  # fmt: skip
+        if grip and any(o.geometry is not None for o in interactions):
+            closed, closing = close_fingers(hm, configurations(hm, out.q), self.hands, interactions, out.timestamps,
+                                            start=configurations(hm, traj.q), iterations=0)  # fmt: skip
             q = out.q.copy()
             q[:, : hm.dof] = closed[:, 7:]
             out = dataclasses.replace(out, q=q)
-            for side, g in grip.items():
+            for side, g in closing.items():
                 meta[side]["grip"] = g
         qj = out.q[:, : hm.dof]
         limit = ((qj < hm.lower - 1e-9) | (qj > hm.upper + 1e-9)).any(axis=1)

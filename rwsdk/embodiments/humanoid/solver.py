@@ -135,6 +135,8 @@ class WholeBodyIK:
         sides = [-1] * (len(self._checks) - len(object_points)) + [int(pt[3]) if len(pt) > 3 else -1 for pt in object_points]
         self._pull_side = np.array(sides, np.int64)
         self._no_pull = np.zeros(len(self._checks), np.bool_)
+        pulls = self._pull_side >= 0  # the checks a hand's contact pulls onto the surface (None: none, g1)
+        self._pulls, self._pull_hand = (pulls, np.maximum(self._pull_side, 0)) if pulls.any() else (None, None)
         self._no_objects = (np.zeros((2, 3)), np.zeros(2, np.bool_), np.zeros((0, 3, 3)), np.zeros((0, 3)),
                             np.zeros((0, 4)), np.zeros((0, 2), np.int64), self._hand_f, self._checks, self._check_r,
                             self._no_pull)  # fmt: skip
@@ -149,7 +151,7 @@ class WholeBodyIK:
             np.ascontiguousarray(o.rotations, float), np.ascontiguousarray(o.positions, float),
             np.ascontiguousarray(o.planes, float), np.ascontiguousarray(o.ranges, np.int64),
             self._hand_f, self._checks, self._check_r,
-            (self._pull_side >= 0) & np.asarray(o.hand_on, np.bool_)[np.maximum(self._pull_side, 0)],
+            self._no_pull if self._pulls is None else self._pulls & np.asarray(o.hand_on, np.bool_)[self._pull_hand],
         )  # fmt: skip
 
     def _args(self, t: FrameTargets) -> tuple:
