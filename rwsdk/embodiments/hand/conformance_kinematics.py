@@ -87,9 +87,7 @@ class HandFrameKinematics:
             local[:, p.keypoint] = np.einsum("ji,tj->ti", R, positions[:, i] - W) / s
         return local
 
-    def retarget_frames(
-        self, positions: NDArray[np.float64], rotations: None = None, sequence: bool = False
-    ) -> RobotTrajectory:
+    def retarget_frames(self, positions: NDArray[np.float64], rotations: None = None, sequence: bool = False) -> RobotTrajectory:
         """The hand's retargeting (:data:`RETARGET_OPTIONS`) of a demo whose keypoints map onto ``positions`` (T, P, 3)."""
         from rwsdk.core.demo import HOIDemo
         from rwsdk.core.hand import HandTrack

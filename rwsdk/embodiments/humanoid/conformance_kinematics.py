@@ -98,9 +98,7 @@ class HumanoidFrameKinematics:
         q[:, moving] = np.clip(centre + amp * np.sin(2 * np.pi * 0.6 * t + phase), self.lower[moving], self.upper[moving])
         return q
 
-    def retarget_frames(
-        self, positions: NDArray[np.float64], rotations: None = None, sequence: bool = False
-    ) -> RobotTrajectory:
+    def retarget_frames(self, positions: NDArray[np.float64], rotations: None = None, sequence: bool = False) -> RobotTrajectory:
         """:meth:`HumanoidEmbodiment.retarget_keypoints` of ``positions`` (T, K, 3) as human keypoints at 30 fps."""
         positions = np.asarray(positions, float)
         return self.emb.retarget_keypoints(positions, np.arange(len(positions)) / FPS)

@@ -90,7 +90,9 @@ def build_model(spec: HumanoidSpec, path: Path, package_dirs: tuple[str, ...]) -
         corners.append([_add_point(pin, model, fid, f"rwsdk_{foot.side}_corner{i}", c) for i, c in enumerate(foot.corners)])
     foot_ids = (_frame(model, spec.feet[0].frame, spec.spec_path), _frame(model, spec.feet[1].frame, spec.spec_path))
     hands = [spec.hand_point(s) for s in ("left", "right")]
-    hand_ids = tuple(_add_point(pin, model, _frame(model, h.link, spec.spec_path), f"rwsdk_{h.side}_hand", h.offset) for h in hands)
+    hand_ids = tuple(
+        _add_point(pin, model, _frame(model, h.link, spec.spec_path), f"rwsdk_{h.side}_hand", h.offset) for h in hands
+    )
     q_home = pin.neutral(model)
     for name, value in spec.home.items():
         if not model.existJointName(name):
