@@ -42,9 +42,9 @@ human's went, blended in over :data:`FOLLOW_RAMP` frames after the grasp and out
 caught the object more than :data:`FOLLOW_MAX` from the human's is left as it is. This is the set-down correction
 of the arms (:mod:`rwsdk_mujoco.setdown`) over the whole hold. A force-limited grasp lets the object turn and slide
 as the hand carries it, after that one reading (on TACO Ability 1.2 cm / 0.37 rad, Shadow 4.4 cm / 0.31 rad,
-Allegro at 4 N m 4.9 cm / 0.15 rad off the human's roller at the end of the hold), so :data:`FOLLOW_PASSES` - 1
+Allegro at 5 N m 3.7 cm / 0.64 rad off the human's roller at the end of the hold), so :data:`FOLLOW_PASSES` - 1
 more followed replays (not judged) each correct the targets by how the object then sat in the grasp, frame by frame
-(:func:`refollow`): 0.4-1.1 cm / 0.04-0.08 rad for the four hands that hold it. The judged replay is open loop
+(:func:`refollow`): 0.2-1.1 cm / 0.02-0.08 rad for the four hands that hold it. The judged replay is open loop
 as before: the wrist servos get the corrected targets, the object is free, the fingers are force-limited.
 Reported: ``hand["object_following"]``.
 

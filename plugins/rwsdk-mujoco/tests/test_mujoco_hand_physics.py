@@ -114,7 +114,7 @@ def test_a_hand_carries_the_real_roller_with_its_fingers(name: str) -> None:
     """The roller is a free body from its mesh, never welded: the fingers close on it (the closure step), it rises with
     the hand by at least half the human's 0.185 m and ends the hold within 3 cm / 0.3 rad of the human's roller
     (the report's success). Measured 2026-12-24 (benchmarks/replay_hands_real.py, object following with its
-    correction pass): allegro-right 0.6 cm / 0.04 rad (its spec's [sim] finger_force 4 N m; 17 cm off at 2 N m),
+    correction pass): allegro-right 0.2 cm / 0.02 rad (its spec's [sim] finger_force 5 N m; 17 cm off at 2 N m),
     ability-right 0.4 cm / 0.08 rad, inspire-right 1.1 cm / 0.05 rad (1.2 cm / 0.37 and 1.6 cm / 0.17 rad with the
     reading at the grasp alone)."""
     emb = rwsdk.get_embodiment(name)
