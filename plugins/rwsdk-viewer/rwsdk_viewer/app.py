@@ -51,6 +51,21 @@ def error_color(err_m: float, converged: bool = True) -> tuple[int, int, int]:
     return (round(40 + 190 * min(2 * a, 1.0)), round(200 - 170 * max(2 * a - 1, 0.0)), 40)
 
 
+def error_runs(err: np.ndarray) -> list[np.ndarray]:
+    """One (N,) copy of the per-frame errors ``err`` (N,) per run of consecutive finite values, NaN elsewhere (one
+    all-NaN array when none is finite): the plot's series of one robot, so that no line spans a frame without a
+    solve (see :meth:`Viewer._add_plot`)."""
+    err = np.asarray(err, float)
+    ok = np.isfinite(err)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
+    runs = []
+    for a, b in zip(edges[::2], edges[1::2]):
+        run = np.full(len(err), np.nan)
+        run[a:b] = err[a:b]
+        runs.append(run)
+    return runs or [np.full(len(err), np.nan)]
+
+
 def check_bindable(host: str, port: int) -> None:
     """Raise ValidationError unless a TCP server can listen on ``host`` (a busy ``port`` is fine: viser takes the
     next free one); viser itself would retry 1000 ports and then wait forever."""
@@ -315,20 +330,33 @@ class Viewer:
         self._set_group(name, bool(visible))
 
     def _add_plot(self, gui: Any) -> Any:
-        """Per-frame error [mm] of every robot against time from the start, and a spike at the current time
-        (uPlot has no null from numpy: a frame without a solve plots as 0)."""
+        """Per-frame error [mm] of every robot against time from the start, and a spike at the current time.
+
+        A frame without a solve (NaN error) is a gap in its robot's line, not a 0 (which reads as a perfect frame).
+        uPlot breaks a line only at ``null``, and viser 1.1.1 cannot send one: ``add_uplot`` and the handle's
+        ``data`` setter cast every array to float64, sent as a Float64Array, so a gap arrives as NaN; uPlot's
+        linear path takes NaN for data (``!= null``), its pixel is NaN and the canvas ignores ``lineTo(NaN)``, so
+        the line would be drawn straight across the unsolved frames (``spanGaps`` concerns nulls only). Each run
+        of solved frames is therefore a series of its own (:func:`error_runs`, same label and colour), NaN
+        elsewhere: its path starts at its first finite point and ends at its last, so the gaps stay empty.
+        """
         x = self.time.astype(np.float64)
         series: list[dict[str, Any]] = [{"label": "time [s]"}]
         data = [x]
+        finite: list[np.ndarray] = []
         for r in self._robots:
-            err = np.nan_to_num(np.array([r.error(int(f)) for f in r.frames]) * 1e3, nan=0.0, posinf=0.0)
-            data.append(err)
-            series.append({"label": f"{r.traj.embodiment} [mm]", "stroke": "rgb({},{},{})".format(*r.legend_color), "width": 2})
-        self._plot_peak = max(float(max(d.max() for d in data[1:])), 1e-3)
+            err = np.array([r.error(int(f)) for f in r.frames], float) * 1e3
+            err[~np.isfinite(err)] = np.nan
+            finite.append(err[np.isfinite(err)])
+            stroke = "rgb({},{},{})".format(*r.legend_color)
+            for run in error_runs(err):
+                data.append(run)
+                series.append({"label": f"{r.traj.embodiment} [mm]", "stroke": stroke, "width": 2})
+        self._plot_peak = max(float(max((f.max() for f in finite if len(f)), default=0.0)), 1e-3)
         data.append(np.zeros_like(x))
         series.append({"label": "now", "stroke": "rgb(90,90,90)", "width": 1})
         self._plot_data = data
-        return gui.add_uplot(tuple(data), tuple(series), title="error [mm] vs time [s]", aspect=1.6,
+        return gui.add_uplot(tuple(data), tuple(series), title="error [mm] vs time [s] (gap: no solve)", aspect=1.6,
                              scales={"x": {"time": False}})  # fmt: skip
 
     # ---------------------------------------------------------------- camera
@@ -447,7 +475,8 @@ class Viewer:
                     flags.append("joint limit")
                 if r.traj.self_collision is not None and bool(r.traj.self_collision[k]):
                     flags.append("self-collision")
-                r.text.value = f"error {err * 1e3:.2f} mm" + (f"; {', '.join(flags)}" if flags else "; converged")
+                shown = f"error {err * 1e3:.2f} mm" if np.isfinite(err) else "no solve"
+                r.text.value = shown + (f"; {', '.join(flags)}" if flags else "; converged")
             if self.plot is not None:
                 now = np.zeros(len(self.clock))
                 now[i] = self._plot_peak

@@ -174,3 +174,40 @@ def test_a_trajectorys_own_objects_are_drawn_where_it_puts_them() -> None:
             assert handle.visible
         finally:
             viewer.stop()
+
+
+def test_error_plot_leaves_frames_without_a_solve_as_gaps() -> None:
+    """A frame without a solve (NaN error) is no point of the plot (it was plotted as 0 mm, a perfect frame), and
+    no series' line spans it: every series is one run of solved frames (viser sends NaN, never null, to uPlot)."""
+    from rwsdk_viewer.app import Viewer
+
+    d = rwsdk.canonicalize(demo())[0]
+    traj = trajectory("so100")
+    res = np.asarray(traj.pos_residual, float).copy()
+    unsolved = np.zeros(len(res), bool)
+    unsolved[[0, 10, 11, 12, 25]] = True
+    res[unsolved] = np.nan
+    conv = np.asarray(traj.converged, bool) & ~unsolved
+    traj = dataclasses.replace(traj, pos_residual=res, converged=conv)
+    viewer = Viewer(d, [traj], [rwsdk.get_embodiment("so100").posed_model(traj)], port=free_port())
+    try:
+        r = viewer._robots[0]
+        expected = res[r.frames] * 1e3  # (N,) [mm] at each clock frame
+        runs = np.array(viewer._plot_data[1:-1])  # the robot's series (time first, "now" last)
+        assert len(viewer.plot.series) == len(viewer._plot_data)
+        assert {s["label"] for s in viewer.plot.series[1:-1]} == {"so100 [mm]"}
+        gaps = ~np.isfinite(expected)
+        assert gaps.any() and not np.isfinite(runs[:, gaps]).any()  # no series has a value at an unsolved frame
+        for run in runs:  # each series is one contiguous run of finite values
+            idx = np.flatnonzero(np.isfinite(run))
+            assert len(idx) and np.all(np.diff(idx) == 1)
+            np.testing.assert_allclose(run[idx], expected[idx], atol=1e-9)
+        np.testing.assert_allclose(np.nansum(np.nan_to_num(runs), axis=0)[~gaps], expected[~gaps], atol=1e-9)
+        assert len(runs) == len(np.flatnonzero(np.diff(np.concatenate([[0], (~gaps).astype(int), [0]])))) // 2
+        # what the browser gets: the same arrays, NaN at the gaps (viser casts to float64)
+        sent = viewer.plot.data
+        assert all(np.isnan(a[gaps]).all() for a in sent[1:-1])
+        viewer.show(int(np.flatnonzero(gaps)[0]))
+        assert r.text.value.startswith("no solve")
+    finally:
+        viewer.stop()
