@@ -60,11 +60,12 @@ AUGMENT: tuple[tuple[str, dict[str, Any]], ...] = (
 ESTIMATOR_OPTIONS = {"grasp_site": True}
 """The arms' grasp from the roller's mesh (robowheel_grasp's grasp site, docs/estimators/grasp.md): the hand-derived
 grasp point lies 1-2 cm outside the handle and closes along its length, and no arm lifts the roller (0/7)."""
-RENDER = {"cameras": ["third_person"], "width": 64, "height": 48, "mesh_cell": 0.004}
+RENDER = {"cameras": ["third_person"], "width": 64, "height": 48, "mesh_cell": 0.004, "quality": "fast"}
 """The dataset camera: 64 x 48 px, drawn from a copy of the scene whose visual meshes are clustered on a 4 mm grid
 (``[render] mesh_cell``, docs/data_engine.md): software OpenGL draws every one of an arm's 100k-270k visual triangles
 whatever the image size (iiwa7 on the TACO take: 113 ms of CPU a frame, 36 ms with the copy; mean pixel difference
-1.0-1.6 / 255 on iiwa7, kinova_gen3, ur5e and xarm7)."""
+1.0-1.6 / 255 on iiwa7, kinova_gen3, ur5e and xarm7), without multisampling (``quality = "fast"``: shadows kept,
+mean pixel difference 0.6-1.1 / 255, 1.7-2x less CPU per image in benchmarks/render_scale.py)."""
 FORMATS = ("hdf5", "lerobot")
 NEEDED = (
     ("reader", "hoi_npz", "rwsdk-readers"),

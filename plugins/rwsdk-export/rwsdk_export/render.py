@@ -93,6 +93,7 @@ def replay_with_frames(
     randomize: Any = None,
     after_frame: Any = None,
     mesh_cell: float | None = None,
+    quality: str = "full",
 ) -> tuple[Any, dict[str, NDArray[np.uint8]]]:
     """Replay in the MuJoCo simulator plugin and grab each camera on every frame.
 
@@ -105,11 +106,16 @@ def replay_with_frames(
         (a :class:`rwsdk_export.replay_state.ReplayRecorder` records the simulated state and the camera poses).
         ``mesh_cell`` [m] (not with ``randomize``): grab the frames from a :class:`CoarseView` of the scene, its visual
         meshes clustered on that grid (iiwa7 at 4 mm: 262k -> 73k faces, 3.2x less CPU per 64 x 48 frame, mean
-        pixel difference 1.0 / 255); None renders the scene's own meshes.
+        pixel difference 1.0 / 255); None renders the scene's own meshes. ``quality``
+        (:data:`rwsdk_mujoco.QUALITIES`): ``"full"`` (shadows, 4x multisampling), ``"fast"`` (no multisampling: mean
+        pixel difference under 1 / 255, ~1.8x less CPU), ``"flat"`` (no shadows either: a visibly different picture,
+        3-6x less CPU than full on the arms' meshes); measured in docs/data_engine.md, "Rendering at dataset scale".
     """
     import mujoco
-    from rwsdk_mujoco import offscreen_renderer
+    from rwsdk_mujoco import QUALITIES, make_renderer
 
+    if quality not in QUALITIES:
+        raise ValidationError("replay_with_frames quality", f"one of {list(QUALITIES)}", repr(quality))
     if width <= 0 or height <= 0 or width % 2 or height % 2:
         raise ValidationError("replay_with_frames size", "positive even width and height [px]", f"{width} x {height}")
     if mesh_cell is not None and not (isinstance(mesh_cell, (int, float)) and 0 < mesh_cell <= MAX_MESH_CELL):
@@ -132,7 +138,7 @@ def replay_with_frames(
                 state["view"] = RandomizedView(sc, randomize, trajectory, demo)
             else:
                 state["view"] = None if mesh_cell is None else CoarseView(sc, mesh_cell)
-            state["r"] = offscreen_renderer(sc.model if state["view"] is None else state["view"].model, height, width)
+            state["r"] = make_renderer(sc.model if state["view"] is None else state["view"].model, height, width, quality)
         if state["view"] is not None:
             state["view"].sync(sc.data)
         for cam in cameras:

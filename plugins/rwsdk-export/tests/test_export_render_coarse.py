@@ -75,3 +75,37 @@ def test_mesh_cell_is_checked(tmp_path: Path) -> None:
     sim, emb = rwsdk.get_plugin("simulator", "mujoco"), rwsdk.get_embodiment("panda")
     with pytest.raises(ValidationError, match="mesh_cell"):
         replay_with_frames(sim, emb, None, None, mesh_cell=0.004, randomize=1)
+
+
+def test_render_quality_is_checked_and_reaches_the_renderer(tmp_path: Path) -> None:
+    """``[render] quality``: "full" by default, "fast" / "flat" accepted, anything else a FileFormatError naming the
+    key; the renderer it makes draws no shadows for "flat" (a different, non-blank picture of the same pose)."""
+    import mujoco
+    from rwsdk_export.pipeline import load_config
+    from rwsdk_export.render import replay_with_frames
+    from rwsdk_mujoco import make_renderer
+
+    base = '[input]\nfolder = "."\n[retarget]\nembodiments = ["panda"]\n[export]\nout = "out"\n[render]\n'
+    (tmp_path / "P.toml").write_text(base)
+    assert load_config(tmp_path / "P.toml").render["quality"] == "full"
+    for good in ("fast", "flat"):
+        (tmp_path / "P.toml").write_text(base + f'quality = "{good}"\n')
+        assert load_config(tmp_path / "P.toml").render["quality"] == good
+    for bad in ('"shiny"', "1", '"FULL"'):
+        (tmp_path / "P.toml").write_text(base + f"quality = {bad}\n")
+        with pytest.raises(FileFormatError, match="quality"):
+            load_config(tmp_path / "P.toml")
+    sim, emb = rwsdk.get_plugin("simulator", "mujoco"), rwsdk.get_embodiment("panda")
+    with pytest.raises(ValidationError, match="quality"):
+        replay_with_frames(sim, emb, None, None, quality="shiny")
+    sc = sim.scene(emb, tuple(emb.model.joint_names))
+    mujoco.mj_forward(sc.model, sc.data)
+    images = {}
+    for quality in ("full", "flat"):
+        r = make_renderer(sc.model, 48, 64, quality)
+        r.update_scene(sc.data, camera="third_person")
+        images[quality] = r.render().astype(int)
+        assert bool(r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]) == (quality == "full")
+        r.close()
+    assert images["full"].std() > 5 and images["flat"].std() > 5
+    assert np.abs(images["full"] - images["flat"]).mean() > 0.5  # the shadows are gone

@@ -25,6 +25,7 @@ Example::
     height = 48
     randomize = 7                 # optional: visual randomization, base seed (or a table of options with seed)
     mesh_cell = 0.004             # optional [m]: render from a copy whose visual meshes are clustered on this grid
+    quality = "fast"              # optional: "full" (default), "fast" (no multisampling), "flat" (no shadows either)
     [export]
     formats = ["npz", "hdf5", "lerobot"]
     out = "out"
@@ -125,6 +126,15 @@ def _mesh_cell(path: Path, value: float | None) -> float | None:
     return float(value)
 
 
+def _quality(path: Path, value: str) -> str:
+    """``render.quality``: one of ``rwsdk_mujoco.QUALITIES``."""
+    from rwsdk_mujoco import QUALITIES
+
+    if value not in QUALITIES:
+        raise FileFormatError(path, f"key 'quality': expected one of {list(QUALITIES)}, got {value!r}")
+    return value
+
+
 def load_config(path: str | Path) -> PipelineConfig:
     """Parse and validate ``path``; FileFormatError naming the key for anything wrong."""
     from rwsdk.io.input_files import read_text
@@ -166,6 +176,7 @@ def load_config(path: str | Path) -> PipelineConfig:
             "height": _get(path, render, "height", int, 48),
             "randomize": _randomize(path, _get(path, render, "randomize", (int, dict), None)),
             "mesh_cell": _mesh_cell(path, _get(path, render, "mesh_cell", (int, float), None)),
+            "quality": _quality(path, _get(path, render, "quality", str, "full")),
         }
     if render is None and any(name == "visual" for name, _ in augs):
         raise FileFormatError(path, "augment 'visual' needs a [render] section (it changes rendered frames only)")

@@ -253,6 +253,6 @@ def _replay(
     cell = None if visual is not None else r.get("mesh_cell")  # a randomized view renders its own copy
     rep, frames = replay_with_frames(
         sim, emb, traj, demo, cameras=cams, width=r["width"], height=r["height"], mode=cfg["mode"], randomize=visual,
-        after_frame=recorder, mesh_cell=cell,
+        after_frame=recorder, mesh_cell=cell, quality=r.get("quality", "full"),
     )  # fmt: skip
     return rep.to_dict(), frames, recorder, visual
