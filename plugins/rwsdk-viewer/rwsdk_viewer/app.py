@@ -338,7 +338,10 @@ class Viewer:
         linear path takes NaN for data (``!= null``), its pixel is NaN and the canvas ignores ``lineTo(NaN)``, so
         the line would be drawn straight across the unsolved frames (``spanGaps`` concerns nulls only). Each run
         of solved frames is therefore a series of its own (:func:`error_runs`, same label and colour), NaN
-        elsewhere: its path starts at its first finite point and ends at its last, so the gaps stay empty.
+        elsewhere: its path starts at its first finite point and ends at its last, so the gaps stay empty. These
+        series are left out of the y range (``auto: False``): uPlot seeds a series' min / max with its first
+        non-null value, and a leading NaN made the whole y scale NaN (nothing drawn); the "now" series, 0 with a
+        spike of the largest error, is finite and spans the range instead.
         """
         x = self.time.astype(np.float64)
         series: list[dict[str, Any]] = [{"label": "time [s]"}]
@@ -351,7 +354,7 @@ class Viewer:
             stroke = "rgb({},{},{})".format(*r.legend_color)
             for run in error_runs(err):
                 data.append(run)
-                series.append({"label": f"{r.traj.embodiment} [mm]", "stroke": stroke, "width": 2})
+                series.append({"label": f"{r.traj.embodiment} [mm]", "stroke": stroke, "width": 2, "auto": False})
         self._plot_peak = max(float(max((f.max() for f in finite if len(f)), default=0.0)), 1e-3)
         data.append(np.zeros_like(x))
         series.append({"label": "now", "stroke": "rgb(90,90,90)", "width": 1})

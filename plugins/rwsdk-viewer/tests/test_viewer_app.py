@@ -204,6 +204,10 @@ def test_error_plot_leaves_frames_without_a_solve_as_gaps() -> None:
             np.testing.assert_allclose(run[idx], expected[idx], atol=1e-9)
         np.testing.assert_allclose(np.nansum(np.nan_to_num(runs), axis=0)[~gaps], expected[~gaps], atol=1e-9)
         assert len(runs) == len(np.flatnonzero(np.diff(np.concatenate([[0], (~gaps).astype(int), [0]])))) // 2
+        # uPlot seeds a series' y range with its first non-null value: a NaN there made the y scale NaN in
+        # Chromium (nothing drawn), so only finite series may enter the range
+        for spec, arr in zip(viewer.plot.series[1:], viewer._plot_data[1:]):
+            assert spec.get("auto", True) is False or np.isfinite(arr).all(), spec["label"]
         # what the browser gets: the same arrays, NaN at the gaps (viser casts to float64)
         sent = viewer.plot.data
         assert all(np.isnan(a[gaps]).all() for a in sent[1:-1])
