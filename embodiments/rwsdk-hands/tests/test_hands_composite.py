@@ -18,10 +18,71 @@ def composite():
     return rwsdk.get_plugin("embodiment", "ur5e-inspire-right")
 
 
-def test_mount_is_the_robosuite_mounting_rotation(composite) -> None:
-    # inspire_right_hand.xml: root body quat (0.7071068, 0.7071068, 0, 0) = +90 deg about x
-    assert np.allclose(composite.mount, [[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], atol=1e-6)
+def test_mount_puts_the_palm_on_the_flange_face_with_the_fingers_out(composite) -> None:
+    # spec [mount_offset] rpy (pi, 0, 0) on the hand file's root quat (+90 deg about x): Rx(-90), palm origin on the flange
+    assert np.allclose(composite.mount, [[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], atol=1e-6)
     assert composite.joint_names[:6] == composite.arm.spec.joints and len(composite.joint_names) == 6 + 12
+
+
+def _in_flange(composite, points_palm: np.ndarray) -> np.ndarray:
+    return points_palm @ composite.mount[:3, :3].T + composite.mount[:3, 3]
+
+
+def test_fingertips_point_away_from_the_arm(composite) -> None:
+    """FK: at rest and closed, every fingertip lies farther out along the flange normal (+z, the arm's tool
+    direction) than the palm origin, which lies farther out than wrist_3_link's origin."""
+    import mujoco
+
+    from rwsdk.embodiments.model_source import resolve
+
+    arm, hand = composite.arm, composite.hand
+    m = mujoco.MjModel.from_xml_path(str(resolve(arm.spec.model)[0]))
+    flange = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, arm.spec.ee_frame)
+    assert mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.body_parentid[flange])) == "wrist_3_link"
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, m.body_quat[flange])
+    wrist3 = -R.reshape(3, 3).T @ m.body_pos[flange]  # wrist_3_link's origin in the flange frame
+    assert wrist3[2] < -0.05  # the flange face is 98 mm out from wrist_3's axis point
+    lo, hi = hand.joint_limits()
+    for q in (hand.rest_pose(), hi, lo):
+        tips = _in_flange(composite, hand.points(q[None])[0, hand.tip_indices])
+        assert (tips[:, 2] > composite.mount[2, 3] + 0.05).all(), tips
+    assert composite.mount[2, 3] > wrist3[2]
+    assert np.allclose(composite.mount @ np.linalg.inv(composite.spec.mount_offset), _file_palm(composite), atol=1e-6)
+
+
+def _file_palm(composite) -> np.ndarray:
+    import dataclasses
+
+    from rwsdk.embodiments.composite.embodiment import ArmHandEmbodiment
+
+    return ArmHandEmbodiment(dataclasses.replace(composite.spec, mount_offset=np.eye(4)), "right").mount
+
+
+@pytest.mark.parametrize(
+    "table, message",
+    [
+        ("mount_offset = 3", "[mount_offset] is not a table"),
+        ("[mount_offset]\nxyz = [0.0, 0.0]\nrpy = [0.0, 0.0, 0.0]", "xyz must be an array of 3"),
+        ("[mount_offset]\nxyz = [0.0, 0.0, 0.0]", "rpy is missing"),
+        ("[mount_offset]\nmatrix = [[1, 0], [0, 1]]", "4x4"),
+    ],
+)
+def test_a_malformed_mount_offset_is_a_file_format_error(composite, tmp_path, table, message) -> None:
+    import shutil
+
+    from rwsdk.embodiments.spec import load_spec
+    from rwsdk.errors import FileFormatError
+
+    d = tmp_path / "ur5e_inspire"
+    shutil.copytree(composite.spec.directory, d)
+    text = (d / "spec.toml").read_text()
+    top = text[: text.index("\n[mount_offset]") + 1]
+    (d / "spec.toml").write_text(top + table + "\n")
+    with pytest.raises(FileFormatError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_spec(d, "arm+hand")
+    (d / "spec.toml").write_text(top)  # no [mount_offset]: the hand file's world frame sits on the flange
+    assert np.allclose(load_spec(d, "arm+hand").mount_offset, np.eye(4))
 
 
 def test_arm_follows_a_moving_wrist_and_hand_follows_fingers(composite) -> None:

@@ -9,8 +9,9 @@ joint has a position servo whose force / torque is limited by the hand spec's ``
 ``base_torque``: :mod:`rwsdk.embodiments.hand.sim`), as an arm carrying the hand would be.
 
 *Arm + hand* (a composite with ``mount = "model-root"``): the arm's model file placed where the trajectory's TCP
-poses put it, the hand model's top body on the arm's ``ee_frame`` body at the identity (the hand file's world frame
-is the flange), arm joints servoed as an arm's (:mod:`rwsdk_mujoco.scene`).
+poses put it, the hand model's top body on the arm's ``ee_frame`` body, the hand file's world frame at the spec's
+``mount_offset`` in the flange frame (so the palm sits at the composite's ``mount``), arm joints servoed as an arm's
+(:mod:`rwsdk_mujoco.scene`).
 
 In both, every finger joint gets a position servo with the spec's ``finger_kp`` / ``finger_force``; mimic joints
 follow their driver's target; a ``tcp`` site sits at the hand's grasp centre (:func:`grasp_centre`). The rest of
@@ -76,9 +77,10 @@ def _fingers(hand: Any) -> SimpleNamespace:
     )  # fmt: skip
 
 
-def _attach(spec: Any, parent: Any, child: Any, body: str, hand: Any) -> str:
-    """Attach ``child``'s body ``body`` (with its subtree) to body ``parent`` of ``spec`` at the identity; the hand's
-    joints keep their names (its other elements get :data:`PREFIX`). Returns the attached body's name.
+def _attach(spec: Any, parent: Any, child: Any, body: str, hand: Any, at: np.ndarray | None = None) -> str:
+    """Attach ``child``'s body ``body`` (with its subtree) to body ``parent`` of ``spec`` on a frame at ``at`` (4, 4)
+    in ``parent`` ([m]; the identity when None); the hand's joints keep their names (its other elements get
+    :data:`PREFIX`). Returns the attached body's name.
 
     Raises:
         ValidationError: the body or a finger joint is not in the hand's model file.
@@ -90,7 +92,8 @@ def _attach(spec: Any, parent: Any, child: Any, body: str, hand: Any) -> str:
         j.armature = FINGER_ARMATURE
     for key in ("njmax", "nconmax", "nuser_jnt", "nuser_site", "nuser_tendon", "nuser_actuator", "nuser_sensor"):
         setattr(child, key, getattr(spec, key))  # the scene's sizes win (MuJoCo warns of each conflict otherwise)
-    parent.add_frame().attach_body(src, PREFIX, "")
+    frame = parent.add_frame() if at is None else parent.add_frame(pos=at[:3, 3], quat=_quat(at))
+    frame.attach_body(src, PREFIX, "")
     return PREFIX + body
 
 
@@ -166,7 +169,8 @@ def _contact_model(scene: Scene) -> None:
 
 def build_arm_hand(composite: Any, arm_model: Any, objects: list, table_z: float) -> Scene:
     """Scene of an arm + hand composite: ``arm_model`` (the arm's RobotModel placed where the trajectory puts it)
-    with the hand model's top body on its ``ee_frame`` body (mount ``"model-root"``). Trajectory columns: the
+    with the hand model's top body on its ``ee_frame`` body (mount ``"model-root"``, the hand file's world frame at
+    the spec's ``mount_offset``: the palm at ``composite.mount``). Trajectory columns: the
     composite's (arm joints, then the hand's). The ``tcp`` site is the hand's grasp centre."""
     hand = composite.hand
     spec = load_robot_spec(arm_model)
@@ -177,7 +181,7 @@ def build_arm_hand(composite: Any, arm_model: Any, objects: list, table_z: float
     flange = spec.body(arm_model.ee_frame)
     if flange is None:
         raise ValidationError(f"mujoco scene({composite.name}).ee_frame", "a body of the arm model", arm_model.ee_frame)
-    _attach(spec, flange, child, tops[0].name, hand)
+    _attach(spec, flange, child, tops[0].name, hand, at=np.asarray(composite.spec.mount_offset, float))
     fingers = _fingers(hand)
     _rename_joints(spec, fingers.joints)
     model = SimpleNamespace(

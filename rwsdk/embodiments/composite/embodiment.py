@@ -2,8 +2,8 @@
 
 A composite is data (a robot directory of kind ``arm+hand``, :mod:`rwsdk.embodiments.composite.spec`): a robot
 reference to the arm, one to the hand, the sides, and where the palm sits on the arm's flange
-(``mount = "model-root"``: the palm's pose in the hand model's root frame, for hand models written to be attached
-at the flange, as robosuite's are).
+(``mount = "model-root"``: the hand model file's world frame on the flange, for hand models written to be attached
+at a flange, as robosuite's are, turned / shifted by the spec's optional ``[mount_offset]``).
 One trajectory holds the arm columns then the hand columns.
 """
 
@@ -57,7 +57,8 @@ class ArmHandEmbodiment(RobotDirectoryEmbodiment):
 
     @functools.cached_property
     def mount(self) -> NDArray[np.float64]:
-        """(4, 4) T_flange_palm: the palm body's pose in the hand model file's world frame.
+        """(4, 4) T_flange_palm [m]: ``spec.mount_offset`` (the hand file's world frame in the flange frame) times
+        the palm body's pose in the hand model file's world frame.
 
         Read with MuJoCo for MJCF models (Pinocchio's MJCF parser drops the pose of the top-level body,
         which is exactly the mounting rotation robosuite hands carry), with Pinocchio for URDF.
@@ -77,9 +78,9 @@ class ArmHandEmbodiment(RobotDirectoryEmbodiment):
             i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, sd.palm_frame)
             if i < 0:
                 raise FileFormatError(path, f"no body {sd.palm_frame!r} to mount")
-            return make_pose(quat_wxyz_to_matrix(data.xquat[i]), data.xpos[i])
+            return self.spec.mount_offset @ make_pose(quat_wxyz_to_matrix(data.xquat[i]), data.xpos[i])
         k = self.hand.kinematics
-        return np.asarray(k.model.frames[k.palm_frame].placement.homogeneous)
+        return self.spec.mount_offset @ np.asarray(k.model.frames[k.palm_frame].placement.homogeneous)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -164,7 +165,8 @@ class ArmHandEmbodiment(RobotDirectoryEmbodiment):
                 "max_pos_err_m": float(np.nanmax(at.pos_residual)) if valid.any() else None,
                 "max_rot_err_rad": float(np.nanmax(at.rot_residual)) if valid.any() else None,
             },
-            "mount": "model-root",
+            "mount": self.spec.mount,
+            "T_flange_palm": self.mount.tolist(),
             "arm_embodiment": self.arm.name,
             "hand_embodiment": self.hand.name,
         }

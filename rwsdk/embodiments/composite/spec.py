@@ -6,13 +6,16 @@ their robot directories when the spec is read, so a spec naming a robot that is 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
 
 from rwsdk.conventions import HAND_SIDES
 from rwsdk.embodiments.reference import resolve_reference
 from rwsdk.embodiments.robot_dir import RobotHeader
-from rwsdk.embodiments.toml_table import Table, req, req_strs
+from rwsdk.embodiments.toml_table import Table, pose_from, req, req_strs
 from rwsdk.errors import FileFormatError
 
 MOUNTS = ("model-root",)
@@ -24,8 +27,12 @@ class CompositeSpec:
 
     Attributes:
         arm_directory, hand_directory: the robot directories of the arm (kind ``arm``) and the hand (kind ``hand``).
-        mount: where the palm sits on the flange; ``"model-root"``: the palm's pose in the hand model's root frame
-            (hand models written to be attached at the flange, as robosuite's are).
+        mount: where the palm sits on the flange; ``"model-root"``: the hand model file's world frame is placed on
+            the flange (at ``mount_offset``), so the palm sits there at its pose in that file (hand models written to
+            be attached at a flange, as robosuite's are).
+        mount_offset: (4, 4) the pose of the hand model file's world frame in the flange frame ([m]), from the
+            optional ``[mount_offset]`` table (``xyz`` [m] + ``rpy`` [rad], URDF order, or a 4x4 ``matrix``);
+            identity when absent. The palm's pose on the flange is ``mount_offset @ T_file_palm``.
     """
 
     directory: Path
@@ -38,6 +45,7 @@ class CompositeSpec:
     hand_directory: Path
     sides: tuple[str, ...]
     mount: str
+    mount_offset: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
     kind: str = "arm+hand"
 
     @property
@@ -57,10 +65,12 @@ def from_tables(top: Table, header: RobotHeader) -> CompositeSpec:
     mount = req(top, "mount", str)
     if mount not in MOUNTS:
         raise FileFormatError(top.path, f"mount must be one of {MOUNTS}, got {mount!r}")
+    offset = pose_from(top.sub("mount_offset")) if "mount_offset" in top.data else np.eye(4)
     return CompositeSpec(
         **header.fields(),
         arm_directory=resolve_reference(req(top, "arm", str), top.path, "arm"),
         hand_directory=resolve_reference(req(top, "hand", str), top.path, "hand"),
         sides=sides,
         mount=mount,
+        mount_offset=offset,
     )
