@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from rwsdk.conventions import matrix_to_quat_wxyz
-from rwsdk.errors import ValidationError
+from rwsdk.errors import PluginNotFoundError, ValidationError
 
 LOG = logging.getLogger("rwsdk_viewer")
 
@@ -128,6 +128,14 @@ class RobotLayer:
         r = self.traj.pos_residual
         return float(r[k]) if r is not None else float("nan")
 
+    def tcp_pose(self, k: int) -> np.ndarray:
+        """(4, 4) where the TCP marker sits at trajectory frame ``k``: the forward kinematics of the drawn model at
+        the trajectory's joints under its TCP definition (arms; a composite's arm TCP, ``flange @ arm.spec.tcp``,
+        which ``ee_poses`` and ``targets`` refer to), so the marker stays on the drawn robot even when a file's
+        ``ee_poses`` are not its joints' FK; the trajectory's ``ee_poses[k]`` without a definition."""
+        fk = self.visual.tcp_pose(k)
+        return np.asarray(self.traj.ee_poses[k] if fk is None else fk, float)
+
     def converged(self, k: int) -> bool:
         c = self.traj.converged
         return bool(c[k]) if c is not None else True
@@ -170,6 +178,17 @@ def _kind(traj: Any) -> str:
         return ""
 
 
+def _tcp_definition(traj: Any) -> tuple[str, Any] | None:
+    from rwsdk.retargeting import get_embodiment
+    from rwsdk_viewer.loading import tcp_definition
+
+    try:
+        emb = get_embodiment(traj.embodiment)
+    except PluginNotFoundError:  # an unregistered embodiment: the marker at its ee_poses
+        return None
+    return tcp_definition(emb)
+
+
 class Viewer:
     """Serves ``demo`` (HOIDemo or None) and ``trajectories`` (RobotTrajectory), each drawn from its ``posed`` model.
 
@@ -178,7 +197,8 @@ class Viewer:
             arms, hands, humanoids and composites alike), over the trajectory's frames.
         host, port: where the viser server listens (port 0: a free port the OS picks; see :attr:`port`).
         visuals: optional :class:`~rwsdk_viewer.robot_visual.RobotVisual` per trajectory (``open_viewer`` passes them
-            with the composed grippers mounted); default: built from ``posed``.
+            with the composed grippers mounted); default: built from ``posed`` with the embodiment's TCP definition
+            (:func:`rwsdk_viewer.loading.tcp_definition`: the TCP marker is that TCP by the drawn model's FK).
     """
 
     def __init__(self, demo: Any, trajectories: list[Any], posed: list[Any], host: str = "127.0.0.1", port: int = 8080,
@@ -200,7 +220,8 @@ class Viewer:
         self.clock = np.asarray(demo.timestamps if demo is not None else trajectories[0].timestamps, float)
         self.time = self.clock - self.clock[0]
         meshes = [object_mesh(o) for o in demo.objects] if demo is not None else []
-        visuals = visuals if visuals is not None else [RobotVisual(pm) for pm in posed]
+        if visuals is None:
+            visuals = [RobotVisual(pm, tcp=_tcp_definition(t)) for t, pm in zip(trajectories, posed)]
         self._robots: list[RobotLayer] = []
         for k, (traj, visual) in enumerate(zip(trajectories, visuals)):
             kind = _kind(traj)
@@ -454,7 +475,7 @@ class Viewer:
                 k = int(r.frames[i])
                 for h, T in zip(r.handles, r.visual.poses(k)):
                     h.position, h.wxyz = T[:3, 3], matrix_to_quat_wxyz(T[:3, :3])
-                tcp = np.asarray(r.traj.ee_poses[k], float)
+                tcp = r.tcp_pose(k)
                 r.tcp.position, r.tcp.wxyz = tcp[:3, 3], matrix_to_quat_wxyz(tcp[:3, :3])
                 err, ok = r.error(k), r.converged(k)
                 r.tcp_dot.position = tcp[:3, 3]

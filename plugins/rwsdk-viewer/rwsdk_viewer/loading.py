@@ -73,13 +73,28 @@ def composed_gripper(embodiment: Any, trajectory: Any) -> Any:
     return embodiment.model.ee_frame, GripperVisual(gripper, columns)
 
 
+def tcp_definition(embodiment: Any) -> tuple[str, Any] | None:
+    """(flange frame, (4, 4) TCP offset [m]) the trajectory's ``ee_poses`` and ``targets`` refer to: an arm's own;
+    an arm + hand composite's is its arm's (``ee_poses`` are the arm TCP, ``flange @ arm.spec.tcp``; the palm sits at
+    ``flange @ mount``); None for the other kinds (a hand's ``ee_poses`` are its palm, a humanoid has none)."""
+    from rwsdk.embodiments.arm.embodiment import ArmEmbodiment
+    from rwsdk.embodiments.composite.embodiment import ArmHandEmbodiment
+
+    arm = embodiment.arm if isinstance(embodiment, ArmHandEmbodiment) else embodiment
+    if not isinstance(arm, ArmEmbodiment):
+        return None
+    return arm.model.ee_frame, arm.model.tcp_offset
+
+
 def robot_visual(embodiment: Any, trajectory: Any) -> Any:
     """The :class:`~rwsdk_viewer.robot_visual.RobotVisual` of ``trajectory``: its posed model (:func:`posed_model`),
-    with a composed gripper mounted on the flange (:func:`composed_gripper`)."""
+    with a composed gripper mounted on the flange (:func:`composed_gripper`) and its TCP definition
+    (:func:`tcp_definition`)."""
     from rwsdk_viewer.robot_visual import RobotVisual
 
     gripper = composed_gripper(embodiment, trajectory)
-    return RobotVisual(posed_model(embodiment, trajectory, drawn=set(gripper[1].joints) if gripper else set()), gripper)
+    pm = posed_model(embodiment, trajectory, drawn=set(gripper[1].joints) if gripper else set())
+    return RobotVisual(pm, gripper, tcp=tcp_definition(embodiment))
 
 
 def posed_model(embodiment: Any, trajectory: Any, drawn: frozenset[str] | set[str] = frozenset()) -> Any:

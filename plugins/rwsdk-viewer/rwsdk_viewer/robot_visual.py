@@ -136,11 +136,14 @@ class _FileVisual:
 class RobotVisual:
     """Visual parts of a posed model (with its attached ones) and their (4, 4) poses at each of its frames."""
 
-    def __init__(self, posed: Any, gripper: tuple[str, Any] | None = None) -> None:
+    def __init__(self, posed: Any, gripper: tuple[str, Any] | None = None, tcp: tuple[str, np.ndarray] | None = None) -> None:
         """``posed``: a :class:`rwsdk.kinematics.posed.PosedModel` (``embodiment.posed_model(trajectory)``);
         ``gripper``: (flange frame, :class:`rwsdk_viewer.gripper_visual.GripperVisual`) for a gripper the
-        simulator composes onto the arm (not in the model file), drawn on that frame."""
+        simulator composes onto the arm (not in the model file), drawn on that frame; ``tcp``: (flange frame,
+        (4, 4) TCP offset [m]) of the trajectory's TCP definition (an arm's, a composite's arm: ``ee_poses`` are
+        ``flange @ offset``), for :meth:`tcp_pose`."""
         self.posed = posed
+        self.tcp = None if tcp is None else (str(tcp[0]), np.asarray(tcp[1], float))
         self._files = [_FileVisual(p, "" if i == 0 else f"{p.source_path.stem}/") for i, p in enumerate(posed.parts)]
         self.parts: list[VisualPart] = [part for f in self._files for part in f.parts]
         self.gripper = gripper
@@ -163,6 +166,13 @@ class RobotVisual:
         if self.gripper is not None:
             poses.append(self.gripper[1].poses(k, self.frame_pose(k, self.gripper[0])))
         return np.concatenate(poses)
+
+    def tcp_pose(self, k: int) -> np.ndarray | None:
+        """(4, 4) the TCP at frame ``k`` by this model's forward kinematics of the trajectory's joints (the drawn
+        flange times the TCP offset), or None without a TCP definition (hands, humanoids: their ``ee_poses``)."""
+        if self.tcp is None:
+            return None
+        return self.frame_pose(k, self.tcp[0]) @ self.tcp[1]
 
     def frame_pose(self, k: int, frame: str) -> np.ndarray:
         """(4, 4) pose of the model frame ``frame`` (a link or body of any of the files) at frame ``k``, for checks

@@ -215,3 +215,45 @@ def test_error_plot_leaves_frames_without_a_solve_as_gaps() -> None:
         assert r.text.value.startswith("no solve")
     finally:
         viewer.stop()
+
+
+def test_composite_tcp_marker_is_the_fk_of_its_tcp_definition() -> None:
+    """ur5e-inspire-right: the marker is the composite's TCP, the arm's ``flange @ arm.spec.tcp`` that its
+    ``ee_poses`` and ``targets`` refer to, by rwsdk's own FK of the arm columns (not the flange, not the palm);
+    a file whose ``ee_poses`` are not its joints' FK still gets the marker on the drawn robot."""
+    from rwsdk_viewer.app import Viewer
+    from rwsdk_viewer.loading import robot_visual
+    from viewer_testlib import kind_trajectory
+
+    emb = rwsdk.get_embodiment("ur5e-inspire-right")
+    good = kind_trajectory("ur5e-inspire-right")
+    arm = emb.arm.model
+    q = np.asarray(good.q, float)[:, : arm.nq]
+    fk = np.stack([arm.fk(qk) for qk in q])
+    world = good.ee_poses[0] @ np.linalg.inv(fk[0])  # the posed base (posed_composite): ee_poses[0] = its FK
+    expected = world @ fk  # (T, 4, 4) the TCP by rwsdk's FK
+    shifted = np.asarray(good.ee_poses, float).copy()
+    shifted[1:, :3, 3] += [0.03, -0.02, 0.01]  # stored poses that are not the joints' FK (frame 0 keeps the base)
+    bad = dataclasses.replace(good, ee_poses=shifted)
+    for traj in (good, bad):
+        visual = robot_visual(emb, traj)
+        viewer = Viewer(None, [traj], [visual.posed], port=free_port(), visuals=[visual])
+        try:
+            r = viewer._robots[0]
+            for i in (0, len(viewer.clock) // 2, len(viewer.clock) - 1):
+                viewer.show(i)
+                k = int(r.frames[i])
+                np.testing.assert_allclose(r.tcp.position, expected[k][:3, 3], atol=1e-6)
+                np.testing.assert_allclose(r.tcp_dot.position, expected[k][:3, 3], atol=1e-6)
+                flange = visual.frame_pose(k, arm.ee_frame)
+                np.testing.assert_allclose(flange @ emb.arm.spec.tcp, expected[k], atol=1e-6)  # the drawn arm's TCP
+                assert np.linalg.norm(r.tcp.position - flange[:3, 3]) == pytest.approx(
+                    np.linalg.norm(emb.arm.spec.tcp[:3, 3]), abs=1e-6
+                )
+                if traj is good:  # rwsdk's own trajectory: its ee_poses and targets are that point
+                    np.testing.assert_allclose(r.tcp.position, traj.ee_poses[k][:3, 3], atol=1e-6)
+                    assert np.linalg.norm(traj.targets[k][:3, 3] - expected[k][:3, 3]) == pytest.approx(
+                        float(traj.pos_residual[k]), abs=1e-6
+                    )
+        finally:
+            viewer.stop()
