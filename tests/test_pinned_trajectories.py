@@ -36,6 +36,15 @@ clone, 283 of 994 frames differ from frame 244 on (max 0.48 rad, right_wrist_rol
 direction, where one different rounding moves the warm-started solve), with the same quality: keypoint error mean
 17.33 mm both, max 231.3 (was 231.0) mm, foot sliding 0.026 (was 0.029) mm per contact frame, jitter 132.4 (was
 131.2) rad/s^2, 933 converged frames and 0 self-colliding frames both.
+
+Re-pinned: g1 a third time, same code: a fresh-clone CI run of the tree failed this test again with that same
+signature (g1.q max |diff| 0.482 rad, 283 frames from frame 244 on), and so did this checkout, with an empty
+NUMBA_CACHE_DIR and with a warm one alike (those two runs equal bit for bit): the pin written above was not what
+the code computes on this machine type (AMD EPYC). Written from an empty NUMBA_CACHE_DIR; keypoint error mean
+17.37 mm (max 230.6), foot sliding 0.032 mm per contact frame (max 2.50 mm), jitter 131.3 rad/s^2, ground
+penetration 0.68 mm, 933 converged frames, 0 self-colliding frames. The divergence at frame 244 is a nearly
+unconstrained direction (right_wrist_roll_joint) where one rounding difference moves the warm-started solve; a CPU
+that rounds differently there can fail this test with the same signature, which then says nothing about the code.
 """
 
 from __future__ import annotations
