@@ -275,11 +275,7 @@ def _load_demo(header: dict, npz: Any, path: Path) -> HOIDemo:
         kw = {n: _get(npz, f"object{i}/{n}", path) for n in _OBJECT_ARRAYS}
         mesh = o.get("mesh")
         if mesh and mesh.get("embedded"):
-            import trimesh
-
-            verts, faces = _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path)
-            _check_mesh(verts, faces, path, f"object{i}")
-            mesh = trimesh.Trimesh(verts, faces, process=False)
+            mesh = _embedded_mesh(npz, i, path)
         elif mesh:
             mesh = mesh["path"]
         objects.append(ObjectTrack(name=o["name"], mesh=mesh, scale=o["scale"], tags=tuple(o["tags"]), uid=o["uid"], **kw))
@@ -317,15 +313,20 @@ def _load_trajectory(header: dict, npz: Any, path: Path) -> RobotTrajectory:
     )  # fmt: skip
 
 
+def _embedded_mesh(npz: Any, i: int, path: Path) -> Any:
+    """The trimesh of object ``i``'s mesh stored in the file (``object<i>/mesh_vertices`` / ``mesh_faces``), checked."""
+    import trimesh
+
+    verts, faces = _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path)
+    _check_mesh(verts, faces, path, f"object{i}")
+    return trimesh.Trimesh(verts, faces, process=False)
+
+
 def _load_trajectory_object(npz: Any, i: int, o: dict, timestamps: np.ndarray, path: Path) -> ObjectTrack:
     """Object ``i`` of a trajectory file; a mesh path must resolve inside the file's folder (the trust boundary)."""
     mesh = o.get("mesh")
     if mesh and mesh.get("embedded"):
-        import trimesh
-
-        verts, faces = _need(npz, f"object{i}/mesh_vertices", path), _need(npz, f"object{i}/mesh_faces", path)
-        _check_mesh(verts, faces, path, f"object{i}")
-        mesh = trimesh.Trimesh(verts, faces, process=False)
+        mesh = _embedded_mesh(npz, i, path)
     elif mesh:
         mesh = _confined_mesh_path(path, f"objects[{i}].mesh.path", mesh["path"])
     return ObjectTrack(
