@@ -419,21 +419,17 @@ def _arm_model(embodiment: Any, trajectory: Any) -> Any:
 
 def _arm_resolve(composite: Any, trajectory: Any, target: np.ndarray, moved: np.ndarray) -> np.ndarray:
     """(T, dof) the composite's arm joints for its palm poses ``target`` (T, 4, 4) on the frames ``moved`` (T,) bool
-    (the palm clearance, the object following), by the arm's own IK as :meth:`ArmHandEmbodiment.retarget` solves it;
-    the other frames keep the trajectory's joints."""
-    from rwsdk.core.grasp import GraspAction
-
-    arm = composite.arm
-    dof = arm.model.nq
+    (the palm clearance), each run of them solved warm-started from the trajectory's joints at the frame before it
+    (:func:`_arm_follow`); the other frames keep the trajectory's joints. A re-anchored solve (the arm's own
+    retarget) picked another IK branch on TACO: a 6.4 rad joint step at frames 15/16 and 120, the hand 1.14 m off
+    its plan; warm-started the steps stay <= 0.13 rad/frame."""
+    dof = composite.arm.model.nq
     q = np.asarray(trajectory.q, float)[:, :dof].copy()
-    if not moved.any():
-        return q
-    tcp = target @ np.linalg.inv(np.asarray(composite.mount)) @ arm.spec.tcp
-    valid = np.ones(len(q), bool)
-    grasp = GraspAction(side=composite.side, timestamps=np.asarray(trajectory.timestamps, float), ee_poses=tcp,
-                        closure=np.zeros(len(q)), valid=valid, frame="canonical")  # fmt: skip
-    at = arm.retarget_actions(grasp)
-    q[moved] = np.asarray(at.q, float)[moved, :dof]
+    edges = np.diff(np.r_[0, moved.astype(int), 0])
+    for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True):
+        run = np.zeros(len(q), bool)
+        run[a:b] = True
+        q = _arm_follow(composite, trajectory, q, target, run)
     return q
 
 
@@ -445,10 +441,10 @@ def _arm_palms(composite: Any, trajectory: Any, q_arm: np.ndarray) -> np.ndarray
 
 
 def _arm_follow(composite: Any, trajectory: Any, q_arm: np.ndarray, target: np.ndarray, on: np.ndarray) -> np.ndarray:
-    """(T, dof) the arm joints ``q_arm`` (T, dof) with the frames ``on`` (T,) bool (one run, after frame 0) re-solved
-    for the palm poses ``target`` (T, 4, 4), warm-started from the frame before them: the IK branch stays the one
-    the replay is on (a re-anchored solve, as :func:`_arm_resolve`, may pick another when the targets near its
-    anchor move: ur5e jumped 4.8 rad)."""
+    """(T, dof) the arm joints ``q_arm`` (T, dof) with the frames ``on`` (T,) bool (one run) re-solved for the palm
+    poses ``target`` (T, 4, 4), warm-started from the frame before them (frame 0's own joints for a run from frame 0):
+    the IK branch stays the one the replay is on (a re-anchored solve, the arm's own retarget, may pick another when
+    the targets near its anchor move: ur5e jumped 4.8 rad)."""
     from rwsdk.ik.solve import solve_sequence
 
     arm = composite.arm
@@ -456,7 +452,7 @@ def _arm_follow(composite: Any, trajectory: Any, q_arm: np.ndarray, target: np.n
     a, b = int(idx[0]), int(idx[-1]) + 1
     tcp = target[a:b] @ np.linalg.inv(np.asarray(composite.mount)) @ arm.spec.tcp
     dt = float(np.median(np.diff(np.asarray(trajectory.timestamps, float))))
-    res = solve_sequence(_arm_model(composite, trajectory), tcp, q_init=q_arm[a - 1], options=arm.ik_options(dt))
+    res = solve_sequence(_arm_model(composite, trajectory), tcp, q_init=q_arm[max(a - 1, 0)], options=arm.ik_options(dt))
     out = q_arm.copy()
     out[a:b] = np.asarray(res.q, float)[:, : q_arm.shape[1]]
     return out

@@ -5,10 +5,21 @@ reference to the arm, one to the hand, the sides, and where the palm sits on the
 (``mount = "model-root"``: the hand model file's world frame on the flange, for hand models written to be attached
 at a flange, as robosuite's are, turned / shifted by the spec's optional ``[mount_offset]``).
 One trajectory holds the arm columns then the hand columns.
+
+*Base placement* (:meth:`ArmHandEmbodiment.placed_arm`): an arm spec places its base for its own gripper, whose flange
+stands over the object (a top-down grasp at the canonical origin puts it ``|base xy|`` from the base: 0.45 m for
+the UR5e). A composite's flange is where the human's wrist is, and a human hand reaches the object from the side
+nearest the robot: on the TACO take the UR5e's flange targets stood 0.23-0.34 m from its base (elbow folded
+2.4-3.0 rad), the arm missed the approach by up to 0.22 m and knocked the roller over. So the base is moved back
+along its horizontal line to the object until the median flange target stands at the spec's distance (never
+nearer than the spec); the arm's own yaw placement (``[base].placement``) then acts on that pose.
+``metadata["arm"]["base_shift_m"]`` records the shift, ``metadata["base_pose"]`` the base the arm stood at.
 """
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import functools
 from typing import Any
 
@@ -124,6 +135,25 @@ class ArmHandEmbodiment(RobotDirectoryEmbodiment):
 
         return posed_composite(self, trajectory)
 
+    def placed_arm(self, flange: NDArray[np.float64]) -> tuple[ArmEmbodiment, float]:
+        """The arm with its base moved back for the flange targets ``flange`` (N, 4, 4) [m] (module docstring), and
+        the shift [m] (0.0: the arm itself, already far enough back or a base over the origin)."""
+        s = self.arm.spec
+        base = np.asarray(s.base.pose, float)
+        r0 = float(np.linalg.norm(base[:2, 3]))
+        if r0 < 1e-9 or not len(flange):
+            return self.arm, 0.0
+        r = float(np.median(np.linalg.norm(flange[:, :2, 3] - base[:2, 3], axis=1)))
+        shift = max(0.0, r0 - r)
+        if shift < 1e-6:
+            return self.arm, 0.0
+        pose = base.copy()
+        pose[:2, 3] *= (r0 + shift) / r0  # along the base's horizontal line away from the object
+        placed = copy.copy(self.arm)
+        placed.spec = dataclasses.replace(s, base=dataclasses.replace(s.base, pose=pose))
+        placed.__dict__["model"] = self.arm.model.with_base(pose)  # the cached model, re-placed (no reload)
+        return placed, shift
+
     def retarget(
         self,
         demo: CanonicalActions | HOIDemo,
@@ -152,7 +182,8 @@ class ArmHandEmbodiment(RobotDirectoryEmbodiment):
             valid=valid,
             frame=demo.frame,
         )
-        at = self.arm.retarget_actions(grasp, ik_backend=ik_backend)
+        arm, shift = self.placed_arm(flange[valid])
+        at = arm.retarget_actions(grasp, ik_backend=ik_backend)
         dof = len(self.arm.spec.joints)
         lo, hi = self.joint_limits()
         q = np.hstack([at.q[:, :dof], ht.q])
@@ -164,7 +195,9 @@ class ArmHandEmbodiment(RobotDirectoryEmbodiment):
                 "mean_pos_err_m": float(np.nanmean(at.pos_residual)) if valid.any() else None,
                 "max_pos_err_m": float(np.nanmax(at.pos_residual)) if valid.any() else None,
                 "max_rot_err_rad": float(np.nanmax(at.rot_residual)) if valid.any() else None,
+                "base_shift_m": shift,
             },
+            "base_pose": at.metadata.get("base_pose"),
             "mount": self.spec.mount,
             "T_flange_palm": self.mount.tolist(),
             "arm_embodiment": self.arm.name,
