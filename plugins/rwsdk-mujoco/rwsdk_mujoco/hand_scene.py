@@ -191,8 +191,45 @@ def build_arm_hand(composite: Any, arm_model: Any, objects: list, table_z: float
     )  # fmt: skip
     sim = getattr(composite.arm.spec, "sim", None)
     sc = build_scene(model, tuple(composite.joint_names), objects, table_z, fingers, sim=sim, spec=spec)
+    _arm_torque_limits(sc, arm_model)
     _contact_model(sc)
     return sc
+
+
+def file_torque_limits(arm_model: Any) -> dict[str, float]:
+    """[N m] per joint: the torque limit of the arm model file's own actuator on it (an MJCF's ``ctrlrange`` of a
+    ``motor``, ``forcerange`` otherwise, the joint's ``actuatorfrcrange``; robosuite's UR5e: the UR's rated 150 N m
+    on the base, shoulder and elbow, 28 N m on the wrists); none for a URDF or a file without actuators."""
+    import mujoco
+
+    if getattr(arm_model, "source_format", "mjcf") == "urdf":
+        return {}
+    spec = mujoco.MjSpec.from_file(str(arm_model.source_path))
+    out: dict[str, float] = {}
+    for j in spec.joints:
+        if j.actfrclimited == mujoco.mjtLimited.mjLIMITED_TRUE:
+            out[j.name] = float(np.abs(j.actfrcrange).max())
+    for a in spec.actuators:
+        is_motor = a.gaintype == mujoco.mjtGain.mjGAIN_FIXED and a.biastype == mujoco.mjtBias.mjBIAS_NONE
+        if is_motor and a.ctrllimited == mujoco.mjtLimited.mjLIMITED_TRUE:
+            out[a.target] = float(np.abs(a.ctrlrange).max() * abs(a.gear[0]))
+        elif a.forcelimited == mujoco.mjtLimited.mjLIMITED_TRUE:
+            out[a.target] = float(np.abs(a.forcerange).max())
+    return out
+
+
+def _arm_torque_limits(scene: Scene, arm_model: Any) -> None:
+    """The composite's arm servos limited to the model file's own torque limits (:func:`file_torque_limits`): a real
+    arm carrying a hand yields where the hand meets the object (the floating hand's force-limited wrist, the same
+    idea), where the arms' default servo limit (:data:`rwsdk_mujoco.scene.ARM_FORCE`) crushed the TACO roller with
+    1-5 kN contact forces in the composite's closing grasp."""
+    import mujoco
+
+    m = scene.model
+    for joint, limit in file_torque_limits(arm_model).items():
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{joint}")
+        if a >= 0 and joint in arm_model.joint_names:
+            m.actuator_forcerange[a] = [-limit, limit]
 
 
 def _quat(T: np.ndarray) -> np.ndarray:
