@@ -115,3 +115,34 @@ def test_real_recording_through_the_composite(composite) -> None:
     traj = composite.retarget(canon, objective="vector")
     assert traj.metadata["hand_metrics"]["fingertip_err_mean_m"] < 0.025
     assert traj.metadata["arm"]["max_pos_err_m"] < 1e-3
+
+
+def test_the_base_moves_back_when_the_flange_targets_stand_near_it(composite) -> None:
+    """placed_arm: flange targets nearer the base than the spec's base-to-object distance (UR5e: 0.45 m) move the
+    base back along its horizontal line to the object by the difference of the median; farther ones leave the arm."""
+    from rwsdk.conventions import make_pose
+
+    base = np.asarray(composite.arm.spec.base.pose, float)
+    r0 = np.linalg.norm(base[:2, 3])
+    u = -base[:2, 3] / r0  # from the base towards the object
+    near = np.stack([make_pose(np.eye(3), np.r_[base[:2, 3] + d * u, 0.2]) for d in (0.20, 0.25, 0.30)])
+    arm, shift = composite.placed_arm(near)
+    assert shift == pytest.approx(r0 - 0.25)
+    moved = np.asarray(arm.model.base_pose)
+    assert np.linalg.norm(moved[:2, 3]) == pytest.approx(r0 + shift)
+    np.testing.assert_allclose(moved[:3, :3], base[:3, :3])
+    assert moved[2, 3] == pytest.approx(base[2, 3])
+    assert np.linalg.norm(near[1, :2, 3] - moved[:2, 3]) == pytest.approx(r0)  # the median target at the spec's distance
+    np.testing.assert_allclose(composite.arm.model.base_pose, base)  # the composite's own arm is left as it was
+    far = near.copy()
+    far[:, :2, 3] = base[:2, 3] + 0.6 * u
+    assert composite.placed_arm(far) == (composite.arm, 0.0)
+
+
+def test_a_recording_whose_flange_stands_far_enough_keeps_the_spec_base(composite) -> None:
+    """The bundled recording's flange targets stand at least the spec's distance from the base: no shift, the
+    spec's base pose recorded (the TACO take, where they stand 0.23-0.34 m away, is moved back: the MuJoCo test)."""
+    canon = canonicalize(sample_demo())[0]
+    traj = composite.retarget(canon, objective="vector")
+    assert traj.metadata["arm"]["base_shift_m"] == 0.0
+    np.testing.assert_allclose(traj.metadata["base_pose"], composite.arm.spec.base.pose, atol=1e-12)

@@ -165,4 +165,32 @@ def test_the_composite_replays_arm_and_hand_in_one_physics_scene() -> None:
     flange = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, emb.arm.spec.ee_frame)
     T = lambda b: np.vstack([np.c_[d.xmat[b].reshape(3, 3), d.xpos[b]], [0, 0, 0, 1]])  # noqa: E731
     np.testing.assert_allclose(np.linalg.solve(T(flange), T(palm)), emb.mount, atol=1e-6)  # the palm on the flange
-    assert rep.reason or rep.success  # judged as the hands are
+    for joint, limit in (("shoulder_lift_joint", 150.0), ("wrist_1_joint", 28.0)):  # the file's own motors (UR rated)
+        a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"servo_{joint}")
+        np.testing.assert_allclose(m.actuator_forcerange[a], [-limit, limit])
+    # the human reaches from the robot's side: the base stands farther back than the UR5e spec's 0.45 m
+    assert trajectory("ur5e-inspire-right").metadata["arm"]["base_shift_m"] > 0.1
+    # holds the real roller as the floating hands do: grasped, carried up with the human's, no drop
+    assert rep.success, rep.reason
+    hold = rep.holds[0]
+    assert hold["pos_error"] < 0.03 and hold["rot_error"] < 0.3 and not rep.dropped
+    assert hold["sim_lift"] > 0.8 * hold["human_lift"]
+
+
+def test_the_composite_re_solve_stays_on_the_arm_s_ik_branch() -> None:
+    """_arm_resolve (the palm clearance's re-solve) of the TACO plan with the palms moved 2 cm up on two runs of
+    frames: warm-started from the frame before each run, the joints step at most 0.2 rad per frame (a re-anchored
+    solve jumped 6.4 rad between frames 15 / 16 and at 120) and the arm's palm lands on the moved poses."""
+    emb = rwsdk.get_embodiment("ur5e-inspire-right")
+    traj = trajectory("ur5e-inspire-right")
+    palm = hp.palm_poses(emb, traj)
+    moved = np.zeros(len(palm), bool)
+    moved[10:60] = moved[110:140] = True
+    target = palm.copy()
+    target[moved, 2, 3] += 0.02
+    q = hp._arm_resolve(emb, traj, target, moved)
+    np.testing.assert_array_equal(q[~moved], np.asarray(traj.q)[~moved, :6])
+    assert np.abs(np.diff(q, axis=0)).max() < 0.2
+    reached = hp._arm_palms(emb, traj, q)
+    err = np.linalg.norm(reached[moved, :3, 3] - target[moved, :3, 3], axis=1)
+    assert np.median(err) < 0.01
