@@ -11,7 +11,7 @@ human's own hand mesh enters it by at most 6 mm (measured against the mesh and a
 position-servoed palm 2 cm inside the roller shoves it away. So on the frames around each hold the wrist is moved
 out along the mean contact normal until the palm's collision geometry (the bodies welded to the palm) clears the
 object placed at the human's pose relative to the planned hand (:func:`palm_clearance`; reported as
-``palm_clearance_max_m``); a composite's arm re-solves its IK for the moved palm.
+``palm_clearance_max_m``); a composite's arm re-solves its IK for the moved palm, warm-started (:func:`_arm_resolve`).
 
 *Hold frames*: the demo's ``hold`` segments of the target when it has them; else the human's contact frames: the
 thumb tip and at least one other fingertip of the human hand within :data:`HOLD_CONTACT` of the object's surface

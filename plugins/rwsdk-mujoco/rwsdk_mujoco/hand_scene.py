@@ -11,7 +11,8 @@ joint has a position servo whose force / torque is limited by the hand spec's ``
 *Arm + hand* (a composite with ``mount = "model-root"``): the arm's model file placed where the trajectory's TCP
 poses put it, the hand model's top body on the arm's ``ee_frame`` body, the hand file's world frame at the spec's
 ``mount_offset`` in the flange frame (so the palm sits at the composite's ``mount``), arm joints servoed as an arm's
-(:mod:`rwsdk_mujoco.scene`).
+(:mod:`rwsdk_mujoco.scene`) but with the torque limits of the arm model file's own actuators where it has them
+(:func:`file_torque_limits`: a force-limited arm yields where the hand meets the object, as the floating wrist does).
 
 In both, every finger joint gets a position servo with the spec's ``finger_kp`` / ``finger_force``; mimic joints
 follow their driver's target; a ``tcp`` site sits at the hand's grasp centre (:func:`grasp_centre`). The rest of
