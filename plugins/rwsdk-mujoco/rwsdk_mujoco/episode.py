@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -243,3 +244,15 @@ def run_kinematic(scene: Scene, q: np.ndarray, on_frame: Callable[[int], None] |
         if on_frame is not None:
             on_frame(k)
     return Trace(tcp, None, pen, 0, 0, None, [])
+
+
+def bystanders(sc: Any, trace: Any, demo: Any) -> tuple[dict[str, dict[str, Any]], tuple[str, ...]]:
+    """The replay's objects other than its target: ``{name: {"body": "free" | "fixed", "displacement": m}}`` (how far
+    each free one moved from its start, from ``trace.others``), and the demo's objects the scene left out."""
+    others = {}
+    for name, (_, adr, _) in sc.objects.items():
+        if name == sc.target:
+            continue
+        moved = 0.0 if adr < 0 else float(np.linalg.norm(trace.others[name] - trace.others[name][0], axis=1).max())
+        others[name] = {"body": "free" if adr >= 0 else "fixed", "displacement": moved}
+    return others, tuple(o.name for o in demo.objects if o.name not in sc.objects)

@@ -590,13 +590,9 @@ def replay_hand(
     set_down = rep.reason if rep.reason.startswith("final object pose") else ""
     if set_down:  # judged by the holds (module docstring): the set-down after the release is reported, not judged
         rep = dataclasses.replace(rep, success=True, failure_frame=None, reason="")
-    others = {}
-    for name, (_, adr, _) in sc.objects.items():
-        if name == sc.target:
-            continue
-        moved = 0.0 if adr < 0 else float(np.linalg.norm(tr.others[name] - tr.others[name][0], axis=1).max())
-        others[name] = {"body": "free" if adr >= 0 else "fixed", "displacement": moved}
-    omitted = tuple(o.name for o in demo.objects if o.name not in sc.objects)
+    from rwsdk_mujoco.episode import bystanders
+
+    others, omitted = bystanders(sc, tr, demo)
     squeezed_frames = {
         f: int((np.abs(extra[:, (finger == i) & (sign != 0)]) > 1e-9).any(axis=1).sum()) for i, f in enumerate(fingers)
     }

@@ -11,7 +11,7 @@ from rwsdk.conventions import rotation_angle
 from rwsdk.errors import FrameMismatchError, ValidationError
 from rwsdk.plugins import has_capability
 from rwsdk_mujoco.clock import source_frames
-from rwsdk_mujoco.episode import Tolerances, Trace, run_kinematic, run_physics, tcp_pose
+from rwsdk_mujoco.episode import Tolerances, Trace, bystanders, run_kinematic, run_physics, tcp_pose
 from rwsdk_mujoco.report import MODES, ReplayReport
 from rwsdk_mujoco.trajectory_objects import posing_shown, shown_objects
 
@@ -310,13 +310,7 @@ class MujocoSimulator:
             embodiment.name, mode, tr, ee, target, held, tol, len(t), float(t[-1] - t[0]), follow=follow, ik_none=ik_none
         )
         if mode != "kinematic":
-            others = {}
-            for name, (_, adr, _) in sc.objects.items():
-                if name == sc.target:
-                    continue
-                moved = 0.0 if adr < 0 else float(np.linalg.norm(tr.others[name] - tr.others[name][0], axis=1).max())
-                others[name] = {"body": "free" if adr >= 0 else "fixed", "displacement": moved}
-            omitted = tuple(o.name for o in demo.objects if o.name not in sc.objects)
+            others, omitted = bystanders(sc, tr, demo)
             rep = dataclasses.replace(
                 rep, object=sc.target, other_objects=others, omitted_objects=omitted, setdown=tuple(tr.setdown)
             )
