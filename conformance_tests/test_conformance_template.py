@@ -135,3 +135,16 @@ def test_template_refuses_bad_names_kinds_and_existing_folders(tmp_path: Path) -
     with pytest.raises(ValidationError, match="exists"):
         new_embodiment("ur10", urdf, tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rwsdk-ur10"]  # no temporary folder left behind
+
+
+def test_new_names_the_spec_keys_left_to_fill(tmp_path: Path, capfd) -> None:
+    """The closing lines of ``rwsdk new embodiment`` list the spec keys still holding the placeholder (not a
+    generic 'TODO fields'), and none once every value was given on the command line."""
+    urdf = _erd() / "ur_description" / "urdf" / "ur10_robot.urdf"
+    assert rwsdk_main(["new", "embodiment", "ur10", "--urdf", str(urdf), "--out", str(tmp_path / "a")]) == 0
+    out = capfd.readouterr().out
+    assert "robots/ur10/LICENSE and set maker, licence, model.upstream, model.licence in robots/ur10/spec.toml" in out, out
+    full = ["--maker", "UR", "--licence", "BSD-2-Clause", "--model-licence", "BSD-2-Clause", "--upstream", "erd"]
+    assert rwsdk_main(["new", "embodiment", "ur10", "--urdf", str(urdf), "--out", str(tmp_path / "b"), *full]) == 0
+    out = capfd.readouterr().out
+    assert "next: put the model's licence text in robots/ur10/LICENSE, then" in out, out

@@ -26,13 +26,38 @@ def cmd_new(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
         return 0
     print(f"wrote {dest}")
-    print(f"next: fill robots/{rid}/LICENSE and the TODO fields of robots/{rid}/spec.toml, then")
+    spec = next(dest.glob(f"*/robots/{rid}/spec.toml"), None)
+    unfilled = placeholder_keys(spec) if spec is not None else []
+    keys = f" and set {', '.join(unfilled)} in robots/{rid}/spec.toml" if unfilled else ""
+    print(f"next: put the model's licence text in robots/{rid}/LICENSE{keys}, then")
     if args.kind == "hand":
         print(f"  check the proposed fingertips, palm frame, wrist and scale of robots/{rid}/spec.toml (evidence: README.md)")
     if args.kind == "humanoid":
         print(f"  check the detected [body_map], [feet] and home of robots/{rid}/spec.toml (see its README.md)")
     print(f"  pip install {dest}\n  rwsdk check {entry}")
     return 0
+
+
+def placeholder_keys(spec: Path) -> list[str]:
+    """The dotted keys of ``spec`` (a generated spec.toml) still holding the template's placeholder value."""
+    import tomllib
+
+    from rwsdk.embodiments.robot_dir import PLACEHOLDER
+
+    found: list[str] = []
+
+    def walk(value: object, key: str) -> None:
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(v, f"{key}.{k}" if key else k)
+        elif isinstance(value, list):
+            for i, v in enumerate(value):
+                walk(v, f"{key}[{i}]")
+        elif value == PLACEHOLDER:
+            found.append(key)
+
+    walk(tomllib.loads(spec.read_text(encoding="utf-8")), "")
+    return found
 
 
 def register(sub: argparse._SubParsersAction) -> None:
