@@ -23,16 +23,10 @@ from rwsdk.templates.urdf_tree import UrdfTree, geometry_points, vec3
 
 
 @dataclass(frozen=True)
-class TreeJoint:
-    """An actuated joint: name, type, the link it moves (``child``) and its parent link, limits [rad] (None: none),
-    unit ``axis`` (3,) and ``anchor`` (3,) [m] a point on the axis, both in the root frame at q = 0."""
+class TreeJoint(Joint):
+    """An actuated :class:`Joint` (the link it moves is ``child``) with its unit ``axis`` (3,) and ``anchor`` (3,) [m],
+    a point on the axis, both in the root frame at q = 0."""
 
-    name: str
-    type: str
-    parent: str
-    child: str
-    lower: float | None
-    upper: float | None
     axis: NDArray[np.float64]
     anchor: NDArray[np.float64]
 

@@ -62,3 +62,15 @@ def synthetic_local(emb: HandEmbodiment, q: NDArray[np.float64]) -> NDArray[np.f
     for i, p in enumerate(sd.points):
         local[:, p.keypoint] = np.einsum("ji,tj->ti", R, pts[:, i] - W) / s
     return local
+
+
+def contact_hysteresis(gap: np.ndarray, on: float = 0.010, off: float = 0.015) -> np.ndarray:
+    """(T, F) contact from signed gaps (T, F) [m] as the docs state it: a tip enters below ``on``, leaves above
+    ``off``. Written out here, not imported from rwsdk, so the contact tests measure against an independent rule."""
+    mask = np.zeros(gap.shape, dtype=bool)
+    for f in range(gap.shape[1]):
+        state = False
+        for t in range(gap.shape[0]):
+            state = gap[t, f] <= off if state else gap[t, f] < on
+            mask[t, f] = state
+    return mask

@@ -10,7 +10,7 @@ import pytest
 from rwsdk.core.object import ObjectTrack
 from rwsdk.errors import ValidationError
 
-from hands_testlib import embodiment, sample_demo
+from hands_testlib import contact_hysteresis, embodiment, sample_demo
 
 RADIUS = 0.03  # [m] the ball of _demo_with_ball
 
@@ -40,22 +40,11 @@ def _tip_gaps(emb, traj, demo) -> np.ndarray:
     return np.linalg.norm(_robot_tips(emb, traj) - demo.objects[0].poses[:, None, :3, 3], axis=-1) - RADIUS - radii
 
 
-def _hysteresis(gap: np.ndarray, on: float = 0.010, off: float = 0.015) -> np.ndarray:
-    """(T, F) contact as documented: a tip enters below ``on`` [m], leaves above ``off`` (written here, not imported)."""
-    mask = np.zeros(gap.shape, dtype=bool)
-    for f in range(gap.shape[1]):
-        state = False
-        for t in range(gap.shape[0]):
-            state = gap[t, f] <= off if state else gap[t, f] < on
-            mask[t, f] = state
-    return mask
-
-
 def _human_mask(emb, demo) -> np.ndarray:
     """Analytic contact of the human tips with the ball: signed gap |h - c| - R through the documented hysteresis."""
     sd = emb.side_spec
     human = demo.hands[0].keypoints[:, [sd.points[i].keypoint for i in emb.tip_indices]]
-    return _hysteresis(np.linalg.norm(human - demo.objects[0].poses[:, None, :3, 3], axis=-1) - RADIUS)
+    return contact_hysteresis(np.linalg.norm(human - demo.objects[0].poses[:, None, :3, 3], axis=-1) - RADIUS)
 
 
 def test_contact_tips_stay_on_the_ball() -> None:

@@ -2,7 +2,7 @@
 
 Every number is measured here independently of the solver: robot fingertips by Pinocchio FK (``emb.points``) placed
 by the trajectory's palm poses, distances by ``trimesh.proximity.closest_point`` (exact, sign from the face normal),
-the human contact set by the documented hysteresis written out in this file.
+the human contact set by the documented hysteresis written out in hands_testlib (not imported from rwsdk).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from importlib.resources import files
 import numpy as np
 import pytest
 
-from hands_testlib import embodiment
+from hands_testlib import contact_hysteresis, embodiment
 
 trimesh = pytest.importorskip("trimesh")
 TAKE = files("rwsdk") / "samples" / "taco_20231104_010" / "taco_20231104_010.npz"
@@ -38,16 +38,6 @@ def _signed(mesh, poses, points) -> np.ndarray:
     c, d, tri = trimesh.proximity.closest_point(mesh, flat)
     side = np.einsum("ij,ij->i", flat - c, mesh.face_normals[tri])
     return np.where(side < 0, -d, d).reshape(points.shape[:2])
-
-
-def _hysteresis(gap: np.ndarray, on: float = 0.010, off: float = 0.015) -> np.ndarray:
-    mask = np.zeros(gap.shape, dtype=bool)
-    for f in range(gap.shape[1]):
-        state = False
-        for t in range(gap.shape[0]):
-            state = gap[t, f] <= off if state else gap[t, f] < on
-            mask[t, f] = state
-    return mask
 
 
 def _robot_gaps(emb, traj, demo, points: list[int] | None = None) -> np.ndarray:
@@ -81,7 +71,7 @@ def test_contact_tips_stay_on_the_roller_and_out_of_it(demo, name: str) -> None:
     _, d = demo
     sd = emb.side_spec
     human = d.hands[0].keypoints[:, [sd.points[i].keypoint for i in emb.tip_indices]]
-    mask = _hysteresis(_signed(d.objects[0].load_mesh(), d.objects[0].poses, human))
+    mask = contact_hysteresis(_signed(d.objects[0].load_mesh(), d.objects[0].poses, human))
     assert 90 <= mask.any(axis=1).sum() <= 110  # the hold: frames ~19-117 of 135
     plain = emb.retarget(d, objective="vector", contact=False)
     kept = emb.retarget(d, objective="vector", contact=True)

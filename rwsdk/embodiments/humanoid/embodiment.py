@@ -319,8 +319,9 @@ class HumanoidEmbodiment(RobotDirectoryEmbodiment):
         hm = self.model
         out, meta = fill_hands(traj, self.hands, hm, demo, objective)
         if grip and any(o.geometry is not None for o in interactions):
-            closed, closing = close_fingers(hm, configurations(hm, out.q), self.hands, interactions, out.timestamps,
-                                            start=configurations(hm, traj.q), iterations=0)  # fmt: skip
+            closed, closing = close_fingers(
+                hm, configurations(hm, out.q), self.hands, interactions, out.timestamps, configurations(hm, traj.q)
+            )
             q = out.q.copy()
             q[:, : hm.dof] = closed[:, 7:]
             out = dataclasses.replace(out, q=q)
